@@ -1,0 +1,2 @@
+# E0: flat ground (the source terrain of the paper).
+description: flat ground

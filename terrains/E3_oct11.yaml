@@ -1,0 +1,6 @@
+# E3_oct11: failure study - E3 hills with 11 octaves
+description: failure study - E3 hills with 11 octaves
+seed: 3
+hills:
+  octaves: 11     # Webots perlinNOctaves: octave o has 2^o lattice cells across the field
+  height: 0.5    # metres, peak to peak

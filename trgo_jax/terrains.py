@@ -1,0 +1,316 @@
+"""Terrains: Perlin hills (Webots' octave meaning) and rocks baked into one heightfield grid.
+
+Every terrain is one ``GRID x GRID`` heightfield spanning ``[-half_size, half_size]^2`` metres,
+so that swapping terrains never changes an array shape (MJX never recompiles). Terrains are data:
+one YAML file per named terrain under ``terrains/`` (see ``docs/terrains.md`` for the fields).
+
+Grid convention (MuJoCo ``hfield``): ``heights[r, c]`` is the elevation at
+``x = -half + c * cell``, ``y = -half + r * cell`` with ``cell = 2 * half / (GRID - 1)``: the column
+index runs along +x and the row index along +y, row 0 at -y. MuJoCo stores hfield elevation
+row-major, ``data[r * ncol + c]``, and its collider and renderer place vertex ``(r, c)`` at
+``(c * dx - size[0], r * dy - size[1])`` (``engine_collision_convex.c``, ``engine_vis_visualize.c``);
+``tests/test_terrains.py`` checks this with ``mj_ray`` on an asymmetric field. (Only PNG files
+are flipped by MuJoCo when loaded, so that the image's top row lies at +y; we never use PNG.)
+
+Heights and placement: ``heights`` is >= 0 with its minimum at 0, so it maps directly onto an
+hfield with ``size = (half, half, max_height, base)`` and ``data = heights / max_height`` (MuJoCo
+does not normalise data written into a compiled model). The hfield geom goes at
+``z = base_z``, chosen so that the surface under the start point (the centre) is at world
+``z = 0`` for every terrain: the robot always spawns at the same height. ``height_at`` returns
+world z (``heights + base_z``, bilinear).
+
+Perlin octaves (Webots' ``UnevenTerrain.perlinNOctaves``): the surface is the fractal sum
+``sum_{o < n} 0.5^o * perlin(2^o * u, 2^o * v)`` over unit coordinates ``u, v in [0, 1]`` across
+the field, so octave ``o`` has ``2^o`` lattice cells across the terrain: 3 octaves have features
+down to a quarter of the field, 5 octaves down to a sixteenth. Like Webots' ElevationGrid we
+sample that sum at the grid nodes, then scale it to the YAML ``height`` (peak to peak, metres).
+Octaves finer than the grid (``2^o > GRID - 1``, i.e. o >= 7: lattice cells below 4.7 cm) are
+sampled, not filtered, exactly as Webots samples them on its own grid: they add aliased,
+grid-scale roughness of amplitude at most ``0.5^o`` of octave 0 (under 1 % of the height), so
+6 -> 8 octaves adds a little small-scale roughness and 8 -> 11 almost nothing. Webots' own proto
+(R2021c and later) rejects ``perlinNOctaves >= 10`` and silently resets it to 3.
+
+Rocks: half-ellipsoid domes ``z = H * sqrt(1 - (d / R)^2)`` with footprint radius ``R`` uniform
+in ``rocks.radius`` (metres) and height ``H`` uniform in ``[0, rocks.height * height_scale]``
+(paper units times metres per unit; ``ROCK_HEIGHT_SCALE`` by default). Overlapping rocks merge
+(maximum, not sum), so the field never exceeds the largest rock height. No rock footprint enters
+the clear disc of radius ``rocks.clear_radius`` around the start, so the robot starts on flat
+ground.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+GRID = 128
+"""Rows = columns of every terrain's heightfield."""
+HALF_SIZE = 3.0
+"""Default half-size of the field, metres (the field spans [-3, 3]^2; cell 6/127 = 4.7 cm)."""
+ROCK_HEIGHT_SCALE = 0.25
+"""Metres per paper rock-height unit: 0.5 -> rocks up to 0.125 m (about the torso's 0.12 m
+ground clearance, within the legs' ~0.2 m reach below the hips: hard but passable); 1.0 -> up
+to 0.25 m, beyond the reach. A starting value, to be tuned against the robot."""
+MIN_HFIELD_HEIGHT = 1e-3
+"""Floor for ``Terrain.max_height`` (m): MuJoCo needs a positive hfield z-size even when flat."""
+TERRAIN_DIR = Path(__file__).resolve().parent.parent / "terrains"
+"""Where ``load(name)`` looks for ``NAME.yaml``."""
+
+_ROCK_DEFAULTS = {"count": 400, "radius": [0.05, 0.15], "clear_radius": 0.4}
+
+
+class TerrainConfigError(ValueError):
+    """A terrain name, YAML file or field is invalid; the message names the field."""
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Terrain:
+    """One heightfield terrain.
+
+    name: file stem of its YAML. half_size: m, the field spans [-half_size, half_size]^2.
+    heights: (GRID, GRID) float32 metres, read-only, >= 0 with minimum 0; heights[r, c] at
+    y = -half + r*cell, x = -half + c*cell. base_z: m, world z of the hfield's zero level
+    (surface at the centre is at world z = 0). config: the resolved YAML (defaults filled in;
+    shared by the cache, do not mutate).
+    """
+
+    name: str
+    half_size: float
+    heights: np.ndarray
+    base_z: float
+    config: dict
+
+    @property
+    def cell(self) -> float:
+        """Grid spacing in metres (same along x and y)."""
+        return 2.0 * self.half_size / (GRID - 1)
+
+    @property
+    def max_height(self) -> float:
+        """hfield z-size in metres: the highest point above the minimum, at least 1 mm."""
+        return max(float(self.heights.max()), MIN_HFIELD_HEIGHT)
+
+    def height_at(self, x, y) -> np.ndarray:
+        """World z of the surface at (x, y) metres (scalars or arrays), bilinear in the grid.
+
+        Points outside the field take the nearest edge value. MuJoCo collides against two
+        triangles per cell, which differ from bilinear by a fraction of a cell's height change.
+        """
+        col = np.clip((np.asarray(x, np.float64) + self.half_size) / self.cell, 0.0, GRID - 1)
+        row = np.clip((np.asarray(y, np.float64) + self.half_size) / self.cell, 0.0, GRID - 1)
+        c0 = np.minimum(np.floor(col).astype(np.int64), GRID - 2)
+        r0 = np.minimum(np.floor(row).astype(np.int64), GRID - 2)
+        fc, fr = col - c0, row - r0
+        h = self.heights.astype(np.float64)
+        z = ((1 - fr) * ((1 - fc) * h[r0, c0] + fc * h[r0, c0 + 1])
+             + fr * ((1 - fc) * h[r0 + 1, c0] + fc * h[r0 + 1, c0 + 1]))
+        return z + self.base_z
+
+
+def available() -> list[str]:
+    """Names of the terrains under ``terrains/``, sorted."""
+    return sorted(p.stem for p in TERRAIN_DIR.glob("*.yaml"))
+
+
+def load(name_or_path: str | Path) -> Terrain:
+    """Load a terrain by name (``terrains/NAME.yaml``) or by path to a YAML file (cached)."""
+    s = str(name_or_path)
+    if isinstance(name_or_path, Path) or s.endswith((".yaml", ".yml")) or "/" in s or "\\" in s:
+        path = Path(s).expanduser().resolve()
+        if not path.is_file():
+            raise FileNotFoundError(f"terrain file not found: {path}")
+    else:
+        path = TERRAIN_DIR / f"{s}.yaml"
+        if not path.is_file():
+            raise TerrainConfigError(
+                f"unknown terrain {s!r}; available: {', '.join(available())} "
+                f"(or pass a path to a YAML file)")
+    return _load_path(str(path.resolve()))
+
+
+@functools.lru_cache(maxsize=64)
+def _load_path(path: str) -> Terrain:
+    try:
+        raw = yaml.safe_load(Path(path).read_text())
+    except yaml.YAMLError as e:
+        raise TerrainConfigError(f"{path}: not valid YAML: {e}") from e
+    cfg = _validate(raw if raw is not None else {}, path)
+    heights = generate(cfg)
+    heights.setflags(write=False)
+    half = cfg["half_size"]
+    t = Terrain(name=Path(path).stem, half_size=half, heights=heights, base_z=0.0, config=cfg)
+    return dataclasses.replace(t, base_z=-float(t.height_at(0.0, 0.0)))
+
+
+def generate(cfg: dict) -> np.ndarray:
+    """Heights (GRID, GRID) float32 metres, minimum 0, from a validated config."""
+    half, seed = cfg["half_size"], cfg["seed"]
+    h = np.zeros((GRID, GRID))
+    if "hills" in cfg:
+        f = fbm(cfg["hills"]["octaves"], seed)
+        h += cfg["hills"]["height"] * (f - f.min()) / (f.max() - f.min())
+    if "rocks" in cfg:
+        r = cfg["rocks"]
+        rocks = place_rocks(np.random.default_rng([seed, 1]), r["count"], r["radius"],
+                            r["height"] * r["height_scale"], r["clear_radius"], half)
+        h += rock_field(rocks, half)
+    return (h - h.min()).astype(np.float32)
+
+
+def fbm(octaves: int, seed: int, n: int = GRID) -> np.ndarray:
+    """Webots' fractal sum: sum_{o<octaves} 0.5^o perlin(2^o u, 2^o v) on an (n, n) grid.
+
+    Row index along v, column along u, both over [0, 1] inclusive. Octave o draws its lattice
+    gradients from ``default_rng([seed, 0, o])``, so octaves nest: n and n + 1 octaves share
+    the first n.
+    """
+    u = np.linspace(0.0, 1.0, n)
+    return sum(0.5 ** o * perlin(u, u, 2 ** o, np.random.default_rng([seed, 0, o]))
+               for o in range(octaves))
+
+
+def perlin(u: np.ndarray, v: np.ndarray, cells: int, rng: np.random.Generator) -> np.ndarray:
+    """2-D gradient (Perlin) noise with ``cells`` lattice cells across [0, 1].
+
+    u: (nu,) columns, v: (nv,) rows, in [0, 1]. Unit gradients at random angles on the
+    (cells + 1)^2 lattice, quintic fade 6t^5 - 15t^4 + 10t^3 (as Webots). Returns (nv, nu);
+    zero at lattice points, |value| < 1.
+    """
+    ang = rng.uniform(0.0, 2.0 * np.pi, size=(cells + 1, cells + 1))
+    gx, gy = np.cos(ang), np.sin(ang)
+    X, Y = np.asarray(u)[None, :] * cells, np.asarray(v)[:, None] * cells
+    i0 = np.minimum(np.floor(X).astype(np.int64), cells - 1)
+    j0 = np.minimum(np.floor(Y).astype(np.int64), cells - 1)
+    fx, fy = X - i0, Y - j0
+
+    def corner(di, dj):
+        j, i = j0 + dj, i0 + di
+        return gx[j, i] * (fx - di) + gy[j, i] * (fy - dj)
+
+    sx = fx * fx * fx * (fx * (6 * fx - 15) + 10)
+    sy = fy * fy * fy * (fy * (6 * fy - 15) + 10)
+    bottom = corner(0, 0) + sx * (corner(1, 0) - corner(0, 0))
+    top = corner(0, 1) + sx * (corner(1, 1) - corner(0, 1))
+    return bottom + sy * (top - bottom)
+
+
+def place_rocks(rng: np.random.Generator, count: int, radius: tuple[float, float],
+                max_height: float, clear_radius: float, half: float) -> np.ndarray:
+    """(count, 4) rocks as (x, y, R, H) metres: centres uniform on the field, R uniform in
+    ``radius``, H uniform in [0, max_height]; candidates whose footprint meets the clear disc
+    at the centre are redrawn."""
+    out = np.empty((0, 4))
+    while len(out) < count:
+        k = 2 * (count - len(out)) + 8
+        xy = rng.uniform(-half, half, size=(k, 2))
+        R = rng.uniform(radius[0], radius[1], size=k)
+        H = rng.uniform(0.0, max_height, size=k)
+        ok = np.hypot(xy[:, 0], xy[:, 1]) >= clear_radius + R
+        out = np.concatenate([out, np.column_stack([xy, R, H])[ok]])
+    return out[:count]
+
+
+def rock_field(rocks: np.ndarray, half: float) -> np.ndarray:
+    """(GRID, GRID) metres: the maximum over half-ellipsoid domes H*sqrt(1 - (d/R)^2)."""
+    g = np.linspace(-half, half, GRID)
+    field = np.zeros((GRID, GRID))
+    cell = g[1] - g[0]
+    for x, y, R, H in rocks:
+        # Only touch the rock's bounding box of grid nodes.
+        c0, c1 = np.searchsorted(g, [x - R - cell, x + R + cell])
+        r0, r1 = np.searchsorted(g, [y - R - cell, y + R + cell])
+        d2 = (g[None, c0:c1] - x) ** 2 + (g[r0:r1, None] - y) ** 2
+        dome = H * np.sqrt(np.clip(1.0 - d2 / (R * R), 0.0, None))
+        np.maximum(field[r0:r1, c0:c1], dome, out=field[r0:r1, c0:c1])
+    return field
+
+
+# --- validation -------------------------------------------------------------------------------
+
+def _validate(raw: Any, src: str) -> dict:
+    if not isinstance(raw, dict):
+        raise TerrainConfigError(f"{src}: a terrain YAML must be a mapping, got {type(raw).__name__}")
+    _no_unknown(raw, {"description", "seed", "half_size", "hills", "rocks"}, "", src)
+    cfg: dict = {
+        "description": str(raw.get("description", "")),
+        "seed": _int(raw, "seed", 0, 2**31 - 1, src, default=0),
+        "half_size": _float(raw, "half_size", 0.5, 20.0, src, default=HALF_SIZE),
+    }
+    if raw.get("hills") is not None:
+        hills = _section(raw, "hills", src)
+        _no_unknown(hills, {"octaves", "height"}, "hills.", src)
+        cfg["hills"] = {
+            "octaves": _int(hills, "octaves", 1, 12, src, prefix="hills."),
+            "height": _float(hills, "height", 0.0, 5.0, src, prefix="hills.", open_low=True),
+        }
+    if raw.get("rocks") is not None:
+        rocks = _section(raw, "rocks", src)
+        _no_unknown(rocks, {"height", "height_scale", "count", "radius", "clear_radius"},
+                    "rocks.", src)
+        p = "rocks."
+        cfg["rocks"] = {
+            "height": _float(rocks, "height", 0.0, 4.0, src, prefix=p),
+            "height_scale": _float(rocks, "height_scale", 0.0, 2.0, src, prefix=p,
+                                   default=ROCK_HEIGHT_SCALE, open_low=True),
+            "count": _int(rocks, "count", 0, 20000, src, prefix=p,
+                          default=_ROCK_DEFAULTS["count"]),
+            "radius": _radius(rocks, src),
+            "clear_radius": _float(rocks, "clear_radius", 0.0, cfg["half_size"], src, prefix=p,
+                                   default=_ROCK_DEFAULTS["clear_radius"]),
+        }
+    return cfg
+
+
+def _no_unknown(d: dict, allowed: set, prefix: str, src: str) -> None:
+    extra = sorted(str(k) for k in d if k not in allowed)
+    if extra:
+        raise TerrainConfigError(
+            f"{src}: unknown field(s) {', '.join(prefix + k for k in extra)}; "
+            f"allowed: {', '.join(prefix + k for k in sorted(allowed))}")
+
+
+def _section(raw: dict, key: str, src: str) -> dict:
+    v = raw[key]
+    if not isinstance(v, dict):
+        raise TerrainConfigError(f"{src}: field '{key}' must be a mapping, got {v!r}")
+    return v
+
+
+def _int(d, key, lo, hi, src, prefix="", default=None) -> int:
+    v = d.get(key, default)
+    if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+        req = "required; " if v is None else ""
+        raise TerrainConfigError(
+            f"{src}: field '{prefix}{key}' {req}must be an integer in [{lo}, {hi}], got {v!r}")
+    return v
+
+
+def _float(d, key, lo, hi, src, prefix="", default=None, open_low=False) -> float:
+    v = d.get(key, default)
+    ok = (not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v)
+          and (lo < v if open_low else lo <= v) and v <= hi)
+    if not ok:
+        req = "required; " if v is None else ""
+        rng = f"{'(' if open_low else '['}{lo}, {hi}]"
+        raise TerrainConfigError(
+            f"{src}: field '{prefix}{key}' {req}must be a number in {rng} metres"
+            f"{' (paper units)' if prefix + key == 'rocks.height' else ''}, got {v!r}")
+    return float(v)
+
+
+def _radius(rocks: dict, src: str) -> list[float]:
+    v = rocks.get("radius", _ROCK_DEFAULTS["radius"])
+    ok = (isinstance(v, (list, tuple)) and len(v) == 2
+          and all(isinstance(a, (int, float)) and not isinstance(a, bool) for a in v)
+          and 0.01 <= v[0] <= v[1] <= 1.0)
+    if not ok:
+        raise TerrainConfigError(
+            f"{src}: field 'rocks.radius' must be [min, max] metres with "
+            f"0.01 <= min <= max <= 1.0, got {v!r}")
+    return [float(v[0]), float(v[1])]
