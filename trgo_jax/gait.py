@@ -80,12 +80,12 @@ def targets(amp, phase, offset, omega: float, t, xp=jnp):
 
 
 def tripod(
-    coxa_amp_deg: float = 15.0,
+    coxa_amp_deg: float = 20.0,
     femur_amp_deg: float = 15.0,
     coxa_mid_deg: float = -25.0,
-    coxa_outer_deg: float = -40.0,
+    coxa_outer_deg: float = -35.0,
     femur_deg: float = 25.0,
-    tibia_deg: float = -115.0,
+    tibia_deg: float = -110.0,
 ) -> np.ndarray:
     """The alternating-tripod template as a unit-box vector ``(54,)``.
 

@@ -1,0 +1,159 @@
+"""The two objectives, both minimised (SPEC section 3, paper Eqs. (wv) and (st1)-(st3)).
+
+Inputs are the IMU/torso samples of one episode taken at 100 Hz, the same arrays for every
+backend, so that the objectives themselves cannot differ between backends:
+
+- ``pos (S, 3)``: torso (IMU site) position, world frame, metres;
+- ``quat (S, 4)``: torso orientation (w, x, y, z);
+- ``acc (S, 3)``: accelerometer reading in the IMU frame, m/s^2 (gravity included, as a real IMU);
+- ``p0 (3,)``: the torso position at t = 0.
+
+Definitions:
+
+- ``Wv = zeta_s * fs + zeta_q * fq`` if ``dX . V* > MIN_PROGRESS`` (1 mm), else ``-1`` (the paper's value for a
+  reversed walk). ``dX`` is the horizontal displacement over the episode, ``fs = |dX| / T``,
+  ``fq = exp(-dtheta^2)``, ``dtheta`` the angle between ``dX`` and ``V*``; ``zeta_s = zeta_q = 0.5``.
+- ``f1 = 1 / Wv``; a reversed walk or a fall gets ``f1 = penalty`` (default 100: every valid
+  ``1/Wv`` is below ``1 / (0.5 e^(-pi^2/4)) ~ 23.6``), since the paper's ``-1`` would be the best
+  value under minimisation.
+- ``St = (Fx + Fy + Fz) / 50 + G`` with ``Fk`` the standard deviation of the acceleration along
+  IMU axis ``k`` and ``G = RMS(roll) + RMS(pitch)`` (radians). ``f2 = St``; a fall gets
+  ``f2 = penalty``. A reversed (but upright) walk keeps its ``St``.
+- A fall is any of: the torso tilted more than ``FALL_TILT_DEG`` (60 deg) from upright at any
+  sample; a bottom corner or the centre of the torso box within ``TOUCH_MARGIN`` of the terrain
+  (the torso does not collide, so touching means passing through); a non-finite sample.
+- ``success``: not fallen, not reversed, and ``dX . V* >= target_distance`` (default
+  ``0.2 m/s * T``): "navigating through the terrain to the target point".
+
+Everything is ``jax.numpy`` and vmaps over individuals; non-finite samples are replaced by zeros
+before any arithmetic, so no NaN reaches the objectives.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from trgo_jax import robot
+
+ZETA_S = 0.5
+ZETA_Q = 0.5
+ST_SCALING = 50.0
+DEFAULT_PENALTY = 100.0
+FALL_TILT_DEG = robot.FALL_TILT_DEG
+TOUCH_MARGIN = 0.005  # m
+TARGET_SPEED = 0.2  # m/s, default success distance per second of episode
+# Progress along V* below this (m) counts as not walking forward: it keeps a robot that stands
+# still from flipping between "forward" and "reversed" on round-off (the paper's dX . V* > 0).
+MIN_PROGRESS = 1e-3
+
+
+class Metrics(NamedTuple):
+    """Per-individual results; each field has the batch shape of the input."""
+
+    f1: jax.Array
+    f2: jax.Array
+    wv: jax.Array
+    fs: jax.Array
+    dtheta: jax.Array
+    dx: jax.Array
+    dy: jax.Array
+    displacement: jax.Array
+    st: jax.Array
+    fell: jax.Array
+    reversed: jax.Array
+    success: jax.Array
+
+
+def height_at(heights: jax.Array, half_size: float, x: jax.Array, y: jax.Array) -> jax.Array:
+    """Bilinear terrain height (m) at world ``(x, y)``; ``heights[r, c]`` at ``y_r, x_c``."""
+    g = heights.shape[0]
+    cell = 2.0 * half_size / (g - 1)
+    fc = jnp.clip((x + half_size) / cell, 0.0, g - 1.000001)
+    fr = jnp.clip((y + half_size) / cell, 0.0, g - 1.000001)
+    c0 = jnp.floor(fc).astype(jnp.int32)
+    r0 = jnp.floor(fr).astype(jnp.int32)
+    tc, tr = fc - c0, fr - r0
+    h00 = heights[r0, c0]
+    h01 = heights[r0, c0 + 1]
+    h10 = heights[r0 + 1, c0]
+    h11 = heights[r0 + 1, c0 + 1]
+    return (1 - tr) * ((1 - tc) * h00 + tc * h01) + tr * ((1 - tc) * h10 + tc * h11)
+
+
+def roll_pitch(quat: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """Roll (about x) and pitch (about y) in radians from (w, x, y, z) quaternions (ZYX Euler)."""
+    w, x, y, z = quat[..., 0], quat[..., 1], quat[..., 2], quat[..., 3]
+    roll = jnp.arctan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    pitch = jnp.arcsin(jnp.clip(2.0 * (w * y - z * x), -1.0, 1.0))
+    return roll, pitch
+
+
+def _rotate(quat: jax.Array, v: jax.Array) -> jax.Array:
+    """Rotate vectors ``v (3,)`` by quaternions ``quat (S, 4)`` -> ``(S, 3)``."""
+    w = quat[..., :1]
+    u = quat[..., 1:]
+    t = 2.0 * jnp.cross(u, jnp.broadcast_to(v, u.shape))
+    return v + w * t + jnp.cross(u, t)
+
+
+def evaluate_samples(
+    pos: jax.Array,
+    quat: jax.Array,
+    acc: jax.Array,
+    p0: jax.Array,
+    heights: jax.Array,
+    half_size: float,
+    episode_s: float,
+    penalty: float = DEFAULT_PENALTY,
+    target_dir: tuple[float, float] = (1.0, 0.0),
+    target_distance: float | None = None,
+) -> Metrics:
+    """Objectives and metrics of one episode (vmap it over individuals). Shapes in the module doc."""
+    finite = jnp.all(jnp.isfinite(pos)) & jnp.all(jnp.isfinite(quat)) & jnp.all(jnp.isfinite(acc))
+    pos = jnp.where(jnp.isfinite(pos), pos, 0.0)
+    quat = jnp.where(jnp.isfinite(quat), quat, jnp.array([1.0, 0.0, 0.0, 0.0], pos.dtype))
+    acc = jnp.where(jnp.isfinite(acc), acc, 0.0)
+
+    # Fall: tilt of the torso's z axis, or the torso box touching the terrain.
+    up_z = 1.0 - 2.0 * (quat[:, 1] ** 2 + quat[:, 2] ** 2)
+    tilted = jnp.any(up_z < np.cos(np.deg2rad(FALL_TILT_DEG)))
+    sx, sy, sz = (s / 2.0 for s in robot.TORSO_SIZE)
+    probes = jnp.array([[sx, sy, -sz], [sx, -sy, -sz], [-sx, sy, -sz], [-sx, -sy, -sz], [0.0, 0.0, -sz]],
+                       dtype=pos.dtype)
+    corner = pos[:, None, :] + jax.vmap(lambda v: _rotate(quat, v), out_axes=1)(probes)  # (S, 5, 3)
+    ground = height_at(heights, half_size, corner[..., 0], corner[..., 1])
+    touched = jnp.any(corner[..., 2] < ground + TOUCH_MARGIN)
+    fell = tilted | touched | ~finite
+
+    # Walking velocity, Eq. (wv).
+    v = jnp.asarray(target_dir, pos.dtype)
+    v = v / jnp.linalg.norm(v)
+    d_xy = pos[-1, :2] - p0[:2]
+    dist = jnp.linalg.norm(d_xy)
+    along = d_xy @ v
+    fs = dist / episode_s
+    cosang = jnp.clip(along / jnp.maximum(dist, 1e-12), -1.0, 1.0)
+    dtheta = jnp.arccos(cosang)
+    fq = jnp.exp(-dtheta**2)
+    forward = along > MIN_PROGRESS
+    wv = jnp.where(forward, ZETA_S * fs + ZETA_Q * fq, -1.0)
+    valid = forward & ~fell
+    f1 = jnp.where(valid, 1.0 / jnp.where(forward, wv, 1.0), penalty)
+
+    # Stability, Eqs. (st1)-(st3): population standard deviation of each acceleration axis.
+    f_acc = jnp.sqrt(jnp.maximum(jnp.mean(acc**2, axis=0) - jnp.mean(acc, axis=0) ** 2, 0.0))
+    roll, pitch = roll_pitch(quat)
+    g = jnp.sqrt(jnp.mean(roll**2)) + jnp.sqrt(jnp.mean(pitch**2))
+    st = jnp.sum(f_acc) / ST_SCALING + g
+    f2 = jnp.where(fell, penalty, st)
+
+    goal = TARGET_SPEED * episode_s if target_distance is None else target_distance
+    success = valid & (along >= goal)
+    return Metrics(
+        f1=f1, f2=f2, wv=wv, fs=fs, dtheta=dtheta, dx=d_xy[0], dy=d_xy[1], displacement=dist,
+        st=st, fell=fell, reversed=~forward, success=success,
+    )

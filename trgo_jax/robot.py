@@ -1,0 +1,221 @@
+"""The 18-DOF hexapod (SPEC section 1, paper Tables I and II), built in code as MJCF.
+
+Legs are numbered 1..6: 1 left front, 2 right front, 3 left middle, 4 right middle, 5 left rear,
+6 right rear (+x is forward, +y is left). The hips sit on the torso's long sides at
+x = +0.30, 0, -0.30 m.
+
+Each leg is built in a frame whose local +x points outwards from the torso and +z up (a yaw of
++90 deg on the left side, -90 deg on the right: both frames are right-handed, so the right side
+is the mirror image of the left). Joint conventions, the same on both sides:
+
+- theta1 (coxa, vertical axis): 0 points the leg straight out. Negative swings the front and
+  middle legs forwards and the rear legs backwards, so the initial posture of Table II
+  (theta1 = -60 deg for the front and rear legs, 0 for the middle ones) is the usual splayed
+  hexapod stance.
+- theta2 (femur, horizontal axis): positive lifts the leg.
+- theta3 (tibia, horizontal axis): negative folds the tibia down; at theta2 = 30 deg,
+  theta3 = -125 deg the tibia points nearly straight down.
+
+Only the six sphere feet collide, and only with the terrain (no self-collision): that keeps the
+contact count per world fixed at 6 pairs (24 slots in MJX) and small.
+
+The terrain is one heightfield of a fixed grid and fixed placement for every terrain: the
+heightfield geom sits at z = -HFIELD_OFFSET and MuJoCo's normalised data is
+``(heights + HFIELD_OFFSET) / HFIELD_Z``, so terrains of heights in
+``[-HFIELD_OFFSET, HFIELD_Z - HFIELD_OFFSET]`` metres differ only in ``hfield_data``. That is what
+lets MJX switch terrain without recompiling, and it avoids moving a geom after compilation
+(ignored by C MuJoCo, honoured by MJX; MJX-NOTES.md).
+
+Servos: MuJoCo ``position`` actuators (the paper's PID) with ``KP`` N m/rad, torque limit
+``FORCE_LIMIT`` N m, and joint damping ``DAMPING`` N m s/rad acting as the derivative term.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import mujoco
+import numpy as np
+
+from trgo_jax import gait
+
+TORSO_SIZE = (0.72, 0.42, 0.10)  # m, Table I
+TORSO_MASS = 5.2  # kg
+LEG_MASS = 0.9  # kg per leg: coxa 0.3, femur 0.3, tibia 0.25, foot 0.05
+COXA_LEN, FEMUR_LEN, TIBIA_LEN = 0.06, 0.12, 0.16  # m
+FOOT_RADIUS = 0.025  # m, below one terrain cell
+HIP_X = (0.30, 0.0, -0.30)  # front, middle, rear
+
+KP = 60.0  # N m / rad
+FORCE_LIMIT = 15.0  # N m
+DAMPING = 1.5  # N m s / rad
+ARMATURE = 0.02  # kg m^2
+
+TIMESTEP = 0.005  # s
+FRICTION = 1.0
+
+HFIELD_Z = 1.6  # m, elevation range of the heightfield
+HFIELD_OFFSET = 0.6  # m, how far below z = 0 the heightfield's zero lies
+HFIELD_BASE = 0.1  # m, thickness of the heightfield's base box
+
+# Tilt beyond which the torso counts as flipped (objectives.py uses it).
+FALL_TILT_DEG = 60.0
+
+
+def _leg_xml(leg: int) -> str:
+    side = "L" if leg % 2 == 1 else "R"
+    row = (leg - 1) // 2  # 0 front, 1 middle, 2 rear
+    y = TORSO_SIZE[1] / 2.0 * (1.0 if side == "L" else -1.0)
+    yaw = 90.0 if side == "L" else -90.0
+    # Coxa axis sign: negative theta1 swings the foot forwards for front/middle legs, backwards for
+    # rear legs; on the left a positive rotation about +z swings the foot backwards, on the right
+    # forwards.
+    forward_is_negative = row in (0, 1)
+    if side == "L":
+        coxa_axis = 1.0 if forward_is_negative else -1.0
+    else:
+        coxa_axis = -1.0 if forward_is_negative else 1.0
+    lo, hi = gait.JOINT_RANGE_DEG[:, 0], gait.JOINT_RANGE_DEG[:, 1]
+    n = f"leg{leg}"
+    return f"""
+    <body name="{n}_hip" pos="{HIP_X[row]} {y} 0" euler="0 0 {yaw}">
+      <joint name="{n}_coxa" axis="0 0 {coxa_axis}" range="{lo[0]} {hi[0]}"/>
+      <geom name="{n}_coxa_geom" type="capsule" fromto="0 0 0 {COXA_LEN} 0 0" size="0.02" mass="0.3"
+            contype="0" conaffinity="0" rgba="0.3 0.3 0.35 1"/>
+      <body name="{n}_femur" pos="{COXA_LEN} 0 0">
+        <joint name="{n}_femur" axis="0 -1 0" range="{lo[1]} {hi[1]}"/>
+        <geom name="{n}_femur_geom" type="capsule" fromto="0 0 0 {FEMUR_LEN} 0 0" size="0.018"
+              mass="0.3" contype="0" conaffinity="0" rgba="0.8 0.5 0.1 1"/>
+        <body name="{n}_tibia" pos="{FEMUR_LEN} 0 0">
+          <joint name="{n}_tibia" axis="0 -1 0" range="{lo[2]} {hi[2]}"/>
+          <geom name="{n}_tibia_geom" type="capsule" fromto="0 0 0 {TIBIA_LEN} 0 0" size="0.015"
+                mass="0.25" contype="0" conaffinity="0" rgba="0.8 0.5 0.1 1"/>
+          <geom name="{n}_foot" type="sphere" pos="{TIBIA_LEN} 0 0" size="{FOOT_RADIUS}" mass="0.05"
+                contype="1" conaffinity="0" condim="3" friction="{FRICTION} 0.005 0.0001"
+                rgba="0.1 0.1 0.1 1"/>
+        </body>
+      </body>
+    </body>"""
+
+
+def _actuators_xml() -> str:
+    rows = []
+    for leg in range(1, gait.N_LEGS + 1):
+        for k, part in enumerate(("coxa", "femur", "tibia")):
+            lo, hi = np.deg2rad(gait.JOINT_RANGE_DEG[k])
+            # ctrlrange is taken as given (radians) even under angle="degree" (MJX-NOTES.md).
+            rows.append(
+                f'<position name="leg{leg}_{part}_servo" joint="leg{leg}_{part}" kp="{KP}" '
+                f'ctrlrange="{lo:.6f} {hi:.6f}" forcerange="{-FORCE_LIMIT} {FORCE_LIMIT}"/>'
+            )
+    return "\n    ".join(rows)
+
+
+def mjcf(half_size: float, grid: int, torso_z: float = 0.3, solver_iterations: int = 100,
+         ls_iterations: int = 50) -> str:
+    """The MJCF text of the hexapod on a ``grid x grid`` heightfield spanning ``[-half, half]^2``."""
+    legs = "".join(_leg_xml(leg) for leg in range(1, gait.N_LEGS + 1))
+    sx, sy, sz = (s / 2.0 for s in TORSO_SIZE)
+    return f"""
+<mujoco model="trgo_hexapod">
+  <compiler angle="degree" autolimits="true"/>
+  <option timestep="{TIMESTEP}" integrator="implicitfast" cone="pyramidal" solver="Newton"
+          iterations="{solver_iterations}" ls_iterations="{ls_iterations}"/>
+  <default>
+    <joint damping="{DAMPING}" armature="{ARMATURE}"/>
+  </default>
+  <asset>
+    <hfield name="terrain" nrow="{grid}" ncol="{grid}" size="{half_size} {half_size} {HFIELD_Z} {HFIELD_BASE}"/>
+  </asset>
+  <worldbody>
+    <light pos="0 0 4" dir="0 0 -1" directional="true"/>
+    <geom name="terrain" type="hfield" hfield="terrain" pos="0 0 {-HFIELD_OFFSET}"
+          contype="0" conaffinity="1" condim="3" friction="{FRICTION} 0.005 0.0001" rgba="0.45 0.6 0.35 1"/>
+    <body name="torso" pos="0 0 {torso_z}">
+      <freejoint name="root"/>
+      <geom name="torso_geom" type="box" size="{sx} {sy} {sz}" mass="{TORSO_MASS}"
+            contype="0" conaffinity="0" rgba="0.2 0.35 0.6 1"/>
+      <site name="imu" pos="0 0 0"/>{legs}
+    </body>
+  </worldbody>
+  <actuator>
+    {_actuators_xml()}
+  </actuator>
+  <keyframe>
+    <key name="home" qpos="0 0 {torso_z} 1 0 0 0 {' '.join(f'{q:.9f}' for q in gait.INITIAL_POSTURE)}"/>
+  </keyframe>
+  <sensor>
+    <accelerometer name="imu_acc" site="imu"/>
+    <framequat name="imu_quat" objtype="site" objname="imu"/>
+    <framepos name="torso_pos" objtype="site" objname="imu"/>
+  </sensor>
+</mujoco>
+"""
+
+
+# Sensor layout in sensordata: accelerometer (3), framequat wxyz (4), torso position (3).
+SENSOR_ACC = slice(0, 3)
+SENSOR_QUAT = slice(3, 7)
+SENSOR_POS = slice(7, 10)
+N_SENSOR = 10
+
+
+@functools.lru_cache(maxsize=4)
+def standing_height(half_size: float, grid: int) -> float:
+    """Torso height (m above z = 0) at which the initial posture's lowest foot just touches z = 0."""
+    m = mujoco.MjModel.from_xml_string(mjcf(half_size, grid, torso_z=1.0))
+    d = mujoco.MjData(m)
+    d.qpos[7:] = gait.INITIAL_POSTURE
+    mujoco.mj_kinematics(m, d)
+    feet = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"leg{leg}_foot") for leg in range(1, 7)]
+    lowest = min(d.geom_xpos[g][2] for g in feet) - FOOT_RADIUS
+    return 1.0 - lowest + 0.002
+
+
+def build_model(terrain, solver_iterations: int = 100, ls_iterations: int = 50) -> mujoco.MjModel:
+    """The hexapod on ``terrain`` (a :class:`trgo_jax.terrains.Terrain` or anything with
+    ``heights (R, C)`` in metres and ``half_size``), as a compiled ``mujoco.MjModel``.
+
+    The keyframe ``home`` holds the initial posture of Table II with the torso at the centre,
+    its feet just touching the ground at the height of the terrain's centre point.
+    """
+    heights = np.asarray(terrain.heights, dtype=np.float64)
+    if heights.ndim != 2 or heights.shape[0] != heights.shape[1]:
+        raise ValueError(f"terrain heights must be a square 2-D grid, got shape {heights.shape}")
+    lo, hi = -HFIELD_OFFSET, HFIELD_Z - HFIELD_OFFSET
+    if not np.all(np.isfinite(heights)) or heights.min() < lo or heights.max() > hi:
+        raise ValueError(f"terrain heights must be finite and within [{lo}, {hi}] m")
+    grid = heights.shape[0]
+    half = float(terrain.half_size)
+    z0 = standing_height(half, grid) + _centre_height(heights)
+    m = mujoco.MjModel.from_xml_string(
+        mjcf(half, grid, torso_z=z0, solver_iterations=solver_iterations, ls_iterations=ls_iterations)
+    )
+    # Normalised elevation, row r at y = -half + r * cell (MuJoCo's hfield layout).
+    m.hfield_data[:] = ((heights + HFIELD_OFFSET) / HFIELD_Z).astype(np.float32).ravel()
+    return m
+
+
+def _centre_height(heights: np.ndarray) -> float:
+    r = heights.shape[0]
+    c = (r - 1) / 2.0
+    i0, i1 = int(np.floor(c)), int(np.ceil(c))
+    return float(heights[i0:i1 + 1, i0:i1 + 1].mean())
+
+
+def initial_qpos(m: mujoco.MjModel) -> np.ndarray:
+    """The initial generalised position (torso pose + Table II joint angles): keyframe ``home``.
+
+    (Not ``qpos0``: for hinges that is the reference angle, so changing it would move the zero.)
+    """
+    return np.array(m.key_qpos[0])
+
+
+def actuator_order_ok(m: mujoco.MjModel) -> bool:
+    """Actuator ``i`` drives joint ``i`` of the gait layout (leg-major, coxa-femur-tibia)."""
+    for i in range(m.nu):
+        leg, k = divmod(i, 3)
+        name = f"leg{leg + 1}_{('coxa', 'femur', 'tibia')[k]}"
+        if m.actuator_trnid[i, 0] != mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name):
+            return False
+    return True

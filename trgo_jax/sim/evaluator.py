@@ -1,0 +1,162 @@
+"""The evaluator interface shared by every backend."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from typing import Any, Callable
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from trgo_jax import gait, objectives
+
+BACKENDS = ("auto", "mjx", "native")
+SAMPLE_HZ = 100.0  # IMU sampling rate of the objectives (paper: 100 Hz)
+
+# Solver settings. MuJoCo's defaults (100 iterations, 50 line-search) are the reference physics;
+# on a GPU the MJX default is the cheaper setting whose objectives were checked to rank like the
+# reference (benchmarks/results/, issue 2 note).
+REFERENCE_SOLVER = (100, 50)
+MJX_GPU_SOLVER = (4, 8)
+
+
+def pick_backend(backend: str = "auto") -> str:
+    """``auto``: MJX on an accelerator, C MuJoCo (``native``) on CPU, as measured by
+    ``benchmarks.throughput`` (native is several times faster than MJX on CPU)."""
+    if backend not in BACKENDS:
+        raise ValueError(f"unknown backend {backend!r}; allowed: {', '.join(BACKENDS)}")
+    if backend != "auto":
+        return backend
+    return "mjx" if jax.default_backend() in ("gpu", "cuda", "rocm", "tpu") else "native"
+
+
+def metrics_to_numpy(m: objectives.Metrics) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    F = np.stack([np.asarray(m.f1, np.float64), np.asarray(m.f2, np.float64)], axis=-1)
+    out = {k: np.asarray(v) for k, v in m._asdict().items() if k not in ("f1", "f2")}
+    return F, out
+
+
+@dataclasses.dataclass
+class Evaluator:
+    """``F, metrics = ev(X)``.
+
+    ``X``: ``(N, 54)`` in ``[0, 1]``. ``F``: ``(N, 2)`` float64, ``(f1, f2)`` minimised.
+    ``metrics``: dict of ``(N,)`` arrays ``wv, fs, dtheta, dx, dy, displacement, st, fell,
+    reversed, success`` (see :mod:`trgo_jax.objectives`).
+
+    ``jittable``: when true, ``fn`` is a pure JAX function ``X -> Metrics`` of the same physics
+    that can be used inside ``jit``/``scan`` (a whole generation as one program).
+    ``n_evals`` counts the simulations run through ``__call__``; ``sim_seconds`` their wall time.
+    """
+
+    terrain: Any
+    backend: str
+    episode_s: float
+    omega: float
+    penalty: float
+    solver: tuple[int, int]
+    _run: Callable[[np.ndarray], objectives.Metrics]
+    fn: Callable[[jax.Array], objectives.Metrics] | None = None
+    n_params: int = gait.N_PARAMS
+    n_evals: int = 0
+    sim_seconds: float = 0.0
+    steps_per_episode: int = 0
+
+    @property
+    def jittable(self) -> bool:
+        return self.fn is not None
+
+    def validate(self, X) -> np.ndarray:
+        X = np.asarray(X, dtype=np.float64)
+        if X.ndim != 2 or X.shape[1] != self.n_params:
+            raise ValueError(f"decision vectors must have shape (N, {self.n_params}), got {X.shape}")
+        if X.shape[0] == 0:
+            raise ValueError("decision vectors: empty batch (N = 0)")
+        if not np.all(np.isfinite(X)):
+            bad = np.argwhere(~np.isfinite(X))[0]
+            raise ValueError(f"decision vectors must be finite; X[{bad[0]}, {bad[1]}] = {X[tuple(bad)]}")
+        lo, hi = X.min(), X.max()
+        if lo < 0.0 or hi > 1.0:
+            raise ValueError(f"decision vectors must lie in the unit box [0, 1]; got range [{lo:.6g}, {hi:.6g}]")
+        return X
+
+    def __call__(self, X) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        X = self.validate(X)
+        t0 = time.perf_counter()
+        m = self._run(X)
+        F, metrics = metrics_to_numpy(m)
+        self.sim_seconds += time.perf_counter() - t0
+        self.n_evals += X.shape[0]
+        return F, metrics
+
+
+def make_evaluator(
+    terrain,
+    backend: str = "auto",
+    episode_s: float = 5.0,
+    omega: float = 2.0 * math.pi,
+    penalty: float = objectives.DEFAULT_PENALTY,
+    solver_iterations: int | None = None,
+    ls_iterations: int | None = None,
+    target_distance: float | None = None,
+    nthread: int | None = None,
+    chunk: int | None = None,
+) -> Evaluator:
+    """An evaluator of gaits on ``terrain`` (a name, a path or a :class:`Terrain`).
+
+    ``episode_s``: episode length T (s); ``omega``: gait frequency (rad/s, default 1 Hz);
+    ``penalty``: objectives of failed individuals. Solver iterations default to MuJoCo's
+    (100, 50) for ``native`` and on CPU, and to ``MJX_GPU_SOLVER`` for ``mjx`` on an accelerator.
+    ``nthread`` (native): threads of ``mujoco.rollout`` (default: all cores).
+    ``chunk``: individuals per rollout call (bounds memory).
+    """
+    from trgo_jax import terrains
+
+    if isinstance(terrain, str) or hasattr(terrain, "__fspath__"):
+        terrain = terrains.load(terrain)
+    backend = pick_backend(backend)
+    if not (episode_s > 0 and math.isfinite(episode_s)):
+        raise ValueError(f"episode_s must be a positive number of seconds, got {episode_s}")
+    if not (omega > 0 and math.isfinite(omega)):
+        raise ValueError(f"omega must be a positive frequency in rad/s, got {omega}")
+    if not (penalty > 0 and math.isfinite(penalty)):
+        raise ValueError(f"penalty must be a positive finite number, got {penalty}")
+    if backend == "mjx" and jax.default_backend() != "cpu":
+        default = MJX_GPU_SOLVER
+    else:
+        default = REFERENCE_SOLVER
+    solver = (solver_iterations or default[0], ls_iterations or default[1])
+    if min(solver) < 1:
+        raise ValueError(f"solver iterations must be >= 1, got {solver}")
+    common = dict(terrain=terrain, episode_s=float(episode_s), omega=float(omega), penalty=float(penalty),
+                  solver=solver, target_distance=target_distance)
+    if backend == "native":
+        from trgo_jax.sim import native
+
+        run, steps = native.make_run(nthread=nthread, chunk=chunk, **common)
+        fn = None
+    else:
+        from trgo_jax.sim import mjx_backend
+
+        run, fn, steps = mjx_backend.make_run(chunk=chunk, **common)
+    common.pop("target_distance")
+    return Evaluator(backend=backend, _run=run, fn=fn, steps_per_episode=steps, **common)
+
+
+def samples_to_metrics(terrain, episode_s, penalty, target_distance):
+    """A jitted, vmapped ``(pos, quat, acc, p0) -> Metrics`` for one terrain (heights as data)."""
+    half = float(terrain.half_size)
+
+    @jax.jit
+    def f(pos, quat, acc, p0, heights):
+        return jax.vmap(
+            lambda a, b, c: objectives.evaluate_samples(
+                a, b, c, p0, heights, half, episode_s, penalty, target_distance=target_distance
+            )
+        )(pos, quat, acc)
+
+    heights = jnp.asarray(terrain.heights, jnp.float32)
+    return lambda pos, quat, acc, p0: f(pos, quat, acc, p0, heights)

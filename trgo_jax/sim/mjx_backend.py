@@ -1,0 +1,105 @@
+"""``mjx`` backend: MuJoCo MJX (``impl='jax'``), ``jit(vmap(scan(step)))`` over the population.
+
+The sinusoidal controller runs inside the scan, so the whole evaluation is one pure function of
+``X`` (``Evaluator.fn``) that composes with an algorithm's ask/tell into one compiled generation.
+The MJX model and the terrain heights are *arguments* of the compiled rollout, not constants, so
+switching terrain (same grid, same placement: :mod:`trgo_jax.robot`) reuses the compiled program.
+The population axis is sharded over all local devices (``jax.sharding``), padded to a multiple
+of the device count.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import jax
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+from jax.sharding import Mesh, NamedSharding, PartitionSpec as P
+from mujoco import mjx
+
+from trgo_jax import gait, objectives, robot
+from trgo_jax.sim.evaluator import SAMPLE_HZ
+
+
+def _device_mesh() -> Mesh:
+    return Mesh(np.array(jax.devices()), ("pop",))
+
+
+@functools.partial(jax.jit, static_argnames=("samples", "sub", "omega", "episode_s", "penalty",
+                                             "half_size", "target_distance"))
+def rollout_metrics(mx, d0, heights, p0, X, *, samples, sub, omega, episode_s, penalty, half_size,
+                    target_distance):
+    """Metrics of gaits ``X (N, 54)``: one compiled program for every terrain of the grid."""
+    sens = rollout_sensors(mx, d0, X, samples=samples, sub=sub, omega=omega)
+    return jax.vmap(
+        lambda s: objectives.evaluate_samples(
+            s[:, robot.SENSOR_POS], s[:, robot.SENSOR_QUAT], s[:, robot.SENSOR_ACC], p0, heights,
+            half_size, episode_s, penalty, target_distance=target_distance,
+        )
+    )(sens)
+
+
+def rollout_sensors(mx, d0, X, *, samples, sub, omega):
+    """Sensor samples ``(N, samples, N_SENSOR)`` at 100 Hz (traceable; vmapped over ``X``)."""
+    dt = mx.opt.timestep
+
+    def one(u):
+        amp, phase, offset = gait.decode(u)
+
+        def sample(d, s):
+            def substep(i, d):
+                t = (s * sub + i) * dt
+                d = d.replace(ctrl=gait.targets(amp, phase, offset, omega, t))
+                return mjx.step(mx, d)
+
+            d = jax.lax.fori_loop(0, sub, substep, d)
+            return d, d.sensordata
+
+        _, sens = jax.lax.scan(sample, d0, jnp.arange(samples))
+        return sens
+
+    return jax.vmap(one)(X)
+
+
+def make_run(terrain, episode_s, omega, penalty, solver, target_distance, chunk=None):
+    m = robot.build_model(terrain, solver_iterations=solver[0], ls_iterations=solver[1])
+    samples = int(round(episode_s * SAMPLE_HZ))
+    sub = int(round(1.0 / (SAMPLE_HZ * m.opt.timestep)))
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    mujoco.mj_forward(m, d)
+    p0 = jnp.asarray(d.sensordata[robot.SENSOR_POS], jnp.float32)
+    mx = mjx.put_model(m, impl="jax")
+    # device_put once: committed arrays, so the second call does not recompile (MJX-NOTES.md).
+    d0 = jax.device_put(mjx.put_data(m, d, impl="jax"))
+    heights = jax.device_put(jnp.asarray(terrain.heights, jnp.float32))
+    static = dict(samples=samples, sub=sub, omega=float(omega), episode_s=float(episode_s),
+                  penalty=float(penalty), half_size=float(terrain.half_size),
+                  target_distance=None if target_distance is None else float(target_distance))
+    mesh = _device_mesh()
+    ndev = mesh.devices.size
+    sharding = NamedSharding(mesh, P("pop"))
+
+    def fn(X):
+        """Pure JAX ``X (N, 54) -> Metrics`` (usable inside jit/scan)."""
+        return rollout_metrics(mx, d0, heights, p0, jnp.asarray(X, jnp.float32), **static)
+
+    def run(X: np.ndarray):
+        n = X.shape[0]
+        step = chunk or n
+        parts = []
+        for i in range(0, n, step):
+            xb = np.asarray(X[i:i + step], np.float32)
+            pad = (-xb.shape[0]) % ndev
+            if pad:
+                xb = np.concatenate([xb, np.repeat(xb[-1:], pad, axis=0)])
+            xb = jax.device_put(xb, sharding) if ndev > 1 else jnp.asarray(xb)
+            out = rollout_metrics(mx, d0, heights, p0, xb, **static)
+            parts.append(jax.tree.map(lambda a: np.asarray(a)[: xb.shape[0] - pad], out))
+        return jax.tree.map(lambda *a: np.concatenate(a), *parts)
+
+    run.model = m
+    run.mx = mx
+    return run, fn, samples * sub

@@ -1,0 +1,78 @@
+"""``native`` backend: C MuJoCo through ``mujoco.rollout``, multithreaded.
+
+The gait is open-loop, so the whole control sequence ``(N, steps, 18)`` is computed in advance
+with the same formula and time grid as the MJX controller (``t_k = k * dt``, control ``k`` held
+during step ``k``), and rolled out in chunks by a persistent thread pool.
+"""
+
+from __future__ import annotations
+
+import os
+
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+from mujoco import rollout as mj_rollout
+
+from trgo_jax import gait, robot
+from trgo_jax.sim.evaluator import SAMPLE_HZ, samples_to_metrics
+
+
+def episode_steps(m: mujoco.MjModel, episode_s: float) -> tuple[int, int]:
+    """``(samples, steps per sample)`` of an episode at ``SAMPLE_HZ``."""
+    sub = int(round(1.0 / (SAMPLE_HZ * m.opt.timestep)))
+    samples = int(round(episode_s * SAMPLE_HZ))
+    return samples, sub
+
+
+def initial_state(m: mujoco.MjModel) -> np.ndarray:
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    mujoco.mj_forward(m, d)
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    s = np.empty(mujoco.mj_stateSize(m, spec))
+    mujoco.mj_getState(m, d, s, spec)
+    return s, np.array(d.sensordata[robot.SENSOR_POS])
+
+
+def controls(X: np.ndarray, omega: float, steps: int, dt: float) -> np.ndarray:
+    """Servo targets ``(N, steps, 18)`` for unit-box gaits ``X (N, 54)``."""
+    amp, phase, offset = gait.decode(X)
+    t = (np.arange(steps) * dt)[None, :, None]
+    return gait.targets(amp[:, None, :], phase[:, None, :], offset[:, None, :], omega, t, xp=np)
+
+
+def make_run(terrain, episode_s, omega, penalty, solver, target_distance, nthread=None, chunk=None):
+    m = robot.build_model(terrain, solver_iterations=solver[0], ls_iterations=solver[1])
+    samples, sub = episode_steps(m, episode_s)
+    steps = samples * sub
+    nthread = nthread or os.cpu_count() or 1
+    chunk = chunk or 256
+    s0, p0 = initial_state(m)
+    datas = [mujoco.MjData(m) for _ in range(nthread)]
+    pool = mj_rollout.Rollout(nthread=nthread)
+    to_metrics = samples_to_metrics(terrain, episode_s, penalty, target_distance)
+    p0j = jnp.asarray(p0, jnp.float32)
+
+    def run(X: np.ndarray):
+        sens = np.empty((X.shape[0], samples, robot.N_SENSOR))
+        for i in range(0, X.shape[0], chunk):
+            xb = X[i:i + chunk]
+            ctrl = controls(xb, omega, steps, m.opt.timestep)
+            _, sd = pool.rollout(m, datas, np.tile(s0, (xb.shape[0], 1)), ctrl, nstep=steps)
+            # sensordata[k] is read after step k, i.e. at t = (k + 1) dt.
+            sens[i:i + chunk] = sd[:, sub - 1::sub, :]
+        sens = sens.astype(np.float32)
+        return to_metrics(
+            sens[..., robot.SENSOR_POS], sens[..., robot.SENSOR_QUAT], sens[..., robot.SENSOR_ACC], p0j
+        )
+
+    run.model = m
+    run.rollout_samples = lambda X: _samples(X)
+
+    def _samples(X):
+        ctrl = controls(X, omega, steps, m.opt.timestep)
+        _, sd = pool.rollout(m, datas, np.tile(s0, (X.shape[0], 1)), ctrl, nstep=steps)
+        return sd[:, sub - 1::sub, :]
+
+    return run, steps
