@@ -40,7 +40,8 @@ def test_named_terrains_share_one_grid_and_start_at_zero():
         assert t.heights.min() == 0.0 and np.isfinite(t.heights).all()
         assert t.max_height >= T.MIN_HFIELD_HEIGHT
         assert t.max_height == pytest.approx(max(t.heights.max(), T.MIN_HFIELD_HEIGHT))
-        assert abs(float(t.height_at(0.0, 0.0))) < 1e-9
+        # The start point lies between the four central nodes: their mean.
+        assert t.start_height == pytest.approx(float(t.heights[63:65, 63:65].mean()), abs=1e-6)
         assert not t.heights.flags.writeable
     assert T.load("E0").max_height == T.MIN_HFIELD_HEIGHT
     assert T.load("E1").max_height == pytest.approx(0.4)  # hills: height is peak to peak
@@ -93,6 +94,7 @@ def test_rocks_heights_footprints_and_clear_zone():
         g = np.linspace(-t.half_size, t.half_size, T.GRID)
         X, Y = np.meshgrid(g, g)
         assert t.heights[np.hypot(X, Y) < r["clear_radius"]].max() == 0.0
+        assert t.start_height == 0.0
         assert 0.2 < np.mean(t.heights > 0) < 0.5  # rocks with flat ground between
         rocks = T.place_rocks(np.random.default_rng([t.config["seed"], 1]), r["count"],
                               r["radius"], hmax, r["clear_radius"], t.half_size)
@@ -114,12 +116,12 @@ def test_mujoco_hfield_orientation_matches_height_at(tmp_path):
     top = h.max()
     xml = f"""<mujoco><asset><hfield name="h" nrow="{T.GRID}" ncol="{T.GRID}"
       size="{t.half_size} {t.half_size} {top} 0.1"/></asset>
-      <worldbody><geom type="hfield" hfield="h" pos="0 0 {t.base_z}"/></worldbody></mujoco>"""
+      <worldbody><geom type="hfield" hfield="h"/></worldbody></mujoco>"""
     m = mujoco.MjModel.from_xml_string(xml)
     m.hfield_data[:] = (h / top).ravel()  # row-major, as Terrain.heights
     d = mujoco.MjData(m)
     mujoco.mj_forward(m, d)
-    bumped = T.Terrain("bump", t.half_size, h, t.base_z, {})
+    bumped = T.Terrain("bump", t.half_size, h, {})
     pts = np.vstack([[[1.5, -1.0], [-1.5, 1.0], [-1.0, 1.5]],
                      np.random.default_rng(0).uniform(-2.9, 2.9, (60, 2))])
     gid = np.zeros(1, np.int32)
@@ -137,10 +139,10 @@ def test_height_at_is_bilinear_within_cell(x, y):
     z = float(t.height_at(x, y))
     c = int(np.clip(np.floor((x + t.half_size) / t.cell), 0, T.GRID - 2))
     r = int(np.clip(np.floor((y + t.half_size) / t.cell), 0, T.GRID - 2))
-    corners = t.heights[r:r + 2, c:c + 2].astype(np.float64) + t.base_z
+    corners = t.heights[r:r + 2, c:c + 2].astype(np.float64)
     assert corners.min() - 1e-9 <= z <= corners.max() + 1e-9
     assert float(t.height_at(-t.half_size + c * t.cell, -t.half_size + r * t.cell)) == \
-        pytest.approx(t.heights[r, c] + t.base_z, abs=1e-6)
+        pytest.approx(t.heights[r, c], abs=1e-6)
 
 
 def test_unknown_name_lists_available():

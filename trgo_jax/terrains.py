@@ -12,12 +12,12 @@ row-major, ``data[r * ncol + c]``, and its collider and renderer place vertex ``
 ``tests/test_terrains.py`` checks this with ``mj_ray`` on an asymmetric field. (Only PNG files
 are flipped by MuJoCo when loaded, so that the image's top row lies at +y; we never use PNG.)
 
-Heights and placement: ``heights`` is >= 0 with its minimum at 0, so it maps directly onto an
-hfield with ``size = (half, half, max_height, base)`` and ``data = heights / max_height`` (MuJoCo
-does not normalise data written into a compiled model). The hfield geom goes at
-``z = base_z``, chosen so that the surface under the start point (the centre) is at world
-``z = 0`` for every terrain: the robot always spawns at the same height. ``height_at`` returns
-world z (``heights + base_z``, bilinear).
+Heights and placement: ``heights`` is >= 0 with its minimum at 0 and is the world z of the
+surface when the hfield's zero level sits at world z = 0 (``trgo_jax.robot.build_model`` places
+it so, with a fixed elevation range); ``height_at`` returns that z, bilinear. The robot starts at
+the centre, on ``start_height`` (the surface height there; 0 for flat ground and rocks, whose
+start zone is clear). ``max_height`` (at least 1 mm) is the z-size an hfield with its base at
+the minimum would need.
 
 Perlin octaves (Webots' ``UnevenTerrain.perlinNOctaves``): the surface is the fractal sum
 ``sum_{o < n} 0.5^o * perlin(2^o * u, 2^o * v)`` over unit coordinates ``u, v in [0, 1]`` across
@@ -75,15 +75,13 @@ class Terrain:
 
     name: file stem of its YAML. half_size: m, the field spans [-half_size, half_size]^2.
     heights: (GRID, GRID) float32 metres, read-only, >= 0 with minimum 0; heights[r, c] at
-    y = -half + r*cell, x = -half + c*cell. base_z: m, world z of the hfield's zero level
-    (surface at the centre is at world z = 0). config: the resolved YAML (defaults filled in;
+    y = -half + r*cell, x = -half + c*cell. config: the resolved YAML (defaults filled in;
     shared by the cache, do not mutate).
     """
 
     name: str
     half_size: float
     heights: np.ndarray
-    base_z: float
     config: dict
 
     @property
@@ -96,8 +94,13 @@ class Terrain:
         """hfield z-size in metres: the highest point above the minimum, at least 1 mm."""
         return max(float(self.heights.max()), MIN_HFIELD_HEIGHT)
 
+    @property
+    def start_height(self) -> float:
+        """Surface height at the start point (the centre), metres."""
+        return float(self.height_at(0.0, 0.0))
+
     def height_at(self, x, y) -> np.ndarray:
-        """World z of the surface at (x, y) metres (scalars or arrays), bilinear in the grid.
+        """Surface z at (x, y) metres (scalars or arrays), bilinear in the grid.
 
         Points outside the field take the nearest edge value. MuJoCo collides against two
         triangles per cell, which differ from bilinear by a fraction of a cell's height change.
@@ -110,7 +113,7 @@ class Terrain:
         h = self.heights.astype(np.float64)
         z = ((1 - fr) * ((1 - fc) * h[r0, c0] + fc * h[r0, c0 + 1])
              + fr * ((1 - fc) * h[r0 + 1, c0] + fc * h[r0 + 1, c0 + 1]))
-        return z + self.base_z
+        return z
 
 
 def available() -> list[str]:
@@ -143,9 +146,7 @@ def _load_path(path: str) -> Terrain:
     cfg = _validate(raw if raw is not None else {}, path)
     heights = generate(cfg)
     heights.setflags(write=False)
-    half = cfg["half_size"]
-    t = Terrain(name=Path(path).stem, half_size=half, heights=heights, base_z=0.0, config=cfg)
-    return dataclasses.replace(t, base_z=-float(t.height_at(0.0, 0.0)))
+    return Terrain(name=Path(path).stem, half_size=cfg["half_size"], heights=heights, config=cfg)
 
 
 def generate(cfg: dict) -> np.ndarray:
