@@ -1,0 +1,377 @@
+"""Sweep configuration: YAML schema, defaults and validation (SPEC sections 8-9).
+
+A sweep is terrains x algorithms x initial-population strategies x seeds. Every field is
+checked before any simulation runs; an error names the field, the value and what is allowed,
+so that a typo in a 4-hour sweep fails in a second, not at cell 17.
+
+Schema (all fields optional except where a default would be meaningless; defaults below):
+
+    name: demo                       # run folder name under runs/ unless --out is given
+    seeds: [0]                       # list of ints, or an int n meaning [0, n)
+    backend: native                  # auto | mjx | native (--backend overrides)
+    simulation: {episode_s: 2.0}     # keyword arguments of trgo_jax.sim.make_evaluator
+    source:
+      terrain: E0
+      algorithm: same                # same (each target algorithm evolves its own source) | nsga2 | rmmeda | mopso
+      pop_size: 200
+      generations: 100
+      pop_s: 100                     # POP_S = the best pop_s by non-dominated sorting
+    sampling: tripod                 # trgo_jax.gait.sample mode of every random gait sample
+    targets: [E1, E2, E3]
+    algorithms: [nsga2, rmmeda, mopso]
+    strategies: [random, platdata, trgo]
+    pop_size: 200
+    generations: 100
+    benchmark_generation: 10         # Tr-GO's mean objectives after this many generations = Table III's bar
+    checkpoint_every: 5              # generations between atomic checkpoints of a cell
+    hv_ref: {default: [25.0, 10.0]}  # hypervolume reference point (f1, f2) per terrain name
+    algorithm_params: {nsga2: {}, rmmeda: {}, mopso: {}}   # keyword arguments of trgo_jax.moea.<alg>
+    transfer: {}                     # keyword arguments of trgo_jax.transfer.initial_population
+
+The hypervolume reference (25, 10) sits above every valid f1 = 1/Wv (< 1/(0.5 e^{-pi^2/4})
+~= 23.6, SPEC section 3) and below the failure penalty (100), so a fallen or reversed gait
+contributes exactly zero hypervolume and any walking gait with St < 10 contributes.
+"""
+
+from __future__ import annotations
+
+import copy
+import inspect
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+ALGORITHMS = ("nsga2", "rmmeda", "mopso")
+STRATEGIES = ("random", "platdata", "trgo")
+BACKENDS = ("auto", "mjx", "native")
+SAMPLING = ("tripod", "uniform")
+DEFAULT_HV_REF = (25.0, 10.0)
+CONFIG_DIR = Path(__file__).resolve().parent / "configs"
+
+_TOP_KEYS = {
+    "name", "seeds", "backend", "simulation", "source", "targets", "algorithms", "strategies",
+    "pop_size", "generations", "benchmark_generation", "checkpoint_every", "hv_ref",
+    "algorithm_params", "transfer", "description", "sampling",
+}
+_SOURCE_KEYS = {"terrain", "algorithm", "pop_size", "generations", "pop_s"}
+# initial_population arguments the sweep itself sets
+_TRANSFER_RESERVED = {"strategy", "key", "evaluate", "n", "X_source", "F_source", "n_source", "sample_fn"}
+
+
+class ConfigError(ValueError):
+    """A sweep configuration is invalid; the message names the field and the allowed values."""
+
+
+@dataclass(frozen=True)
+class SourceConfig:
+    terrain: str = "E0"
+    algorithm: str = "same"
+    pop_size: int = 200
+    generations: int = 100
+    pop_s: int = 100
+
+
+@dataclass(frozen=True)
+class SweepConfig:
+    """The validated, resolved sweep. `to_dict()` is what the run folder records."""
+
+    name: str = "sweep"
+    description: str = ""
+    seeds: tuple[int, ...] = (0,)
+    backend: str = "native"
+    sampling: str = "tripod"
+    simulation: dict = field(default_factory=lambda: {"episode_s": 5.0})
+    source: SourceConfig = SourceConfig()
+    targets: tuple[str, ...] = ("E1", "E2", "E3")
+    algorithms: tuple[str, ...] = ALGORITHMS
+    strategies: tuple[str, ...] = STRATEGIES
+    pop_size: int = 200
+    generations: int = 100
+    benchmark_generation: int = 10
+    checkpoint_every: int = 5
+    hv_ref: dict = field(default_factory=lambda: {"default": list(DEFAULT_HV_REF)})
+    algorithm_params: dict = field(default_factory=dict)
+    transfer: dict = field(default_factory=dict)
+
+    def source_algorithm(self, algorithm: str) -> str:
+        """The algorithm that evolves the source population used by `algorithm`'s targets."""
+        return algorithm if self.source.algorithm == "same" else self.source.algorithm
+
+    def hv_reference(self, terrain: str) -> tuple[float, float]:
+        ref = self.hv_ref.get(terrain, self.hv_ref["default"])
+        return float(ref[0]), float(ref[1])
+
+    def to_dict(self) -> dict:
+        return {
+            "name": self.name,
+            "description": self.description,
+            "seeds": list(self.seeds),
+            "backend": self.backend,
+            "sampling": self.sampling,
+            "simulation": copy.deepcopy(self.simulation),
+            "source": dict(vars(self.source)),
+            "targets": list(self.targets),
+            "algorithms": list(self.algorithms),
+            "strategies": list(self.strategies),
+            "pop_size": self.pop_size,
+            "generations": self.generations,
+            "benchmark_generation": self.benchmark_generation,
+            "checkpoint_every": self.checkpoint_every,
+            "hv_ref": copy.deepcopy(self.hv_ref),
+            "algorithm_params": copy.deepcopy(self.algorithm_params),
+            "transfer": copy.deepcopy(self.transfer),
+        }
+
+
+def _fail(field_name: str, value: Any, allowed: str) -> None:
+    raise ConfigError(f"config field '{field_name}': got {value!r}; allowed: {allowed}")
+
+
+def _int(raw: dict, key: str, default: int, minimum: int, prefix: str = "") -> int:
+    value = raw.get(key, default)
+    if isinstance(value, bool) or not isinstance(value, int):
+        _fail(prefix + key, value, f"an integer >= {minimum}")
+    if value < minimum:
+        _fail(prefix + key, value, f"an integer >= {minimum}")
+    return value
+
+
+def _choice_list(raw: dict, key: str, default: tuple[str, ...], allowed: tuple[str, ...] | None,
+                 check=None) -> tuple[str, ...]:
+    value = raw.get(key, list(default))
+    if isinstance(value, str):
+        value = [value]
+    if not isinstance(value, list) or not value:
+        _fail(key, value, "a non-empty list" + (f" of {', '.join(allowed)}" if allowed else ""))
+    for item in value:
+        if not isinstance(item, str):
+            _fail(key, item, "names (strings)")
+        if allowed is not None and item not in allowed:
+            _fail(key, item, ", ".join(allowed))
+        if check is not None:
+            check(key, item)
+    if len(set(value)) != len(value):
+        _fail(key, value, "a list without duplicates")
+    return tuple(value)
+
+
+def _check_terrain(key: str, name: str) -> None:
+    """A terrain is a name under terrains/ or a path to a terrain YAML; it must load."""
+    from trgo_jax import terrains
+
+    try:
+        terrains.load(name)
+    except (ValueError, FileNotFoundError, OSError, KeyError) as err:
+        try:
+            names = ", ".join(terrains.available())
+        except Exception:  # noqa: BLE001 - the listing is only a hint in the message
+            names = "see terrains/"
+        raise ConfigError(f"config field '{key}': terrain {name!r} cannot be loaded ({err}); "
+                          f"allowed: {names}, or a path to a terrain YAML") from None
+
+
+def _check_kwargs(field_name: str, kwargs: Any, fn) -> dict:
+    """kwargs must be a mapping of keyword arguments that `fn` accepts."""
+    if kwargs is None:
+        return {}
+    if not isinstance(kwargs, dict):
+        _fail(field_name, kwargs, "a mapping of keyword arguments")
+    params = inspect.signature(fn).parameters
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
+        return dict(kwargs)
+    names = [n for n, p in params.items()
+             if p.kind in (inspect.Parameter.KEYWORD_ONLY, inspect.Parameter.POSITIONAL_OR_KEYWORD)]
+    for key in kwargs:
+        if key not in names:
+            _fail(f"{field_name}.{key}", key, ", ".join(names))
+    return dict(kwargs)
+
+
+def validate(raw: dict, *, check_modules: bool = True) -> SweepConfig:
+    """Validate a raw YAML mapping and resolve defaults. Raises ConfigError.
+
+    With `check_modules` (the default), terrains are loaded, algorithm parameters are passed to
+    the algorithm constructors and simulation/transfer keywords are checked against the
+    signatures of `make_evaluator` and `initial_population`, so that nothing fails after the
+    compute has started.
+    """
+    if raw is None:
+        raw = {}
+    if not isinstance(raw, dict):
+        raise ConfigError(f"config must be a mapping of fields, got {type(raw).__name__}")
+    for key in raw:
+        if key not in _TOP_KEYS:
+            _fail(key, key, ", ".join(sorted(_TOP_KEYS)))
+
+    name = raw.get("name", "sweep")
+    if not isinstance(name, str) or not name or any(c in name for c in "/\\ ") or name.startswith("."):
+        _fail("name", name, "a non-empty folder name without '/', '\\', spaces or a leading '.'")
+    description = raw.get("description", "")
+    if not isinstance(description, str):
+        _fail("description", description, "a string")
+
+    seeds = raw.get("seeds", [0])
+    if isinstance(seeds, int) and not isinstance(seeds, bool):
+        if seeds < 1:
+            _fail("seeds", seeds, "a positive count or a list of non-negative integers")
+        seeds = list(range(seeds))
+    if (not isinstance(seeds, list) or not seeds
+            or any(isinstance(s, bool) or not isinstance(s, int) or s < 0 for s in seeds)):
+        _fail("seeds", seeds, "a positive count or a non-empty list of non-negative integers")
+    if len(set(seeds)) != len(seeds):
+        _fail("seeds", seeds, "a list without duplicates")
+
+    backend = raw.get("backend", "native")
+    if backend not in BACKENDS:
+        _fail("backend", backend, ", ".join(BACKENDS))
+
+    simulation = raw.get("simulation", {"episode_s": 5.0})
+    if not isinstance(simulation, dict):
+        _fail("simulation", simulation, "a mapping of make_evaluator keyword arguments")
+    if "episode_s" in simulation:
+        ep = simulation["episode_s"]
+        if isinstance(ep, bool) or not isinstance(ep, (int, float)) or not ep > 0 or not math.isfinite(ep):
+            _fail("simulation.episode_s", ep, "a positive number of seconds")
+    if "backend" in simulation or "terrain" in simulation:
+        _fail("simulation", sorted(simulation), "evaluator options other than terrain and backend "
+              "(set 'backend' at the top level)")
+
+    rs = raw.get("source", {}) or {}
+    if not isinstance(rs, dict):
+        _fail("source", rs, "a mapping with " + ", ".join(sorted(_SOURCE_KEYS)))
+    for key in rs:
+        if key not in _SOURCE_KEYS:
+            _fail(f"source.{key}", key, ", ".join(sorted(_SOURCE_KEYS)))
+    src_terrain = rs.get("terrain", "E0")
+    if not isinstance(src_terrain, str):
+        _fail("source.terrain", src_terrain, "a terrain name or path")
+    src_alg = rs.get("algorithm", "same")
+    if src_alg not in ("same",) + ALGORITHMS:
+        _fail("source.algorithm", src_alg, "same, " + ", ".join(ALGORITHMS))
+    sampling = raw.get("sampling", "tripod")
+    if sampling not in SAMPLING:
+        _fail("sampling", sampling, ", ".join(SAMPLING))
+    source = SourceConfig(
+        terrain=src_terrain,
+        algorithm=src_alg,
+        pop_size=_int(rs, "pop_size", 200, 2, "source."),
+        generations=_int(rs, "generations", 100, 0, "source."),
+        pop_s=_int(rs, "pop_s", 100, 1, "source."),
+    )
+    if source.pop_s > source.pop_size:
+        _fail("source.pop_s", source.pop_s,
+              f"an integer <= source.pop_size ({source.pop_size}): POP_S is taken from the source population")
+
+    targets = _choice_list(raw, "targets", ("E1", "E2", "E3"), None)
+    algorithms = _choice_list(raw, "algorithms", ALGORITHMS, ALGORITHMS)
+    strategies = _choice_list(raw, "strategies", STRATEGIES, STRATEGIES)
+
+    pop_size = _int(raw, "pop_size", 200, 2)
+    if pop_size < source.pop_s:
+        _fail("pop_size", pop_size,
+              f"an integer >= source.pop_s ({source.pop_s}): the target population must hold POP_S")
+    generations = _int(raw, "generations", 100, 1)
+    bench = _int(raw, "benchmark_generation", min(10, generations), 0)
+    if bench > generations:
+        _fail("benchmark_generation", bench, f"an integer in [0, generations={generations}]")
+    ckpt = _int(raw, "checkpoint_every", 5, 1)
+
+    hv_raw = raw.get("hv_ref", {"default": list(DEFAULT_HV_REF)})
+    if isinstance(hv_raw, list):
+        hv_raw = {"default": hv_raw}
+    if not isinstance(hv_raw, dict):
+        _fail("hv_ref", hv_raw, "a pair [f1_ref, f2_ref] or a mapping terrain -> pair (key 'default' for the rest)")
+    hv_ref = {"default": list(DEFAULT_HV_REF)}
+    for key, ref in hv_raw.items():
+        if (not isinstance(ref, (list, tuple)) or len(ref) != 2
+                or any(isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0 or not math.isfinite(v)
+                       for v in ref)):
+            _fail(f"hv_ref.{key}", ref, "a pair of positive numbers [f1_ref, f2_ref]")
+        hv_ref[str(key)] = [float(ref[0]), float(ref[1])]
+    for key in hv_ref:
+        if key != "default" and key not in targets and key != source.terrain:
+            _fail(f"hv_ref.{key}", key, "'default' or one of the terrains " + ", ".join((source.terrain,) + targets))
+
+    alg_params = raw.get("algorithm_params", {}) or {}
+    if not isinstance(alg_params, dict):
+        _fail("algorithm_params", alg_params, "a mapping algorithm -> keyword arguments")
+    for key in alg_params:
+        if key not in ALGORITHMS:
+            _fail(f"algorithm_params.{key}", key, ", ".join(ALGORITHMS))
+    transfer = raw.get("transfer", {}) or {}
+    if not isinstance(transfer, dict):
+        _fail("transfer", transfer, "a mapping of initial_population keyword arguments")
+    for key in transfer:
+        if key in _TRANSFER_RESERVED:
+            _fail(f"transfer.{key}", key, "initial_population options other than "
+                  + ", ".join(sorted(_TRANSFER_RESERVED)) + " (the sweep sets those)")
+
+    cfg = SweepConfig(
+        name=name, description=description, seeds=tuple(seeds), backend=backend, sampling=sampling,
+        simulation=dict(simulation), source=source, targets=targets, algorithms=algorithms,
+        strategies=strategies, pop_size=pop_size, generations=generations,
+        benchmark_generation=bench, checkpoint_every=ckpt, hv_ref=hv_ref,
+        algorithm_params={k: dict(v or {}) for k, v in alg_params.items()}, transfer=dict(transfer),
+    )
+    if check_modules:
+        _check_modules(cfg)
+    return cfg
+
+
+def _check_modules(cfg: SweepConfig) -> None:
+    """Checks that need the library: terrains load, keyword arguments are accepted."""
+    from trgo_jax import moea, sim, transfer
+
+    for name in (cfg.source.terrain,) + cfg.targets:
+        _check_terrain("source.terrain" if name == cfg.source.terrain else "targets", name)
+    _check_kwargs("simulation", cfg.simulation, sim.make_evaluator)
+    _check_kwargs("transfer", cfg.transfer, transfer.initial_population)
+    if "trgo" in cfg.strategies:
+        from trgo_jax.transfer import inner
+
+        solver = cfg.transfer.get("solver", "es")
+        if solver not in inner.SOLVERS:
+            _fail("transfer.solver", solver, ", ".join(inner.SOLVERS))
+        try:
+            inner.make_config(solver, cfg.transfer.get("solver_options"))
+        except (TypeError, ValueError) as err:
+            raise ConfigError(f"config field 'transfer.solver_options': {err}") from None
+        nt = cfg.transfer.get("n_target_samples")
+        if nt is not None and (isinstance(nt, bool) or not isinstance(nt, int) or nt < 1):
+            _fail("transfer.n_target_samples", nt, "a positive integer (default: pop_size - pop_s)")
+        if nt is None and cfg.pop_size - cfg.source.pop_s < 1:
+            _fail("pop_size", cfg.pop_size, f"an integer > source.pop_s ({cfg.source.pop_s}) for strategy trgo, "
+                  "which samples pop_size - pop_s target gaits (or set transfer.n_target_samples)")
+    used = set(cfg.algorithms) | {cfg.source_algorithm(a) for a in cfg.algorithms}
+    for alg in sorted(used):
+        params = cfg.algorithm_params.get(alg, {})
+        if not isinstance(params, dict):
+            _fail(f"algorithm_params.{alg}", params, "a mapping of keyword arguments")
+        try:
+            getattr(moea, alg)(**params)
+        except (TypeError, ValueError) as err:
+            raise ConfigError(f"config field 'algorithm_params.{alg}': {err}") from None
+
+
+def load(path: str | os.PathLike | None, *, check_modules: bool = True) -> SweepConfig:
+    """Load and validate a YAML config; None loads the built-in demo (configs/demo.yaml).
+
+    A bare name (no suffix, not a file) is looked up in experiments/configs/NAME.yaml.
+    """
+    if path is None:
+        path = CONFIG_DIR / "demo.yaml"
+    p = Path(path)
+    if not p.exists() and p.suffix == "" and (CONFIG_DIR / f"{p.name}.yaml").exists():
+        p = CONFIG_DIR / f"{p.name}.yaml"
+    if not p.exists():
+        available = ", ".join(sorted(q.stem for q in CONFIG_DIR.glob("*.yaml")))
+        raise ConfigError(f"config file {str(path)!r} not found; built-in configs: {available}")
+    try:
+        raw = yaml.safe_load(p.read_text())
+    except yaml.YAMLError as err:
+        raise ConfigError(f"config file {str(p)!r} is not valid YAML: {err}") from None
+    return validate(raw, check_modules=check_modules)

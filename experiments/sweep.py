@@ -1,0 +1,638 @@
+"""Run a Tr-GO study: terrains x algorithms x initial-population strategies x seeds (SPEC 8-9).
+
+    python -m experiments.sweep                                  # built-in demo (configs/demo.yaml)
+    python -m experiments.sweep --config experiments/configs/paper.yaml --backend mjx
+    python -m experiments.sweep --config quick --shard 0/2 &     # two processes share one run folder
+    python -m experiments.sweep --config quick --shard 1/2
+
+Work is split into *units*. A source unit evolves (algorithm, seeds) on the source terrain from
+a random population and keeps POP_S, the best `pop_s` by non-dominated rank and crowding
+distance; it runs once and every target cell of that algorithm reuses its file. A target unit
+is (terrain, algorithm, strategy, seeds): the strategy builds the initial population
+(trgo_jax.transfer.initial_population, every simulation it spends charged to it), then the
+algorithm runs `generations` generations. With a jittable backend (mjx) a unit holds all seeds
+of a cell, batched with vmap, and one generation (ask -> evaluate -> tell) is one compiled
+program; with the native backend the evaluation is a host call between jitted ask and tell and
+a unit holds one seed, so that its wall time is its own.
+
+Reproducibility: every key is derived from (seed, unit identity) by `fold_in` of stable hashes
+of the names, generation g uses fold_in(cell_key, g), never the order of execution, so that
+--shard, resume and a single uninterrupted run give the same numbers. A unit checkpoints its
+full state (algorithm pytree, counters, per-generation metrics) every `checkpoint_every`
+generations, written to a temporary file and renamed (atomic); finished cells are skipped.
+
+Costs: `evals` counts every simulated episode (initial population included: random samples,
+re-evaluating POP_S on the target, TCA target samples and the inner solver of Tr-GIGP), `wall_s`
+the seconds spent in the strategy and in ask/evaluate/tell, excluding JIT compilation of the
+generation step (compiled ahead of time), metric logging and checkpoint I/O. On resume the wall
+time of the lost generations after the last checkpoint is not charged.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import shutil
+import sys
+import time
+import zlib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+import yaml
+
+from experiments import config as config_mod
+from experiments.config import ConfigError, SweepConfig
+
+HISTORY_KEYS = ("gen", "evals", "wall_s", "f1_mean", "f2_mean", "f1_min", "f2_min", "hv",
+                "success_rate", "offspring_success_rate", "front_size")
+METRIC_KEYS = ("wv", "fs", "dtheta", "dx", "dy", "displacement", "fell", "reversed", "success")
+CKPT_VERSION = 1
+
+
+# --------------------------------------------------------------------------- units and keys
+
+@dataclass(frozen=True)
+class Unit:
+    """One piece of work: a source run or a target cell, over one or more seeds."""
+
+    phase: str  # "source" | "target"
+    terrain: str
+    algorithm: str
+    strategy: str  # "random" for source units
+    seeds: tuple[int, ...]
+
+    @property
+    def uid(self) -> str:
+        seeds = "-".join(str(s) for s in self.seeds)
+        if self.phase == "source":
+            return f"source__{self.algorithm}__s{seeds}"
+        return f"{self.terrain}__{self.algorithm}__{self.strategy}__s{seeds}"
+
+    def cell_ids(self) -> list[str]:
+        return [cell_id(self.phase, self.terrain, self.algorithm, self.strategy, s) for s in self.seeds]
+
+
+def cell_id(phase: str, terrain: str, algorithm: str, strategy: str, seed: int) -> str:
+    if phase == "source":
+        return f"{algorithm}__s{seed}"
+    return f"{Path(terrain).stem}__{algorithm}__{strategy}__s{seed}"
+
+
+def stable_hash(*names: str) -> int:
+    """A 31-bit hash of names that is the same in every process (unlike hash())."""
+    return zlib.crc32("|".join(names).encode()) & 0x7FFFFFFF
+
+
+def cell_key(seed: int, phase: str, terrain: str, algorithm: str, strategy: str):
+    import jax
+
+    key = jax.random.PRNGKey(seed)
+    return jax.random.fold_in(key, stable_hash(phase, Path(terrain).stem, algorithm, strategy))
+
+
+def expand(cfg: SweepConfig, batch_seeds: bool) -> tuple[list[Unit], list[Unit]]:
+    """(source units, target units) of the whole sweep, in a fixed order.
+
+    Target units are ordered by the source they need, so that a contiguous shard mostly needs
+    one source run.
+    """
+    seed_groups = [tuple(cfg.seeds)] if batch_seeds else [(s,) for s in cfg.seeds]
+    src_algs = []
+    for alg in cfg.algorithms:
+        if cfg.source_algorithm(alg) not in src_algs:
+            src_algs.append(cfg.source_algorithm(alg))
+    sources = [Unit("source", cfg.source.terrain, a, "random", g) for a in src_algs for g in seed_groups]
+    targets = [Unit("target", t, alg, st, g)
+               for sa in src_algs for g in seed_groups
+               for alg in cfg.algorithms if cfg.source_algorithm(alg) == sa
+               for t in cfg.targets for st in cfg.strategies]
+    return sources, targets
+
+
+def shard(units: list[Unit], k: int, n: int) -> list[Unit]:
+    """The k-th of n contiguous blocks (deterministic; block sizes differ by at most one)."""
+    lo, hi = (k * len(units)) // n, ((k + 1) * len(units)) // n
+    return units[lo:hi]
+
+
+def parse_shard(text: str) -> tuple[int, int]:
+    try:
+        k, n = (int(v) for v in text.split("/"))
+    except ValueError:
+        raise ConfigError(f"--shard: got {text!r}; allowed: K/N with integers 0 <= K < N") from None
+    if not (n >= 1 and 0 <= k < n):
+        raise ConfigError(f"--shard: got {text!r}; allowed: K/N with integers 0 <= K < N")
+    return k, n
+
+
+# --------------------------------------------------------------------------- files
+
+def atomic_savez(path: Path, **arrays) -> None:
+    """np.savez to a temporary file in the same folder, fsync, then rename over `path`."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    with open(tmp, "wb") as f:
+        np.savez(f, **arrays)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    with open(tmp, "w") as f:
+        f.write(text)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+class RunFolder:
+    """Layout of a run folder.
+
+    config.yaml            the resolved config (a restart with another config is refused)
+    source/ALG__sSEED.npz  source run: final population, history, POP_S (X_s, F_s)
+    cells/ID.npz, ID.json  one target cell: final population, metrics, per-generation history
+    checkpoints/UID.npz    the latest checkpoint of an unfinished unit
+    summary.csv, report.md, plots/*.png
+    """
+
+    def __init__(self, root: Path):
+        self.root = Path(root)
+        self.source = self.root / "source"
+        self.cells = self.root / "cells"
+        self.checkpoints = self.root / "checkpoints"
+        self.plots = self.root / "plots"
+
+    def create(self) -> None:
+        for d in (self.root, self.source, self.cells, self.checkpoints, self.plots):
+            d.mkdir(parents=True, exist_ok=True)
+
+    def result_path(self, phase: str, cid: str) -> Path:
+        return (self.source if phase == "source" else self.cells) / f"{cid}.npz"
+
+    def checkpoint_path(self, unit: Unit) -> Path:
+        return self.checkpoints / f"{unit.uid}.npz"
+
+    def done(self, unit: Unit) -> bool:
+        return all(self.result_path(unit.phase, c).exists() for c in unit.cell_ids())
+
+
+def check_writable(root: Path) -> None:
+    """Fail before any compute if the run folder cannot be created or written."""
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+        probe = root / f".write-probe-{os.getpid()}"
+        probe.write_text("ok")
+        probe.unlink()
+    except OSError as err:
+        raise ConfigError(f"output folder {str(root)!r} is not writable: {err.strerror or err}") from None
+
+
+def prepare_run_folder(run: RunFolder, cfg: SweepConfig, fresh: bool) -> None:
+    """Record the resolved config; refuse to mix two configs in one folder."""
+    check_writable(run.root)
+    resolved = cfg.to_dict()
+    path = run.root / "config.yaml"
+    if fresh:
+        for d in (run.source, run.cells, run.checkpoints, run.plots):
+            if d.exists():
+                shutil.rmtree(d)
+        for f in ("summary.csv", "report.md"):
+            (run.root / f).unlink(missing_ok=True)
+    elif path.exists():
+        old = yaml.safe_load(path.read_text())
+        if old != resolved:
+            diff = sorted(k for k in set(old) | set(resolved) if old.get(k) != resolved.get(k))
+            raise ConfigError(
+                f"run folder {str(run.root)!r} holds results of another config (fields differ: "
+                f"{', '.join(diff)}); pass --fresh to discard them or --out for another folder")
+    run.create()
+    if not path.exists() or fresh:
+        atomic_write_text(path, yaml.safe_dump(resolved, sort_keys=False))
+
+
+# --------------------------------------------------------------------------- evaluation
+
+class CountingEvaluator:
+    """Wraps an evaluator so that every simulated row passed through it is counted."""
+
+    def __init__(self, ev):
+        self.ev = ev
+        self.count = 0
+
+    def __call__(self, X):
+        X = np.asarray(X)
+        self.count += int(X.shape[0])
+        return self.ev(X)
+
+    def __getattr__(self, name):  # terrain, penalty, backend, jittable, fn, ...
+        return getattr(self.ev, name)
+
+
+def split_output(out) -> tuple[Any, dict]:
+    """(F (..., 2), metrics dict) from an evaluator's pure function output: either that pair
+    or an objectives.Metrics record with f1, f2 fields."""
+    if hasattr(out, "_asdict"):
+        import jax.numpy as jnp
+
+        d = out._asdict()
+        return jnp.stack([d.pop("f1"), d.pop("f2")], axis=-1), d
+    F, m = out
+    return F, dict(m)
+
+
+def _metrics_np(metrics: dict, n: int) -> dict[str, np.ndarray]:
+    out = {}
+    for k in METRIC_KEYS:
+        v = np.asarray(metrics[k]).reshape(n) if k in metrics else np.full(n, np.nan)
+        out[k] = v.astype(bool) if k in ("fell", "reversed", "success") else v.astype(np.float64)
+    return out
+
+
+def lookup_rows(pop_X: np.ndarray, pool_X: np.ndarray, pool_m: dict) -> dict:
+    """Metrics of population rows, found by exact row equality in the pool they were chosen
+    from (the previous population and the offspring): selection copies rows bit for bit."""
+    index = {row.tobytes(): i for i, row in enumerate(pool_X)}
+    idx = np.array([index.get(row.tobytes(), -1) for row in pop_X], dtype=np.int64)
+    out = {}
+    for k, v in pool_m.items():
+        picked = v[np.maximum(idx, 0)].copy()
+        if (idx < 0).any():
+            picked[idx < 0] = False if picked.dtype == bool else np.nan
+        out[k] = picked
+    return out
+
+
+# --------------------------------------------------------------------------- the engine
+
+@dataclass
+class UnitState:
+    """Host-side progress of a unit, checkpointed next to the algorithm pytree."""
+
+    gen: int
+    hist: list[dict]            # per seed: HISTORY_KEYS -> list over generations
+    pop_metrics: list[dict]     # per seed: METRIC_KEYS -> (N,) aligned with population rows
+    init_evals: list[int]
+    init_wall_s: list[float]
+
+
+class Engine:
+    """Evaluators, compiled generation steps and the generation loop of one process."""
+
+    def __init__(self, cfg: SweepConfig, run: RunFolder, backend: str, progress=None, sink=None):
+        self.cfg = cfg
+        self.run = run
+        self.backend = backend
+        self.progress = progress
+        self.sink = sink
+        self._evaluators: dict[str, Any] = {}
+        self._compiled: dict[tuple, Any] = {}
+
+    # ---- pieces
+    def evaluator(self, terrain: str):
+        from trgo_jax import sim
+
+        if terrain not in self._evaluators:
+            self._evaluators[terrain] = sim.make_evaluator(terrain, backend=self.backend, **self.cfg.simulation)
+        return self._evaluators[terrain]
+
+    def algorithm(self, name: str):
+        from trgo_jax import moea
+
+        return getattr(moea, name)(**self.cfg.algorithm_params.get(name, {}))
+
+    def jittable(self) -> bool:
+        """Batch the seeds of a cell and compile whole generations (the evaluator is pure JAX)."""
+        return bool(getattr(self.evaluator(self.cfg.source.terrain), "jittable", False))
+
+    def sample(self, key, n: int) -> np.ndarray:
+        from trgo_jax import gait
+
+        return gait.sample(key, n, mode=self.cfg.sampling)
+
+    # ---- initial populations
+    def initial(self, unit: Unit, seed: int, key) -> tuple[np.ndarray, np.ndarray, dict, int, float]:
+        """(X, F, metrics, evals, wall_s) of one seed's initial population, every simulation counted."""
+        ev = CountingEvaluator(self.evaluator(unit.terrain))
+        t0 = time.perf_counter()
+        if unit.phase == "source":
+            X = self.sample(key, self.cfg.source.pop_size)
+            F, m = ev(X)
+            n_evals = ev.count
+        else:
+            from trgo_jax import transfer
+
+            src_cell = cell_id("source", self.cfg.source.terrain, self.cfg.source_algorithm(unit.algorithm),
+                               "random", seed)
+            with np.load(self.run.result_path("source", src_cell)) as z:
+                Xs, Fs = z["pop_s_X"], z["pop_s_F"]
+            ip = transfer.initial_population(
+                unit.strategy, key, ev, self.cfg.pop_size, X_source=Xs, F_source=Fs,
+                n_source=self.cfg.source.pop_s, sample_fn=self.sample, **self.cfg.transfer)
+            X, F, m = ip.X, ip.F, ip.metrics
+            # the wrapper sees host calls; simulations inside compiled code are reported by the strategy
+            n_evals = max(ev.count, int(ip.n_evals))
+        wall = time.perf_counter() - t0
+        X = np.asarray(X)
+        return X, np.asarray(F), _metrics_np(m, X.shape[0]), int(n_evals), wall
+
+    # ---- compiled generation step
+    def step_fns(self, unit: Unit, alg, states, keys):
+        """Ahead-of-time compiled (step, population); compile time is never charged.
+
+        jittable: step(keys, states) -> (states, X, F, metrics), the whole generation.
+        host: step = (ask, tell) around a host evaluation.
+        """
+        import jax
+        import jax.numpy as jnp
+
+        jit_eval = self.jittable()
+        sig = (unit.algorithm, unit.terrain if jit_eval else "", len(unit.seeds),
+               tuple((tuple(l.shape), str(l.dtype)) for l in jax.tree_util.tree_leaves(states)))
+        if sig in self._compiled:
+            return self._compiled[sig]
+        ask, tell = jax.vmap(alg.ask), jax.vmap(alg.tell)
+        pop = jax.jit(jax.vmap(alg.population)).lower(states).compile()
+        if jit_eval:
+            fn = self.evaluator(unit.terrain).fn
+
+            def generation(keys, states):
+                X, states = ask(keys, states)
+                F, m = split_output(fn(X.reshape((-1, X.shape[-1]))))
+                F = F.reshape(X.shape[:2] + (F.shape[-1],)).astype(X.dtype)
+                states = tell(states, X, F)
+                return states, X, F, {k: v.reshape(X.shape[:2]) for k, v in m.items()}
+
+            fns = ("jit", jax.jit(generation).lower(keys, states).compile(), pop)
+        else:
+            Xs, st = jax.eval_shape(ask, keys, states)
+            Fs = jax.ShapeDtypeStruct(Xs.shape[:2] + (2,), Xs.dtype)
+            fns = ("host", (jax.jit(ask).lower(keys, states).compile(),
+                            jax.jit(tell).lower(st, Xs, Fs).compile()), pop)
+        self._compiled[sig] = fns
+        return fns
+
+    # ---- one unit
+    def run_unit(self, unit: Unit) -> None:
+        import jax
+        import jax.numpy as jnp
+
+        run, cfg = self.run, self.cfg
+        if run.done(unit):
+            return
+        alg = self.algorithm(unit.algorithm)
+        G = cfg.source.generations if unit.phase == "source" else cfg.generations
+        N = cfg.source.pop_size if unit.phase == "source" else cfg.pop_size
+        S = len(unit.seeds)
+        ref = cfg.hv_reference(Path(unit.terrain).stem)
+        keys = jnp.stack([cell_key(s, unit.phase, unit.terrain, unit.algorithm, unit.strategy)
+                          for s in unit.seeds])
+
+        ck = run.checkpoint_path(unit)
+        restored = self._load_checkpoint(ck, unit, alg, N) if ck.exists() else None
+        if restored is None:
+            init_keys = [jax.random.fold_in(k, stable_hash("init")) for k in keys]
+            inits = [self.initial(unit, s, init_keys[i]) for i, s in enumerate(unit.seeds)]
+            Xi = jnp.asarray(np.stack([x[0] for x in inits]), jnp.float32)
+            Fi = jnp.asarray(np.stack([x[1] for x in inits]), jnp.float32)
+            states = jax.jit(jax.vmap(alg.init))(keys, Xi, Fi)
+            us = UnitState(0, [{k: [] for k in HISTORY_KEYS} for _ in unit.seeds], [],
+                           [x[3] for x in inits], [x[4] for x in inits])
+            popX, popF = (np.asarray(a) for a in jax.vmap(alg.population)(states))
+            for i in range(S):
+                us.pop_metrics.append(lookup_rows(popX[i], np.asarray(Xi[i]), inits[i][2]))
+                self._record(us.hist[i], 0, us.init_evals[i], us.init_wall_s[i], popF[i],
+                             us.pop_metrics[i], inits[i][2]["success"], ref)
+            self._save_checkpoint(ck, unit, states, us)
+        else:
+            states, us = restored
+        if self.sink is not None:
+            self._log_sink(unit, states, alg, us, terrain=True)
+
+        kind, step, pop = self.step_fns(unit, alg, states, keys)
+        if self.progress is not None:
+            self.progress.set_postfix_str(unit.uid, refresh=False)
+            self.progress.update(us.gen)
+        ev = self.evaluator(unit.terrain)
+        for g in range(us.gen + 1, G + 1):
+            gkeys = jax.vmap(lambda k: jax.random.fold_in(k, g))(keys)
+            prevX = np.asarray(pop(states)[0])
+            t0 = time.perf_counter()
+            if kind == "jit":
+                states, Xn, Fn, mn = step(gkeys, states)
+                jax.block_until_ready(states)
+            else:
+                ask, tell = step
+                Xn, asked = ask(gkeys, states)
+                Xflat = np.asarray(Xn).reshape(-1, Xn.shape[-1])
+                Fflat, mn = ev(np.clip(Xflat, 0.0, 1.0))
+                Fn = jnp.asarray(np.asarray(Fflat).reshape(Xn.shape[:2] + (-1,)), Xn.dtype)
+                states = tell(asked, Xn, Fn)
+                jax.block_until_ready(states)
+            wall = (time.perf_counter() - t0) / S  # seeds batched together share the time
+            Xn = np.asarray(Xn)
+            n_new = Xn.shape[1]
+            popX, popF = (np.asarray(a) for a in pop(states))
+            for i in range(S):
+                m_new = _metrics_np({k: np.asarray(v).reshape(S, n_new)[i] for k, v in mn.items()}, n_new)
+                pool_m = {k: np.concatenate([us.pop_metrics[i][k], m_new[k]]) for k in METRIC_KEYS}
+                us.pop_metrics[i] = lookup_rows(popX[i], np.concatenate([prevX[i], Xn[i]]), pool_m)
+                h = us.hist[i]
+                self._record(h, g, h["evals"][-1] + n_new, h["wall_s"][-1] + wall, popF[i],
+                             us.pop_metrics[i], m_new["success"], ref)
+            us.gen = g
+            if self.sink is not None:
+                self._log_sink(unit, states, alg, us)
+            if self.progress is not None:
+                self.progress.update(1)
+            if g % cfg.checkpoint_every == 0 and g < G:
+                self._save_checkpoint(ck, unit, states, us)
+        self._write_results(unit, states, pop, us)
+        ck.unlink(missing_ok=True)
+
+    @staticmethod
+    def _record(h: dict, gen: int, evals: int, wall: float, F: np.ndarray, pm: dict,
+                offspring_success: np.ndarray, ref) -> None:
+        from trgo_jax import moea
+
+        F = np.asarray(F, np.float64)
+        h["gen"].append(gen)
+        h["evals"].append(int(evals))
+        h["wall_s"].append(float(wall))
+        h["f1_mean"].append(float(F[:, 0].mean()))
+        h["f2_mean"].append(float(F[:, 1].mean()))
+        h["f1_min"].append(float(F[:, 0].min()))
+        h["f2_min"].append(float(F[:, 1].min()))
+        h["hv"].append(float(moea.hypervolume(F, np.asarray(ref))))
+        h["success_rate"].append(float(np.mean(pm["success"])))
+        h["offspring_success_rate"].append(float(np.mean(offspring_success)))
+        h["front_size"].append(int(np.sum(np.asarray(moea.non_dominated_rank(F)) == 0)))
+
+    # ---- checkpoints
+    def _save_checkpoint(self, path: Path, unit: Unit, states, us: UnitState) -> None:
+        import jax
+
+        leaves = jax.tree_util.tree_leaves(states)
+        arrays = {f"leaf_{i}": np.asarray(l) for i, l in enumerate(leaves)}
+        for k in HISTORY_KEYS:
+            arrays[f"hist_{k}"] = np.array([h[k] for h in us.hist])
+        for k in METRIC_KEYS:
+            arrays[f"pop_{k}"] = np.stack([pm[k] for pm in us.pop_metrics])
+        arrays["init_evals"] = np.array(us.init_evals)
+        arrays["init_wall_s"] = np.array(us.init_wall_s)
+        arrays["meta"] = np.array(json.dumps({"version": CKPT_VERSION, "uid": unit.uid, "gen": us.gen,
+                                              "n_leaves": len(leaves)}))
+        atomic_savez(path, **arrays)
+
+    def _load_checkpoint(self, path: Path, unit: Unit, alg, N: int):
+        """(states, UnitState) from a checkpoint, or None if it belongs to something else."""
+        import jax
+        import jax.numpy as jnp
+
+        S = len(unit.seeds)
+        with np.load(path) as z:
+            meta = json.loads(str(z["meta"]))
+            if meta.get("version") != CKPT_VERSION or meta.get("uid") != unit.uid:
+                return None
+            # the pytree structure comes from tracing init on shapes only (no compute)
+            template = jax.eval_shape(jax.vmap(alg.init), jax.ShapeDtypeStruct((S, 2), jnp.uint32),
+                                      jax.ShapeDtypeStruct((S, N, 54), jnp.float32),
+                                      jax.ShapeDtypeStruct((S, N, 2), jnp.float32))
+            tleaves, treedef = jax.tree_util.tree_flatten(template)
+            if meta["n_leaves"] != len(tleaves):
+                raise RuntimeError(f"checkpoint {path} does not match the algorithm state; delete it")
+            leaves = [jnp.asarray(z[f"leaf_{i}"], dtype=t.dtype) for i, t in enumerate(tleaves)]
+            us = UnitState(
+                gen=int(meta["gen"]),
+                hist=[{k: z[f"hist_{k}"][i].tolist() for k in HISTORY_KEYS} for i in range(S)],
+                pop_metrics=[{k: z[f"pop_{k}"][i] for k in METRIC_KEYS} for i in range(S)],
+                init_evals=z["init_evals"].tolist(), init_wall_s=z["init_wall_s"].tolist())
+        return jax.tree_util.tree_unflatten(treedef, leaves), us
+
+    # ---- results
+    def _write_results(self, unit: Unit, states, pop, us: UnitState) -> None:
+        from trgo_jax.moea.operators import survival_rank_crowding
+
+        popX, popF = (np.asarray(a) for a in pop(states))
+        ev = self.evaluator(unit.terrain)
+        for i, seed in enumerate(unit.seeds):
+            cid = cell_id(unit.phase, unit.terrain, unit.algorithm, unit.strategy, seed)
+            arrays = {"X": popX[i], "F": popF[i]}
+            arrays.update({f"hist_{k}": np.asarray(us.hist[i][k]) for k in HISTORY_KEYS})
+            arrays.update({f"pop_{k}": us.pop_metrics[i][k] for k in METRIC_KEYS})
+            info = {"cell": cid, "phase": unit.phase, "terrain": Path(unit.terrain).stem,
+                    "algorithm": unit.algorithm, "strategy": unit.strategy, "seed": seed,
+                    "init_evals": int(us.init_evals[i]), "init_wall_s": float(us.init_wall_s[i]),
+                    "backend": str(getattr(ev, "backend", self.backend)),
+                    "penalty": float(getattr(ev, "penalty", 100.0)),
+                    "hv_ref": list(self.cfg.hv_reference(Path(unit.terrain).stem))}
+            if unit.phase == "source":
+                idx = np.asarray(survival_rank_crowding(popF[i], self.cfg.source.pop_s)[0])
+                arrays["pop_s_X"], arrays["pop_s_F"] = popX[i][idx], popF[i][idx]
+            arrays["info"] = np.array(json.dumps(info))
+            path = self.run.result_path(unit.phase, cid)
+            summary = dict(info, history={k: us.hist[i][k] for k in HISTORY_KEYS})
+            atomic_write_text(path.with_suffix(".json"), json.dumps(summary, indent=1))
+            atomic_savez(path, **arrays)  # last: its existence marks the cell finished
+
+    def _log_sink(self, unit: Unit, states, alg, us: UnitState, terrain: bool = False) -> None:
+        import jax
+
+        from trgo_jax import moea, terrains
+
+        popF = np.asarray(jax.vmap(alg.population)(states)[1])
+        for i, seed in enumerate(unit.seeds):
+            path = "/".join(cell_id(unit.phase, unit.terrain, unit.algorithm, unit.strategy, seed).split("__"))
+            if terrain:
+                self.sink.log_terrain(path, terrains.load(unit.terrain))
+            rank0 = np.asarray(moea.non_dominated_rank(popF[i])) == 0
+            self.sink.log_generation(path, us.gen, popF[i], rank0,
+                                     {k: v[-1] for k, v in us.hist[i].items() if k != "gen"})
+
+
+# --------------------------------------------------------------------------- CLI
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m experiments.sweep", description=__doc__.split("\n\n")[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--config", default=None,
+                   help="YAML config, or the name of one in experiments/configs/ (default: demo)")
+    p.add_argument("--out", default=None, help="run folder (default: runs/<config name>)")
+    p.add_argument("--shard", default="0/1", help="K/N: run the K-th of N deterministic blocks of cells (0-based)")
+    p.add_argument("--backend", default=None, choices=config_mod.BACKENDS, help="override the config's backend")
+    p.add_argument("--rerun", default="off",
+                   help="stream to Rerun: off | spawn | save:PATH | connect:URL (default off)")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--resume", dest="fresh", action="store_false", default=False,
+                   help="skip finished cells, resume unfinished ones from their checkpoint (default)")
+    g.add_argument("--fresh", dest="fresh", action="store_true",
+                   help="discard earlier results in the run folder and start over")
+    p.add_argument("--report-only", action="store_true", help="only rebuild summary, plots and report")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return p
+
+
+def _check_rerun(mode: str) -> str:
+    if mode == "off" or mode == "spawn" or mode.startswith("save:") or mode.startswith("connect:"):
+        if mode in ("save:", "connect:"):
+            raise ConfigError(f"--rerun: got {mode!r}; allowed: off, spawn, save:PATH, connect:URL")
+        return mode
+    raise ConfigError(f"--rerun: got {mode!r}; allowed: off, spawn, save:PATH, connect:URL")
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        cfg = config_mod.load(args.config)
+        if args.backend is not None:
+            cfg = dataclasses.replace(cfg, backend=args.backend)
+        k, n = parse_shard(args.shard)
+        rerun_mode = _check_rerun(args.rerun)
+        out = Path(args.out) if args.out else Path("runs") / cfg.name
+        run = RunFolder(out)
+        prepare_run_folder(run, cfg, fresh=args.fresh and not args.report_only)
+    except ConfigError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+
+    from experiments import report
+
+    if not args.report_only:
+        sink = None
+        if rerun_mode != "off":
+            from trgo_jax.viz.rerun_sink import RerunSink
+
+            sink = RerunSink(application_id=f"trgo_jax/{cfg.name}")
+            sink.open(rerun_mode)
+            sink.send_blueprint()
+        engine = Engine(cfg, run, cfg.backend, sink=sink)
+        sources, targets = expand(cfg, engine.jittable())
+        mine = shard(targets, k, n)
+        needed = [s for s in sources
+                  if any(cfg.source_algorithm(t.algorithm) == s.algorithm and t.seeds == s.seeds for t in mine)]
+        todo = [u for u in needed + mine if not run.done(u)]
+        total = sum(cfg.source.generations if u.phase == "source" else cfg.generations for u in todo)
+        t_start = time.perf_counter()
+        from tqdm import tqdm
+
+        with tqdm(total=total, unit="gen", desc=f"{cfg.name} [{k}/{n}]", disable=args.no_progress,
+                  dynamic_ncols=True, file=sys.stderr) as bar:
+            engine.progress = bar
+            for u in todo:
+                engine.run_unit(u)
+        if sink is not None:
+            sink.close()
+        print(f"{len(todo)} unit(s) run in {time.perf_counter() - t_start:.1f} s; "
+              f"{len([u for u in needed + mine]) - len(todo)} already finished", file=sys.stderr)
+    path = report.write_all(run.root, cfg)
+    print(f"report: {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,111 @@
+"""Table III statistics, summary CSV and report of experiments/report.py on hand-built histories."""
+
+import csv
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from experiments import report
+
+
+def _hist(f1, f2, evals0=10, per_gen=5, wall_per_gen=0.5):
+    n = len(f1)
+    return {"gen": np.arange(n), "evals": evals0 + per_gen * np.arange(n),
+            "wall_s": 1.0 + wall_per_gen * np.arange(n), "f1_mean": np.asarray(f1, float),
+            "f2_mean": np.asarray(f2, float), "hv": np.linspace(0, 1, n),
+            "success_rate": np.zeros(n)}
+
+
+def _cell(strategy, seed, f1, f2, evals0=10, terrain="E1", alg="nsga2"):
+    F = np.array([[3.0, 0.5], [2.0, 0.7], [100.0, 100.0]])
+    return {"terrain": terrain, "algorithm": alg, "strategy": strategy, "seed": seed,
+            "history": _hist(f1, f2, evals0), "F": F, "X": np.zeros((3, 54)),
+            "init_evals": evals0, "init_wall_s": 1.0, "backend": "native",
+            "pop": {"wv": np.array([0.3, 0.5, -1.0]), "fell": np.array([False, False, True]),
+                    "reversed": np.array([False, False, False]), "success": np.array([True, False, False])}}
+
+
+def test_quantile_with_infinities():
+    assert report.quantile([1, 2, 3, 4, 5], 0.5) == 3
+    assert report.quantile([1, 2, 3, 4], 0.5) == 2.5
+    assert report.quantile([1, 2, math.inf, math.inf], 0.5) == math.inf
+    assert report.quantile([1, 2, 3, math.inf], 0.25) == pytest.approx(1.75)
+    assert report.quantile([1, 2, 3, math.inf], 0.75) == math.inf
+    assert report.quantile([math.inf, math.inf], 0.5) == math.inf
+    assert report.quantile([7.0, math.inf], 0.0) == 7.0
+    assert math.isnan(report.quantile([], 0.5))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.floats(0, 50, allow_nan=False), min_size=1, max_size=30), st.floats(0, 50))
+def test_first_reach_is_first_generation_at_or_below(vals, bench):
+    h = _hist(vals, vals)
+    g, ev, wall = report.first_reach(h, "f1_mean", bench)
+    below = [i for i, v in enumerate(vals) if v <= bench]
+    if not below:
+        assert g == ev == wall == math.inf
+    else:
+        assert g == below[0] and ev == h["evals"][below[0]] and wall == h["wall_s"][below[0]]
+        assert all(v > bench for v in vals[:below[0]])
+
+
+def test_rank_sum_handles_never_reached():
+    # Tr-GO reaches in every seed, the other strategy never: the most extreme ranking of 5 vs 5
+    p = report.rank_sum([100, 120, 90, 110, 105], [math.inf] * 5)
+    assert p == pytest.approx(2 / 252, rel=1e-6)  # exact two-sided p of a complete separation
+    # a finite but large value ranks below infinity: still a complete separation
+    assert report.rank_sum([1, 2, 3], [math.inf, math.inf, 1e9]) == pytest.approx(0.1, rel=1e-6)
+    assert report.rank_sum([math.inf] * 3, [math.inf] * 3) == 1.0
+    assert math.isnan(report.rank_sum([1], [2]))
+
+
+def test_table3_per_seed_benchmark_and_speedup():
+    # Tr-GO's f1 means fall 10 -> 6 by generation 2 (the benchmark: 6); Random reaches 6 at gen 6,
+    # PlatData never. Tr-GO paid 30 evaluations up front, Random 10; 5 per generation.
+    cells = []
+    for seed in (0, 1, 2):
+        cells.append(_cell("trgo", seed, [10, 8, 6, 5, 4, 4, 4], [2, 1.5, 1.0, 1, 1, 1, 1], evals0=30))
+        cells.append(_cell("random", seed, [20, 15, 12, 10, 8, 7, 6], [3, 3, 2, 2, 1.2, 0.9, 0.8]))
+        cells.append(_cell("platdata", seed, [20, 19, 18, 17, 16, 15, 14], [3] * 7))
+    rows = report.table3(cells, benchmark_generation=2)
+    by = {(r["strategy"], r["objective"]): r for r in rows}
+    t, r, p = by[("trgo", "velocity")], by[("random", "velocity")], by[("platdata", "velocity")]
+    assert t["benchmark"] == [6.0] * 3 and t["gens"] == [2.0] * 3 and t["evals"] == [40.0] * 3
+    assert r["gens"] == [6.0] * 3 and r["evals"] == [40.0] * 3  # 10 + 6 * 5
+    assert r["speedup_evals"] == [1.0] * 3
+    assert p["evals"] == [math.inf] * 3 and p["speedup_evals"] == [math.inf] * 3
+    assert p["p_value"] == pytest.approx(0.1, rel=1e-6)  # 3 vs 3, complete separation
+    rs = by[("random", "stability")]
+    assert rs["gens"] == [5.0] * 3 and rs["evals"] == [35.0] * 3  # first mean <= 1.0 is 0.9 at gen 5
+    assert rs["speedup_evals"] == [pytest.approx(35 / 40)] * 3
+
+
+def test_summary_csv_and_report(tmp_path):
+    from experiments.config import validate
+
+    cfg = validate({"name": "t", "targets": ["E1"], "algorithms": ["nsga2"], "seeds": 2, "pop_size": 4,
+                    "generations": 6, "benchmark_generation": 2, "source": {"pop_size": 4, "pop_s": 2}},
+                   check_modules=False)
+    cells = []
+    for seed in (0, 1):
+        cells.append(_cell("trgo", seed, [10, 8, 6, 5, 4, 4, 4], [2, 1.5, 1.0, 1, 1, 1, 1], evals0=30))
+        cells.append(_cell("random", seed, [20, 15, 12, 10, 8, 7, 6], [3, 3, 2, 2, 1.2, 0.9, 0.8]))
+    rows = report.table3(cells, 2)
+    report.write_summary_csv(tmp_path / "summary.csv", cells, rows, 100.0)
+    with open(tmp_path / "summary.csv") as f:
+        got = list(csv.DictReader(f))
+    assert len(got) == 4
+    rnd = [g for g in got if g["strategy"] == "random"][0]
+    assert float(rnd["evals_to_f1"]) == 40 and float(rnd["gens_to_f1"]) == 6
+    assert float(rnd["walking_fraction"]) == pytest.approx(2 / 3)
+    assert float(rnd["f1_mean_walking"]) == pytest.approx(2.5)
+    plots = report.make_plots(tmp_path, cells, 2)
+    assert all(p.stat().st_size > 1000 for p in plots.values())
+    text = report.write_report(tmp_path, cfg, cells, [], rows, plots).read_text()
+    assert "Table III analogue" in text and "NSGA-II Tr-GO" in text
+    assert "40 [40, 40]" in text  # evaluations to the velocity benchmark, both strategies
+    assert "1.00× [1.00×, 1.00×]" in text  # random / Tr-GO evaluations
+    assert "plots/E1__nsga2__curves.png" in text

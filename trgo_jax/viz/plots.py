@@ -1,0 +1,92 @@
+"""Matplotlib figures of a sweep (Agg backend: files only, no display needed).
+
+- `plot_fronts`: the final fronts of the strategies of one (terrain, algorithm), as in the
+  paper's Figs. 5, 7 and 8 (x = St, y = 1/Wv; red Random, black PlatData, green Tr-GO).
+- `plot_curves`: population means of both objectives and the hypervolume against cumulative
+  evaluations, as in the paper's Fig. 9, with Tr-GO's benchmark as a blue dashed line.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+COLORS = {"random": "tab:red", "platdata": "black", "trgo": "tab:green"}
+LABELS = {"random": "Random", "platdata": "PlatData", "trgo": "Tr-GO"}
+
+
+def best_by_sorting(F: np.ndarray, k: int) -> np.ndarray:
+    """The best k rows of F (N, 2) by non-dominated rank, then crowding distance."""
+    from trgo_jax.moea import operators
+
+    F = np.asarray(F)
+    k = min(k, F.shape[0])
+    idx, _, _ = operators.survival_rank_crowding(F, k)
+    return F[np.asarray(idx)]
+
+
+def plot_fronts(path: Path, fronts: dict[str, list[np.ndarray]], title: str = "", best: int = 100,
+                penalty: float = 100.0) -> Path:
+    """fronts: strategy -> list of final F (N, 2), one per seed. Penalised points are left out
+    (they sit at the penalty in both objectives) and counted in the legend."""
+    fig, ax = plt.subplots(figsize=(5.5, 4.5))
+    for strategy, Fs in fronts.items():
+        pts, dropped = [], 0
+        for F in Fs:
+            B = best_by_sorting(F, best)
+            ok = np.all(B < penalty, axis=1)
+            dropped += int((~ok).sum())
+            pts.append(B[ok])
+        P = np.concatenate(pts) if pts else np.zeros((0, 2))
+        label = f"{LABELS.get(strategy, strategy)} ({len(Fs)} seed{'s' if len(Fs) != 1 else ''}"
+        label += f", {dropped} failed)" if dropped else ")"
+        ax.scatter(P[:, 1], P[:, 0], s=14, facecolors="none", edgecolors=COLORS.get(strategy, None),
+                   label=label, alpha=0.8)
+    ax.set_xlabel("stability St (f2)")
+    ax.set_ylabel("1 / walking velocity (f1)")
+    ax.set_title(title)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_curves(path: Path, curves: dict[str, list[dict]], title: str = "",
+                benchmark: dict | None = None) -> Path:
+    """curves: strategy -> list of per-seed histories (dicts of arrays: evals, f1_mean, f2_mean, hv).
+
+    Thin lines: single seeds; thick line: median over seeds (seeds share the evaluation counts
+    of a strategy up to the initial population's, so the median is taken per generation and
+    drawn at the median evaluations).
+    """
+    panels = (("f2_mean", "mean stability St (f2)"), ("f1_mean", "mean 1/Wv (f1)"), ("hv", "hypervolume"))
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4))
+    for ax, (key, label) in zip(axes, panels):
+        for strategy, hs in curves.items():
+            color = COLORS.get(strategy, None)
+            n = min(len(h[key]) for h in hs)
+            for h in hs:
+                ax.plot(h["evals"], h[key], color=color, lw=0.6, alpha=0.35)
+            med_x = np.median(np.stack([np.asarray(h["evals"][:n]) for h in hs]), axis=0)
+            med_y = np.median(np.stack([np.asarray(h[key][:n]) for h in hs]), axis=0)
+            ax.plot(med_x, med_y, color=color, lw=2, label=LABELS.get(strategy, strategy))
+        if benchmark is not None and key in benchmark:
+            ax.axhline(benchmark[key], color="tab:blue", ls="--", lw=1.2, label="Tr-GO benchmark")
+        ax.set_xlabel("evaluations (simulated episodes)")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
