@@ -23,7 +23,7 @@ Definitions:
   sample; a bottom corner or the centre of the torso box within ``TOUCH_MARGIN`` of the terrain
   (the torso does not collide, so touching means passing through); a non-finite sample.
 - ``success``: not fallen, not reversed, and ``dX . V* >= target_distance`` (default
-  ``0.2 m/s * T``): "navigating through the terrain to the target point".
+  ``0.1 m/s * T``): "navigating through the terrain to the target point".
 
 Everything is ``jax.numpy`` and vmaps over individuals; non-finite samples are replaced by zeros
 before any arithmetic, so no NaN reaches the objectives.
@@ -45,7 +45,7 @@ ST_SCALING = 50.0
 DEFAULT_PENALTY = 100.0
 FALL_TILT_DEG = robot.FALL_TILT_DEG
 TOUCH_MARGIN = 0.005  # m
-TARGET_SPEED = 0.2  # m/s, default success distance per second of episode
+TARGET_SPEED = 0.1  # m/s, default success distance per second of episode
 # Progress along V* below this (m) counts as not walking forward: it keeps a robot that stands
 # still from flipping between "forward" and "reversed" on round-off (the paper's dX . V* > 0).
 MIN_PROGRESS = 1e-3

@@ -112,14 +112,14 @@ def _actuators_xml() -> str:
 
 
 def mjcf(half_size: float, grid: int, torso_z: float = 0.3, solver_iterations: int = 100,
-         ls_iterations: int = 50) -> str:
+         ls_iterations: int = 50, timestep: float = TIMESTEP) -> str:
     """The MJCF text of the hexapod on a ``grid x grid`` heightfield spanning ``[-half, half]^2``."""
     legs = "".join(_leg_xml(leg) for leg in range(1, gait.N_LEGS + 1))
     sx, sy, sz = (s / 2.0 for s in TORSO_SIZE)
     return f"""
 <mujoco model="trgo_hexapod">
   <compiler angle="degree" autolimits="true"/>
-  <option timestep="{TIMESTEP}" integrator="implicitfast" cone="pyramidal" solver="Newton"
+  <option timestep="{timestep}" integrator="implicitfast" cone="pyramidal" solver="Newton"
           iterations="{solver_iterations}" ls_iterations="{ls_iterations}"/>
   <default>
     <joint damping="{DAMPING}" armature="{ARMATURE}"/>
@@ -172,12 +172,13 @@ def standing_height(half_size: float, grid: int) -> float:
     return 1.0 - lowest + 0.002
 
 
-def build_model(terrain, solver_iterations: int = 100, ls_iterations: int = 50) -> mujoco.MjModel:
+def build_model(terrain, solver_iterations: int = 100, ls_iterations: int = 50,
+                timestep: float = TIMESTEP) -> mujoco.MjModel:
     """The hexapod on ``terrain`` (a :class:`trgo_jax.terrains.Terrain` or anything with
     ``heights (R, C)`` in metres and ``half_size``), as a compiled ``mujoco.MjModel``.
 
     The keyframe ``home`` holds the initial posture of Table II with the torso at the centre,
-    its feet just touching the ground at the height of the terrain's centre point.
+    its lowest foot just above the highest terrain point under the robot (:func:`start_ground`).
     """
     heights = np.asarray(terrain.heights, dtype=np.float64)
     if heights.ndim != 2 or heights.shape[0] != heights.shape[1]:
@@ -187,20 +188,30 @@ def build_model(terrain, solver_iterations: int = 100, ls_iterations: int = 50) 
         raise ValueError(f"terrain heights must be finite and within [{lo}, {hi}] m")
     grid = heights.shape[0]
     half = float(terrain.half_size)
-    z0 = standing_height(half, grid) + _centre_height(heights)
+    z0 = standing_height(half, grid) + start_ground(heights, half)
     m = mujoco.MjModel.from_xml_string(
-        mjcf(half, grid, torso_z=z0, solver_iterations=solver_iterations, ls_iterations=ls_iterations)
+        mjcf(half, grid, torso_z=z0, solver_iterations=solver_iterations, ls_iterations=ls_iterations,
+             timestep=timestep)
     )
     # Normalised elevation, row r at y = -half + r * cell (MuJoCo's hfield layout).
     m.hfield_data[:] = ((heights + HFIELD_OFFSET) / HFIELD_Z).astype(np.float32).ravel()
     return m
 
 
-def _centre_height(heights: np.ndarray) -> float:
-    r = heights.shape[0]
-    c = (r - 1) / 2.0
-    i0, i1 = int(np.floor(c)), int(np.ceil(c))
-    return float(heights[i0:i1 + 1, i0:i1 + 1].mean())
+START_FOOTPRINT = (0.6, 0.6)  # m, half-extents around the centre that the feet may cover
+
+
+def start_ground(heights: np.ndarray, half: float) -> float:
+    """Highest terrain point under the robot's footprint at the start (m).
+
+    The robot is dropped from there, so that on a slope no foot starts inside the terrain (a
+    sphere started deep inside a heightfield prism stays stuck); on flat ground this is 0.
+    """
+    g = heights.shape[0]
+    coords = np.linspace(-half, half, g)
+    rows = np.abs(coords) <= START_FOOTPRINT[1]
+    cols = np.abs(coords) <= START_FOOTPRINT[0]
+    return float(heights[np.ix_(rows, cols)].max())
 
 
 def initial_qpos(m: mujoco.MjModel) -> np.ndarray:

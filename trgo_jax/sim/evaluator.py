@@ -11,7 +11,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from trgo_jax import gait, objectives
+from trgo_jax import gait, objectives, robot
 
 BACKENDS = ("auto", "mjx", "native")
 SAMPLE_HZ = 100.0  # IMU sampling rate of the objectives (paper: 100 Hz)
@@ -60,6 +60,8 @@ class Evaluator:
     solver: tuple[int, int]
     _run: Callable[[np.ndarray], objectives.Metrics]
     fn: Callable[[jax.Array], objectives.Metrics] | None = None
+    _trajectory: Callable[[np.ndarray], np.ndarray] | None = None
+    model: Any = None  # the compiled mujoco.MjModel
     n_params: int = gait.N_PARAMS
     n_evals: int = 0
     sim_seconds: float = 0.0
@@ -83,6 +85,16 @@ class Evaluator:
             raise ValueError(f"decision vectors must lie in the unit box [0, 1]; got range [{lo:.6g}, {hi:.6g}]")
         return X
 
+    def trajectory(self, X) -> dict[str, np.ndarray]:
+        """Torso samples of gaits ``X (N, 54)`` at 100 Hz: ``t (S,)`` s, ``pos (N, S, 3)`` m,
+        ``quat (N, S, 4)`` (w, x, y, z), ``acc (N, S, 3)`` m/s^2. Not counted in ``n_evals``
+        (used for replay, plots and backend parity)."""
+        X = self.validate(X)
+        s = self._trajectory(X)
+        t = (np.arange(s.shape[1]) + 1) / SAMPLE_HZ
+        return {"t": t, "pos": s[..., robot.SENSOR_POS], "quat": s[..., robot.SENSOR_QUAT],
+                "acc": s[..., robot.SENSOR_ACC]}
+
     def __call__(self, X) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         X = self.validate(X)
         t0 = time.perf_counter()
@@ -104,6 +116,7 @@ def make_evaluator(
     target_distance: float | None = None,
     nthread: int | None = None,
     chunk: int | None = None,
+    timestep: float = robot.TIMESTEP,
 ) -> Evaluator:
     """An evaluator of gaits on ``terrain`` (a name, a path or a :class:`Terrain`).
 
@@ -111,7 +124,8 @@ def make_evaluator(
     ``penalty``: objectives of failed individuals. Solver iterations default to MuJoCo's
     (100, 50) for ``native`` and on CPU, and to ``MJX_GPU_SOLVER`` for ``mjx`` on an accelerator.
     ``nthread`` (native): threads of ``mujoco.rollout`` (default: all cores).
-    ``chunk``: individuals per rollout call (bounds memory).
+    ``chunk``: individuals per rollout call (bounds memory). ``timestep``: physics step (s); it
+    must divide the 10 ms sampling period.
     """
     from trgo_jax import terrains
 
@@ -131,19 +145,23 @@ def make_evaluator(
     solver = (solver_iterations or default[0], ls_iterations or default[1])
     if min(solver) < 1:
         raise ValueError(f"solver iterations must be >= 1, got {solver}")
-    common = dict(terrain=terrain, episode_s=float(episode_s), omega=float(omega), penalty=float(penalty),
+    if not (timestep > 0 and abs(round(1.0 / (SAMPLE_HZ * timestep)) * timestep * SAMPLE_HZ - 1.0) < 1e-9):
+        raise ValueError(f"timestep must be a positive divisor of {1 / SAMPLE_HZ} s, got {timestep}")
+    common = dict(terrain=terrain, timestep=float(timestep), episode_s=float(episode_s), omega=float(omega), penalty=float(penalty),
                   solver=solver, target_distance=target_distance)
     if backend == "native":
         from trgo_jax.sim import native
 
-        run, steps = native.make_run(nthread=nthread, chunk=chunk, **common)
+        run, traj, steps = native.make_run(nthread=nthread, chunk=chunk, **common)
         fn = None
     else:
         from trgo_jax.sim import mjx_backend
 
-        run, fn, steps = mjx_backend.make_run(chunk=chunk, **common)
+        run, fn, traj, steps = mjx_backend.make_run(chunk=chunk, **common)
     common.pop("target_distance")
-    return Evaluator(backend=backend, _run=run, fn=fn, steps_per_episode=steps, **common)
+    common.pop("timestep")
+    return Evaluator(backend=backend, _run=run, fn=fn, _trajectory=traj, steps_per_episode=steps,
+                     model=run.model, **common)
 
 
 def samples_to_metrics(terrain, episode_s, penalty, target_distance):

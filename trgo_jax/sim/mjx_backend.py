@@ -41,6 +41,11 @@ def rollout_metrics(mx, d0, heights, p0, X, *, samples, sub, omega, episode_s, p
     )(sens)
 
 
+@functools.partial(jax.jit, static_argnames=("samples", "sub", "omega"))
+def rollout_sensors_jit(mx, d0, X, *, samples, sub, omega):
+    return rollout_sensors(mx, d0, X, samples=samples, sub=sub, omega=omega)
+
+
 def rollout_sensors(mx, d0, X, *, samples, sub, omega):
     """Sensor samples ``(N, samples, N_SENSOR)`` at 100 Hz (traceable; vmapped over ``X``)."""
     dt = mx.opt.timestep
@@ -63,8 +68,8 @@ def rollout_sensors(mx, d0, X, *, samples, sub, omega):
     return jax.vmap(one)(X)
 
 
-def make_run(terrain, episode_s, omega, penalty, solver, target_distance, chunk=None):
-    m = robot.build_model(terrain, solver_iterations=solver[0], ls_iterations=solver[1])
+def make_run(terrain, episode_s, omega, penalty, solver, target_distance, timestep, chunk=None):
+    m = robot.build_model(terrain, solver_iterations=solver[0], ls_iterations=solver[1], timestep=timestep)
     samples = int(round(episode_s * SAMPLE_HZ))
     sub = int(round(1.0 / (SAMPLE_HZ * m.opt.timestep)))
     d = mujoco.MjData(m)
@@ -100,6 +105,12 @@ def make_run(terrain, episode_s, omega, penalty, solver, target_distance, chunk=
             parts.append(jax.tree.map(lambda a: np.asarray(a)[: xb.shape[0] - pad], out))
         return jax.tree.map(lambda *a: np.concatenate(a), *parts)
 
+    def trajectory(X: np.ndarray) -> np.ndarray:
+        """Sensor samples ``(N, samples, N_SENSOR)`` at 100 Hz."""
+        out = rollout_sensors_jit(mx, d0, jnp.asarray(X, jnp.float32), samples=samples, sub=sub,
+                                  omega=float(omega))
+        return np.asarray(out, np.float64)
+
     run.model = m
     run.mx = mx
-    return run, fn, samples * sub
+    return run, fn, trajectory, samples * sub

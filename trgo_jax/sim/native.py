@@ -42,8 +42,8 @@ def controls(X: np.ndarray, omega: float, steps: int, dt: float) -> np.ndarray:
     return gait.targets(amp[:, None, :], phase[:, None, :], offset[:, None, :], omega, t, xp=np)
 
 
-def make_run(terrain, episode_s, omega, penalty, solver, target_distance, nthread=None, chunk=None):
-    m = robot.build_model(terrain, solver_iterations=solver[0], ls_iterations=solver[1])
+def make_run(terrain, episode_s, omega, penalty, solver, target_distance, timestep, nthread=None, chunk=None):
+    m = robot.build_model(terrain, solver_iterations=solver[0], ls_iterations=solver[1], timestep=timestep)
     samples, sub = episode_steps(m, episode_s)
     steps = samples * sub
     nthread = nthread or os.cpu_count() or 1
@@ -67,12 +67,11 @@ def make_run(terrain, episode_s, omega, penalty, solver, target_distance, nthrea
             sens[..., robot.SENSOR_POS], sens[..., robot.SENSOR_QUAT], sens[..., robot.SENSOR_ACC], p0j
         )
 
-    run.model = m
-    run.rollout_samples = lambda X: _samples(X)
-
-    def _samples(X):
+    def trajectory(X: np.ndarray) -> np.ndarray:
+        """Sensor samples ``(N, samples, N_SENSOR)`` at 100 Hz, float64."""
         ctrl = controls(X, omega, steps, m.opt.timestep)
         _, sd = pool.rollout(m, datas, np.tile(s0, (X.shape[0], 1)), ctrl, nstep=steps)
         return sd[:, sub - 1::sub, :]
 
-    return run, steps
+    run.model = m
+    return run, trajectory, steps
