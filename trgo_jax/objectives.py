@@ -144,8 +144,9 @@ def evaluate_samples(
     valid = forward & ~fell
     f1 = jnp.where(valid, 1.0 / jnp.where(forward, wv, 1.0), penalty)
 
-    # Stability, Eqs. (st1)-(st3): population standard deviation of each acceleration axis.
-    f_acc = jnp.sqrt(jnp.maximum(jnp.mean(acc**2, axis=0) - jnp.mean(acc, axis=0) ** 2, 0.0))
+    # Stability, Eqs. (st1)-(st3): population standard deviation of each acceleration axis
+    # (centred first: Eq. (st1)'s E[a^2] - E[a]^2 cancels catastrophically in float32 with gravity).
+    f_acc = jnp.sqrt(jnp.mean((acc - jnp.mean(acc, axis=0)) ** 2, axis=0))
     roll, pitch = roll_pitch(quat)
     g = jnp.sqrt(jnp.mean(roll**2)) + jnp.sqrt(jnp.mean(pitch**2))
     st = jnp.sum(f_acc) / ST_SCALING + g

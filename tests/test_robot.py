@@ -1,0 +1,98 @@
+import mujoco
+import numpy as np
+import pytest
+
+from trgo_jax import gait, robot, terrains
+
+
+@pytest.fixture(scope="module")
+def model():
+    return robot.build_model(terrains.load("E0"))
+
+
+def _feet(m, d):
+    ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"leg{leg}_foot") for leg in range(1, 7)]
+    return np.array([d.geom_xpos[i] for i in ids])
+
+
+def test_structure_matches_the_spec(model):
+    m = model
+    assert (m.nq, m.nv, m.nu) == (25, 24, 18)
+    assert robot.actuator_order_ok(m)
+    torso = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "torso")
+    assert m.body_mass[torso] == pytest.approx(5.2)
+    total = m.body_subtreemass[torso]
+    assert total == pytest.approx(5.2 + 6 * 0.9)
+    # Joint ranges (Table II) in radians, leg-major.
+    np.testing.assert_allclose(m.jnt_range[1:, 0], gait.JOINT_LO, atol=1e-9)
+    np.testing.assert_allclose(m.jnt_range[1:, 1], gait.JOINT_HI, atol=1e-9)
+    np.testing.assert_allclose(m.actuator_ctrlrange[:, 0], gait.JOINT_LO, atol=1e-6)
+
+
+def test_only_the_feet_touch_the_terrain(model):
+    m = model
+    hf = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "terrain")
+    colliding = []
+    for g in range(m.ngeom):
+        if g == hf:
+            continue
+        if (m.geom_contype[g] & m.geom_conaffinity[hf]) or (m.geom_contype[hf] & m.geom_conaffinity[g]):
+            colliding.append(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g))
+        # no self-collision: no robot geom collides with another robot geom
+        for h in range(m.ngeom):
+            if h != hf and h != g:
+                assert not (m.geom_contype[g] & m.geom_conaffinity[h])
+    assert sorted(colliding) == sorted(f"leg{leg}_foot" for leg in range(1, 7))
+    cell = 2 * terrains.HALF_SIZE / (terrains.GRID - 1)
+    assert robot.FOOT_RADIUS <= cell
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_right_side_mirrors_the_left(model, seed):
+    m = model
+    d = mujoco.MjData(m)
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(gait.JOINT_LO[:3], gait.JOINT_HI[:3], size=(3, 3))  # one posture per leg pair
+    for pair, (left, right) in enumerate([(1, 2), (3, 4), (5, 6)]):
+        d.qpos[7 + 3 * (left - 1): 10 + 3 * (left - 1)] = q[pair]
+        d.qpos[7 + 3 * (right - 1): 10 + 3 * (right - 1)] = q[pair]
+    d.qpos[:7] = [0, 0, 1, 1, 0, 0, 0]
+    mujoco.mj_kinematics(m, d)
+    feet = _feet(m, d)
+    for left, right in [(1, 2), (3, 4), (5, 6)]:
+        np.testing.assert_allclose(feet[right - 1] * [1, -1, 1], feet[left - 1], atol=1e-9)
+
+
+def test_joint_sign_conventions(model):
+    """theta2 > 0 lifts the foot; negative theta1 swings a front foot forwards, a rear one back."""
+    m = model
+    d = mujoco.MjData(m)
+    d.qpos[:] = robot.initial_qpos(m)
+    mujoco.mj_kinematics(m, d)
+    base = _feet(m, d)
+    for leg in range(1, 7):
+        d.qpos[:] = robot.initial_qpos(m)
+        d.qpos[7 + 3 * (leg - 1) + 1] += 0.2
+        mujoco.mj_kinematics(m, d)
+        assert _feet(m, d)[leg - 1, 2] > base[leg - 1, 2]
+    for leg, forward in [(1, True), (2, True), (3, True), (4, True), (5, False), (6, False)]:
+        d.qpos[:] = robot.initial_qpos(m)
+        d.qpos[7 + 3 * (leg - 1)] -= 0.2
+        mujoco.mj_kinematics(m, d)
+        moved = _feet(m, d)[leg - 1, 0] - base[leg - 1, 0]
+        assert (moved > 0) == forward
+
+
+def test_initial_posture_stands_on_flat_ground(model):
+    m = model
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    mujoco.mj_kinematics(m, d)
+    feet = _feet(m, d)
+    np.testing.assert_allclose(feet[:, 2] - robot.FOOT_RADIUS, 0.002, atol=1e-6)
+    d.ctrl[:] = gait.INITIAL_POSTURE
+    for _ in range(400):  # 2 s holding the posture
+        mujoco.mj_step(m, d)
+    assert abs(d.qpos[0]) < 1e-3 and abs(d.qpos[1]) < 1e-3
+    assert 0.1 < d.qpos[2] < 0.14
+    assert d.ncon >= 6
