@@ -1,0 +1,317 @@
+"""Inner solvers of Tr-GIGP (paper Algorithm 3, lines 10-13).
+
+For each latent source point ``t_i = phi(F_S(p_i))`` find a gait ``x`` in the unit box with
+``phi(F_T(x))`` nearest to ``t_i`` (squared Euclidean latent distance). The paper used MATLAB's
+interior-point solver; here the solver is chosen by name:
+
+- ``es``: one evosax strategy per source point (default Sep-CMA-ES), vmapped over all points and
+  warm-started at the source gait ``p_i``; candidates are clipped to the box (and told clipped).
+  Budget per point: ``population_size * generations`` simulations. With a jittable evaluator
+  (``.jittable`` and ``.fn``) the whole search is one compiled ``lax.scan``; otherwise each
+  generation is one batched host call covering every point's candidates. Fallen or reversed
+  candidates get fitness +inf. The answer per point is its best evaluated candidate (no extra
+  simulation).
+- ``surrogate``: kernel-ridge regression of the target objectives (in TCA's scaled objective
+  space) on the evaluated, non-outlier target samples, Gaussian kernel on ``x`` with half the median
+  pairwise distance as length scale (default); the latent distance of the prediction is minimised with optax
+  Adam from ``x0 = p_i``, projected onto the box after each step; then one true evaluation per
+  point (``m`` simulations).
+- ``nearest``: among the evaluated non-outlier target samples, the one whose embedding is nearest;
+  when there are at least ``m`` of them each source point gets a distinct sample (minimum total
+  latent distance, ``scipy.optimize.linear_sum_assignment``), otherwise plain arg-min (repeats).
+  No simulations.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from functools import lru_cache, partial
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import optax
+from scipy.optimize import linear_sum_assignment
+
+from .evaluation import CountedEvaluator, OUTLIER_KEYS, outliers
+from .tca import TCA
+
+SOLVERS = ("es", "surrogate", "nearest")
+
+
+@dataclasses.dataclass(frozen=True)
+class ESConfig:
+    """``es`` inner solver. Simulations per source point: ``population_size * generations``."""
+
+    strategy: str = "Sep_CMA_ES"
+    population_size: int = 8
+    generations: int = 10
+    std_init: float = 0.1
+
+    def __post_init__(self):
+        from evosax.algorithms import algorithms
+
+        if self.strategy not in algorithms:
+            raise ValueError(f"unknown evosax strategy {self.strategy!r}; allowed: {sorted(algorithms)}")
+        if self.population_size < 2 or self.generations < 1:
+            raise ValueError(
+                f"es needs population_size >= 2 and generations >= 1, got {self.population_size}, {self.generations}"
+            )
+        if not self.std_init > 0:
+            raise ValueError(f"std_init must be > 0, got {self.std_init}")
+
+    @property
+    def budget(self) -> int:
+        return self.population_size * self.generations
+
+
+@dataclasses.dataclass(frozen=True)
+class SurrogateConfig:
+    """``surrogate`` inner solver: kernel ridge + projected Adam, then one simulation per point."""
+
+    steps: int = 100
+    learning_rate: float = 0.01
+    ridge: float = 1e-2
+    lengthscale: float | None = None  # None: half the median pairwise distance of the samples
+
+    def __post_init__(self):
+        if self.steps < 1 or not self.learning_rate > 0 or not self.ridge > 0:
+            raise ValueError(f"surrogate needs steps >= 1, learning_rate > 0, ridge > 0; got {self}")
+        if self.lengthscale is not None and not self.lengthscale > 0:
+            raise ValueError(f"lengthscale must be > 0 or None, got {self.lengthscale}")
+
+
+@dataclasses.dataclass(frozen=True)
+class InnerResult:
+    """X: (m, D) found gaits, F: (m, k) their target objectives, metrics: (m,) arrays,
+    n_evals: simulations spent, error: (m,) latent distance ``||phi(F) - t||``,
+    sample_index: (m,) indices into the kept samples (``nearest`` only)."""
+
+    X: np.ndarray
+    F: np.ndarray
+    metrics: dict
+    n_evals: int
+    error: np.ndarray
+    sample_index: np.ndarray | None = None
+
+
+def make_config(solver: str, options: dict | None):
+    if solver not in SOLVERS:
+        raise ValueError(f"unknown inner solver {solver!r}; allowed: {SOLVERS}")
+    options = dict(options or {})
+    if solver == "es":
+        return ESConfig(**options)
+    if solver == "surrogate":
+        return SurrogateConfig(**options)
+    if options:
+        raise ValueError(f"the 'nearest' solver takes no options, got {sorted(options)}")
+    return None
+
+
+def _latent_error(fit: TCA, F, targets) -> np.ndarray:
+    return np.sqrt(np.sum((np.asarray(fit.transform(F)) - targets) ** 2, axis=1))
+
+
+# ----------------------------------------------------------------------------------- nearest
+def nearest(fit: TCA, targets, F_kept) -> InnerResult:
+    lat = np.asarray(fit.transform(F_kept))
+    cost = np.sum((targets[:, None, :] - lat[None, :, :]) ** 2, axis=-1)  # (m, n)
+    if cost.shape[1] >= cost.shape[0]:
+        rows, cols = linear_sum_assignment(cost)
+        idx = cols[np.argsort(rows)]
+    else:
+        idx = np.argmin(cost, axis=1)
+    err = np.sqrt(cost[np.arange(cost.shape[0]), idx])
+    return InnerResult(X=None, F=None, metrics=None, n_evals=0, error=err, sample_index=idx)
+
+
+# ---------------------------------------------------------------------------------- surrogate
+def _sqdist(A, B):
+    return jnp.maximum(jnp.sum(A * A, 1)[:, None] + jnp.sum(B * B, 1)[None] - 2 * A @ B.T, 0.0)
+
+
+@partial(jax.jit, static_argnames=("steps",))
+def _surrogate_search(fit, X0, targets, Xk, Sk, lengthscale, ridge, lr, steps):
+    mean = jnp.mean(Sk, 0)
+    Kx = jnp.exp(-_sqdist(Xk, Xk) / (2 * lengthscale**2))
+    cho = jax.scipy.linalg.cho_factor(Kx + ridge * jnp.eye(Xk.shape[0], dtype=Kx.dtype))
+    alpha = jax.scipy.linalg.cho_solve(cho, Sk - mean)
+
+    def loss(x, t):
+        s = jnp.exp(-_sqdist(x[None], Xk) / (2 * lengthscale**2)) @ alpha + mean
+        return jnp.sum((fit.embed_scaled(s)[0] - t) ** 2)
+
+    opt = optax.adam(lr)
+
+    def one(x0, t):
+        def step(carry, _):
+            x, s = carry
+            g = jax.grad(loss)(x, t)
+            u, s = opt.update(g, s, x)
+            return (jnp.clip(optax.apply_updates(x, u), 0.0, 1.0), s), None
+
+        (x, _), _ = jax.lax.scan(step, (x0, opt.init(x0)), None, length=steps)
+        return x
+
+    return jax.vmap(one)(X0, targets)
+
+
+def surrogate(cfg: SurrogateConfig, fit: TCA, targets, X0, X_kept, F_kept, evaluator: CountedEvaluator) -> InnerResult:
+    X_kept = np.asarray(X_kept, np.float64)
+    if cfg.lengthscale is None:
+        d = np.sqrt(np.maximum(np.asarray(_sqdist(X_kept, X_kept)), 0))
+        off = d[np.triu_indices(len(X_kept), 1)]
+        # half the median distance: the median itself (~1.3 for 10 uniform variables) lets the
+        # model extrapolate linearly to the box corners, where the analytic tests' outliers sit
+        ls = 0.5 * float(np.median(off)) if off.size and np.median(off) > 0 else 1.0
+    else:
+        ls = cfg.lengthscale
+    with jax.enable_x64(True):
+        Sk = fit.scale_objectives(jnp.asarray(F_kept, jnp.float64))
+        X = _surrogate_search(
+            fit, jnp.asarray(X0, jnp.float64), jnp.asarray(targets, jnp.float64), jnp.asarray(X_kept), Sk,
+            ls, cfg.ridge, cfg.learning_rate, steps=cfg.steps,
+        )
+        X = np.clip(np.asarray(X), 0.0, 1.0)
+    n0 = evaluator.count
+    F, metrics = evaluator(X)
+    return InnerResult(X=X, F=F, metrics=metrics, n_evals=evaluator.count - n0, error=_latent_error(fit, F, targets))
+
+
+# ----------------------------------------------------------------------------------------- es
+@lru_cache(maxsize=16)
+def _es_parts(cfg: ESConfig, n_dim: int):
+    from evosax.algorithms import algorithms
+
+    es = algorithms[cfg.strategy](population_size=cfg.population_size, solution=jnp.zeros(n_dim))
+    params = es.default_params
+    if hasattr(params, "std_init"):
+        params = params.replace(std_init=cfg.std_init)
+    init = jax.jit(jax.vmap(es.init, in_axes=(0, 0, None)))
+    ask = jax.vmap(es.ask, in_axes=(0, 0, None))
+    tell = jax.vmap(es.tell, in_axes=(0, 0, 0, 0, None))
+    return params, init, ask, tell
+
+
+def _es_generation(ask, tell, params, key, states, evaluate_latent, targets):
+    """One generation for all m points. evaluate_latent: (m*lam, D) -> (latent, F, metrics, out)."""
+    m = targets.shape[0]
+    ka, kt = jax.random.split(key)
+    pop, states = ask(jax.random.split(ka, m), states, params)
+    pop = jnp.clip(pop, 0.0, 1.0)
+    lam, D = pop.shape[1], pop.shape[2]
+    lat, F, metrics, out = evaluate_latent(pop.reshape(m * lam, D))
+    g = jnp.sum((lat.reshape(m, lam, -1) - targets[:, None, :]) ** 2, -1)
+    out = out.reshape(m, lam)
+    fit_es = jnp.where(out, jnp.inf, g).astype(pop.dtype)
+    states, _ = tell(jax.random.split(kt, m), pop, fit_es, states, params)
+    # best so far prefers non-outliers, then the smaller latent distance
+    rank_key = g + jnp.where(out, 1e20, 0.0).astype(g.dtype)
+    j = jnp.argmin(rank_key, 1)
+    ii = jnp.arange(m)
+    gen_best = (rank_key[ii, j], pop[ii, j], F.reshape(m, lam, -1)[ii, j],
+                {k: v.reshape(m, lam)[ii, j] for k, v in metrics.items()})
+    return states, gen_best
+
+
+def _merge_best(best, gen_best):
+    better = gen_best[0] < best[0]
+    sel = lambda a, b: jnp.where(better.reshape(better.shape + (1,) * (a.ndim - 1)), b, a)
+    return jax.tree_util.tree_map(sel, best, gen_best)
+
+
+@lru_cache(maxsize=16)
+def _es_compiled(cfg: ESConfig, n_dim: int, fn):
+    params, init, ask, tell = _es_parts(cfg, n_dim)
+
+    @jax.jit
+    def run(key, X0, targets, fit):
+        m = X0.shape[0]
+
+        def evaluate_latent(X):
+            F, metrics = fn(X)
+            out = jnp.asarray(metrics["fell"], bool) | jnp.asarray(metrics["reversed"], bool)
+            return fit.embed(F), F, metrics, out
+
+        k0, key = jax.random.split(key)
+        states = init(jax.random.split(k0, m), X0, params)
+        F_s, met_s = jax.eval_shape(fn, X0)
+        best = (
+            jnp.full((m,), jnp.inf, targets.dtype), X0,
+            jnp.zeros(F_s.shape, F_s.dtype),
+            {k: jnp.zeros(v.shape, v.dtype) for k, v in met_s.items()},
+        )
+
+        def body(carry, k):
+            states, best = carry
+            states, gen_best = _es_generation(ask, tell, params, k, states, evaluate_latent, targets)
+            return (states, _merge_best(best, gen_best)), None
+
+        (_, best), _ = jax.lax.scan(body, (states, best), jax.random.split(key, cfg.generations))
+        return best
+
+    return run
+
+
+@lru_cache(maxsize=16)
+def _es_host_parts(cfg: ESConfig, n_dim: int):
+    params, init, ask, tell = _es_parts(cfg, n_dim)
+
+    @jax.jit
+    def ask_j(key, states):
+        ka, _ = jax.random.split(key)
+        m = jax.tree_util.tree_leaves(states)[0].shape[0]
+        pop, states = ask(jax.random.split(ka, m), states, params)
+        return jnp.clip(pop, 0.0, 1.0), states
+
+    @jax.jit
+    def tell_j(key, states, pop, fit_es):
+        _, kt = jax.random.split(key)
+        states, _ = tell(jax.random.split(kt, pop.shape[0]), pop, fit_es, states, params)
+        return states
+
+    return params, init, ask_j, tell_j
+
+
+def es(cfg: ESConfig, key, fit: TCA, targets, X0, evaluator: CountedEvaluator) -> InnerResult:
+    X0 = np.asarray(X0)
+    m, D = X0.shape
+    n0 = evaluator.count
+    if evaluator.jittable:
+        F_s, _ = jax.eval_shape(evaluator.fn, jnp.zeros((1, D), jnp.float32))
+        dt = F_s.dtype
+        run = _es_compiled(cfg, D, evaluator.fn)
+        _, Xb, Fb, metb = run(key, jnp.asarray(X0, dt), jnp.asarray(targets, dt), fit.astype(dt))
+        evaluator.add(m * cfg.budget)
+        X = np.asarray(Xb, np.float64)
+        F, metrics = evaluator.check(Fb, {k: np.asarray(v) for k, v in metb.items()}, m)
+    else:
+        params, init, ask_j, tell_j = _es_host_parts(cfg, D)
+        k0, key = jax.random.split(key)
+        states = init(jax.random.split(k0, m), jnp.asarray(X0, jnp.float32), params)
+        best_key = np.full(m, np.inf)
+        X, F, metrics = X0.astype(np.float64).copy(), None, None
+        lam = cfg.population_size
+        for k in jax.random.split(key, cfg.generations):
+            pop, states = ask_j(k, states)
+            P = np.asarray(pop, np.float64)
+            Fg, mg = evaluator(P.reshape(m * lam, D))
+            g = np.sum((np.asarray(fit.transform(Fg)).reshape(m, lam, -1) - targets[:, None]) ** 2, -1)
+            out = outliers(mg).reshape(m, lam)
+            states = tell_j(k, states, pop, jnp.asarray(np.where(out, np.inf, g), pop.dtype))
+            rank_key = g + np.where(out, 1e20, 0.0)
+            j = np.argmin(rank_key, 1)
+            ii = np.arange(m)
+            better = rank_key[ii, j] < best_key
+            flat = ii * lam + j
+            if F is None:
+                F = Fg[flat].copy()
+                metrics = {kk: v[flat].copy() for kk, v in mg.items()}
+            X[better] = P[ii, j][better]
+            F[better] = Fg[flat][better]
+            for kk in metrics:
+                metrics[kk][better] = mg[kk][flat][better]
+            best_key = np.minimum(best_key, rank_key[ii, j])
+    for kk in OUTLIER_KEYS:
+        metrics[kk] = np.asarray(metrics[kk], bool)
+    return InnerResult(X=X, F=F, metrics=metrics, n_evals=evaluator.count - n0, error=_latent_error(fit, F, targets))
