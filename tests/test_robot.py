@@ -85,9 +85,7 @@ def test_joint_sign_conventions(model):
 
 def test_initial_posture_stands_on_flat_ground(model):
     m = model
-    d = mujoco.MjData(m)
-    mujoco.mj_resetDataKeyframe(m, d, 0)
-    mujoco.mj_kinematics(m, d)
+    d = robot.initial_data(m)
     feet = _feet(m, d)
     np.testing.assert_allclose(feet[:, 2] - robot.FOOT_RADIUS, 0.002, atol=1e-6)
     d.ctrl[:] = gait.INITIAL_POSTURE

@@ -177,8 +177,8 @@ def build_model(terrain, solver_iterations: int = 100, ls_iterations: int = 50,
     """The hexapod on ``terrain`` (a :class:`trgo_jax.terrains.Terrain` or anything with
     ``heights (R, C)`` in metres and ``half_size``), as a compiled ``mujoco.MjModel``.
 
-    The keyframe ``home`` holds the initial posture of Table II with the torso at the centre,
-    its lowest foot just above the highest terrain point under the robot (:func:`start_ground`).
+    The keyframe ``home`` holds the initial posture of Table II with the torso at the centre
+    standing on z = 0; :func:`initial_qpos` lifts it above the terrain (:func:`start_ground`).
     """
     heights = np.asarray(terrain.heights, dtype=np.float64)
     if heights.ndim != 2 or heights.shape[0] != heights.shape[1]:
@@ -188,7 +188,9 @@ def build_model(terrain, solver_iterations: int = 100, ls_iterations: int = 50,
         raise ValueError(f"terrain heights must be finite and within [{lo}, {hi}] m")
     grid = heights.shape[0]
     half = float(terrain.half_size)
-    z0 = standing_height(half, grid) + start_ground(heights, half)
+    # The keyframe stands on z = 0 for every terrain; initial_qpos() lifts it above the terrain.
+    # (key_qpos is a static field of an MJX model: a terrain-dependent value would recompile.)
+    z0 = standing_height(half, grid)
     m = mujoco.MjModel.from_xml_string(
         mjcf(half, grid, torso_z=z0, solver_iterations=solver_iterations, ls_iterations=ls_iterations,
              timestep=timestep)
@@ -214,12 +216,30 @@ def start_ground(heights: np.ndarray, half: float) -> float:
     return float(heights[np.ix_(rows, cols)].max())
 
 
+def model_heights(m: mujoco.MjModel) -> np.ndarray:
+    """The terrain heights (m, world z) held in a model built by :func:`build_model`."""
+    nrow, ncol = int(m.hfield_nrow[0]), int(m.hfield_ncol[0])
+    return m.hfield_data.reshape(nrow, ncol).astype(np.float64) * HFIELD_Z - HFIELD_OFFSET
+
+
 def initial_qpos(m: mujoco.MjModel) -> np.ndarray:
-    """The initial generalised position (torso pose + Table II joint angles): keyframe ``home``.
+    """The initial generalised position: keyframe ``home`` (torso at the centre, Table II joint
+    angles) lifted by :func:`start_ground` of the model's terrain.
 
     (Not ``qpos0``: for hinges that is the reference angle, so changing it would move the zero.)
     """
-    return np.array(m.key_qpos[0])
+    q = np.array(m.key_qpos[0])
+    q[2] += start_ground(model_heights(m), float(m.hfield_size[0, 0]))
+    return q
+
+
+def initial_data(m: mujoco.MjModel) -> mujoco.MjData:
+    """``MjData`` at :func:`initial_qpos`, forward kinematics done."""
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    d.qpos[:] = initial_qpos(m)
+    mujoco.mj_forward(m, d)
+    return d
 
 
 def actuator_order_ok(m: mujoco.MjModel) -> bool:

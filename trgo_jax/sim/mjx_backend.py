@@ -72,9 +72,7 @@ def make_run(terrain, episode_s, omega, penalty, solver, target_distance, timest
     m = robot.build_model(terrain, solver_iterations=solver[0], ls_iterations=solver[1], timestep=timestep)
     samples = int(round(episode_s * SAMPLE_HZ))
     sub = int(round(1.0 / (SAMPLE_HZ * m.opt.timestep)))
-    d = mujoco.MjData(m)
-    mujoco.mj_resetDataKeyframe(m, d, 0)
-    mujoco.mj_forward(m, d)
+    d = robot.initial_data(m)
     p0 = jnp.asarray(d.sensordata[robot.SENSOR_POS], jnp.float32)
     mx = mjx.put_model(m, impl="jax")
     # device_put once: committed arrays, so the second call does not recompile (MJX-NOTES.md).

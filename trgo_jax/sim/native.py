@@ -26,9 +26,7 @@ def episode_steps(m: mujoco.MjModel, episode_s: float) -> tuple[int, int]:
 
 
 def initial_state(m: mujoco.MjModel) -> np.ndarray:
-    d = mujoco.MjData(m)
-    mujoco.mj_resetDataKeyframe(m, d, 0)
-    mujoco.mj_forward(m, d)
+    d = robot.initial_data(m)
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     s = np.empty(mujoco.mj_stateSize(m, spec))
     mujoco.mj_getState(m, d, s, spec)

@@ -1,0 +1,170 @@
+"""Both backends on the real model: walking, standing, parity, terrain placement, no recompiles."""
+
+import dataclasses
+
+import jax
+import numpy as np
+import pytest
+from scipy.stats import spearmanr
+
+from trgo_jax import gait, objectives, robot, terrains
+from trgo_jax.sim import make_evaluator, mjx_backend
+
+# Documented minimum: the tripod template walks at least this far along +x in 5 s on E0.
+TRIPOD_MIN_DISPLACEMENT = 0.8  # m (measured: about 1.16 m in both backends)
+N_RANK = 24
+
+
+def _bump_terrain(leg: int) -> terrains.Terrain:
+    """Flat ground with one 4 cm plateau under the given foot of the initial posture."""
+    flat = terrains.load("E0")
+    m = robot.build_model(flat)
+    import mujoco
+
+    d = robot.initial_data(m)
+    fx, fy = d.geom_xpos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"leg{leg}_foot")][:2]
+    g = flat.heights.shape[0]
+    xs = np.linspace(-flat.half_size, flat.half_size, g)
+    h = np.zeros((g, g), np.float32)
+    h[np.ix_(np.abs(xs - fy) < 0.08, np.abs(xs - fx) < 0.08)] = 0.04
+    return dataclasses.replace(flat, name=f"bump{leg}", heights=h)
+
+
+@pytest.fixture(scope="module")
+def random_gaits():
+    return np.concatenate([gait.tripod()[None], gait.sample(jax.random.PRNGKey(42), N_RANK - 1)])
+
+
+@pytest.fixture(scope="module")
+def trajectories(random_gaits):
+    """5 s trajectories of (tripod, standing, two random gaits) on E0, E1 and the two bump
+    terrains with both backends (one MJX compilation), their metrics, and the MJX compile
+    counts while switching terrain."""
+    X = np.stack([gait.tripod(), gait.standing(), random_gaits[1], random_gaits[2]])
+    out, sizes = {}, []
+    for name in ("E0", "E1", "bump1", "bump2"):
+        ter = _bump_terrain(int(name[-1])) if name.startswith("bump") else terrains.load(name)
+        for b in ("native", "mjx"):
+            ev = make_evaluator(ter, backend=b, episode_s=5.0)
+            tr = ev.trajectory(X)
+            m = ev_metrics(ev)(*(np.asarray(tr[k], np.float32) for k in ("pos", "quat", "acc")))
+            out[name, b] = tr, {k: np.asarray(v) for k, v in m._asdict().items()}
+            if b == "mjx":
+                sizes.append(mjx_backend.rollout_sensors_jit._cache_size())
+    return out, sizes
+
+
+@pytest.mark.parametrize("backend", ["native", "mjx"])
+def test_tripod_walks_forward_and_standing_stands(trajectories, backend):
+    traj, m = trajectories[0]["E0", backend]
+    assert m["wv"][0] > 0 and not m["fell"][0] and not m["reversed"][0]
+    assert m["dx"][0] >= TRIPOD_MIN_DISPLACEMENT
+    assert abs(m["dy"][0]) < 0.2 * m["dx"][0]
+    assert m["success"][0]
+    assert m["f1"][0] < 2.0
+    # Zero amplitudes: no drift, no fall, level torso at standing height.
+    assert not m["fell"][1]
+    drift = np.linalg.norm(traj["pos"][1, -1, :2] - traj["pos"][1, 0, :2])
+    assert drift < 0.005
+    roll, pitch = objectives.roll_pitch(traj["quat"][1])
+    assert np.abs(np.asarray(roll)).max() < 0.02 and np.abs(np.asarray(pitch)).max() < 0.02
+    assert 0.10 < traj["pos"][1, -1, 2] < 0.14
+    # Not walking forward is a failed walk on f1 (penalty), but its stability is real.
+    assert m["f1"][1] == objectives.DEFAULT_PENALTY and m["f2"][1] < 0.1
+
+
+def test_backends_agree_on_the_5s_tripod_walk(trajectories):
+    a, b = trajectories[0]["E0", "native"][1], trajectories[0]["E0", "mjx"][1]
+    assert a["dx"][0] == pytest.approx(b["dx"][0], rel=0.05)
+
+
+@pytest.mark.parametrize("terrain", ["E0", "E1"])
+def test_short_horizon_trajectory_parity(trajectories, terrain):
+    """Over the first 0.5 s (50 samples) the torso trajectories of the two backends agree."""
+    a, b = trajectories[0][terrain, "native"][0], trajectories[0][terrain, "mjx"][0]
+    pos_err = np.abs(a["pos"][:, :50] - b["pos"][:, :50]).max()
+    quat_err = np.abs(a["quat"][:, :50] - b["quat"][:, :50]).max()
+    assert pos_err < 0.01, pos_err  # metres
+    assert quat_err < 0.02, quat_err
+
+
+def test_switching_terrain_does_not_recompile(trajectories):
+    _, sizes = trajectories
+    assert sizes[0] >= 1
+    assert sizes == [sizes[0]] * len(sizes), sizes
+
+
+@pytest.mark.parametrize("backend", ["native", "mjx"])
+def test_heightfield_orientation_with_an_asymmetric_bump(trajectories, backend):
+    """A bump under the left front foot raises the left side and the front: roll > 0 (left up)
+    and pitch < 0 (nose up); under the right front foot the roll flips. Standing gait, t = 1 s."""
+    out, _ = trajectories
+    r1, p1 = (float(v) for v in objectives.roll_pitch(out["bump1", backend][0]["quat"][1, 100]))
+    r2, p2 = (float(v) for v in objectives.roll_pitch(out["bump2", backend][0]["quat"][1, 100]))
+    assert r1 > 0.01 and p1 < -0.005, (r1, p1)
+    assert r2 < -0.01 and p2 < -0.005, (r2, p2)
+    assert r1 == pytest.approx(-r2, rel=0.2)
+
+
+@pytest.fixture(scope="module")
+def ranked(random_gaits):
+    out = {}
+    for ter in ("E0", "E1"):
+        for b in ("native", "mjx"):
+            out[ter, b] = make_evaluator(ter, backend=b, episode_s=1.0)(random_gaits)
+    return out
+
+
+@pytest.mark.parametrize("terrain", ["E0", "E1"])
+def test_backends_rank_objectives_alike(ranked, terrain):
+    (Fa, ma), (Fb, mb) = ranked[terrain, "native"], ranked[terrain, "mjx"]
+    for k in range(2):
+        rho = spearmanr(Fa[:, k], Fb[:, k]).statistic
+        assert rho >= 0.9, (terrain, k, rho)
+    for F in (Fa, Fb):
+        assert F.shape == (N_RANK, 2) and np.all(np.isfinite(F))
+
+
+def test_bad_decision_vectors_get_clear_errors():
+    ev = make_evaluator("E0", backend="native", episode_s=0.1)
+    with pytest.raises(ValueError, match=r"shape \(N, 54\)"):
+        ev(np.zeros((3, 50)))
+    with pytest.raises(ValueError, match="unit box"):
+        ev(np.full((2, 54), 1.5))
+    bad = np.full((2, 54), 0.5)
+    bad[1, 7] = np.nan
+    with pytest.raises(ValueError, match=r"finite; X\[1, 7\]"):
+        ev(bad)
+    with pytest.raises(ValueError, match="backend"):
+        make_evaluator("E0", backend="cuda")
+    with pytest.raises(terrains.TerrainConfigError, match="unknown terrain 'E9'"):
+        make_evaluator("E9", backend="native")
+    assert ev.n_evals == 0
+
+
+def test_non_finite_physics_marks_only_that_individual_fallen():
+    """A blown-up simulation (non-finite state) is a fall with penalty objectives; the rest of the
+    batch is untouched. Real rollout samples with one individual's samples corrupted."""
+    ev = make_evaluator("E0", backend="native", episode_s=0.5)
+    X = np.stack([gait.tripod(), gait.tripod(), gait.standing()])
+    s = ev._trajectory(X).astype(np.float32)
+    F_ok, _ = ev(X)
+    s[1, 20:, 0] = np.nan
+    s[1, 30:, 5] = np.inf
+    to_metrics = ev_metrics(ev)
+    m = to_metrics(s[..., robot.SENSOR_POS], s[..., robot.SENSOR_QUAT], s[..., robot.SENSOR_ACC])
+    f1, f2, fell = (np.asarray(v) for v in (m.f1, m.f2, m.fell))
+    np.testing.assert_array_equal(fell, [False, True, False])
+    assert f1[1] == f2[1] == objectives.DEFAULT_PENALTY
+    np.testing.assert_allclose(np.stack([f1, f2], 1)[[0, 2]], F_ok[[0, 2]], rtol=1e-5)
+    for v in m:
+        assert np.all(np.isfinite(np.asarray(v, np.float64)))
+
+
+def ev_metrics(ev):
+    from trgo_jax.sim.evaluator import samples_to_metrics
+    import jax.numpy as jnp
+
+    p0 = jnp.asarray(robot.initial_qpos(ev.model)[:3], jnp.float32)
+    f = samples_to_metrics(ev.terrain, ev.episode_s, ev.penalty, None)
+    return lambda pos, quat, acc: f(pos, quat, acc, p0)
