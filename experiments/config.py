@@ -346,11 +346,20 @@ def _check_modules(cfg: SweepConfig) -> None:
         if nt is None and cfg.pop_size - cfg.source.pop_s < 1:
             _fail("pop_size", cfg.pop_size, f"an integer > source.pop_s ({cfg.source.pop_s}) for strategy trgo, "
                   "which samples pop_size - pop_s target gaits (or set transfer.n_target_samples)")
+        dim = cfg.transfer.get("dim", 20)
+        # TCA needs dim < m + kept target samples; kept >= 1 is all that is known before the run
+        if isinstance(dim, bool) or not isinstance(dim, int) or not 1 <= dim <= cfg.source.pop_s:
+            _fail("transfer.dim", dim, f"an integer in [1, source.pop_s = {cfg.source.pop_s}] "
+                  "(TCA's latent dimension, default 20: set it for small POP_S)")
     used = set(cfg.algorithms) | {cfg.source_algorithm(a) for a in cfg.algorithms}
     for alg in sorted(used):
         params = cfg.algorithm_params.get(alg, {})
         if not isinstance(params, dict):
             _fail(f"algorithm_params.{alg}", params, "a mapping of keyword arguments")
+        if not hasattr(moea, alg):
+            have = ", ".join(a for a in ALGORITHMS if hasattr(moea, a)) or "none"
+            raise ConfigError(f"config field 'algorithms': {alg!r} is not available in this build of "
+                              f"trgo_jax.moea (available: {have})")
         try:
             getattr(moea, alg)(**params)
         except (TypeError, ValueError) as err:

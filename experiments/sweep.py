@@ -130,6 +130,13 @@ def parse_shard(text: str) -> tuple[int, int]:
     return k, n
 
 
+def say(msg: str) -> None:
+    """A line on stderr that does not break the progress bar."""
+    from tqdm import tqdm
+
+    tqdm.write(msg, file=sys.stderr)
+
+
 # --------------------------------------------------------------------------- files
 
 def atomic_savez(path: Path, **arrays) -> None:
@@ -318,7 +325,7 @@ class Engine:
     # ---- initial populations
     def initial(self, unit: Unit, seed: int, key) -> tuple[np.ndarray, np.ndarray, dict, int, float]:
         """(X, F, metrics, evals, wall_s) of one seed's initial population, every simulation counted."""
-        ev = CountingEvaluator(self.evaluator(unit.terrain))
+        ev = CountingEvaluator(self.evaluator(unit.terrain))  # built before the clock starts
         t0 = time.perf_counter()
         if unit.phase == "source":
             X = self.sample(key, self.cfg.source.pop_size)
@@ -411,6 +418,7 @@ class Engine:
             self._save_checkpoint(ck, unit, states, us)
         else:
             states, us = restored
+            say(f"resumed {unit.uid} at generation {us.gen}")
         if self.sink is not None:
             self._log_sink(unit, states, alg, us, terrain=True)
 
@@ -541,18 +549,22 @@ class Engine:
             atomic_savez(path, **arrays)  # last: its existence marks the cell finished
 
     def _log_sink(self, unit: Unit, states, alg, us: UnitState, terrain: bool = False) -> None:
+        """Stream the generation just finished to Rerun (host data only, outside the timing)."""
         import jax
 
         from trgo_jax import moea, terrains
+        from trgo_jax.viz.rerun_sink import cell_path
 
         popF = np.asarray(jax.vmap(alg.population)(states)[1])
+        name = Path(unit.terrain).stem
+        ref = self.cfg.hv_reference(name)
         for i, seed in enumerate(unit.seeds):
-            path = "/".join(cell_id(unit.phase, unit.terrain, unit.algorithm, unit.strategy, seed).split("__"))
+            path = cell_path(name, unit.algorithm, "source" if unit.phase == "source" else unit.strategy, seed)
             if terrain:
                 self.sink.log_terrain(path, terrains.load(unit.terrain))
             rank0 = np.asarray(moea.non_dominated_rank(popF[i])) == 0
             self.sink.log_generation(path, us.gen, popF[i], rank0,
-                                     {k: v[-1] for k, v in us.hist[i].items() if k != "gen"})
+                                     {k: v[-1] for k, v in us.hist[i].items() if k != "gen"}, ref=ref)
 
 
 # --------------------------------------------------------------------------- CLI
@@ -578,11 +590,15 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _check_rerun(mode: str) -> str:
-    if mode == "off" or mode == "spawn" or mode.startswith("save:") or mode.startswith("connect:"):
-        if mode in ("save:", "connect:"):
-            raise ConfigError(f"--rerun: got {mode!r}; allowed: off, spawn, save:PATH, connect:URL")
+    if mode == "off":
         return mode
-    raise ConfigError(f"--rerun: got {mode!r}; allowed: off, spawn, save:PATH, connect:URL")
+    from trgo_jax.viz.rerun_sink import parse_mode
+
+    try:
+        parse_mode(mode)
+    except ValueError as err:
+        raise ConfigError(f"--rerun: {err}") from None
+    return mode
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -616,6 +632,7 @@ def main(argv: list[str] | None = None) -> int:
         needed = [s for s in sources
                   if any(cfg.source_algorithm(t.algorithm) == s.algorithm and t.seeds == s.seeds for t in mine)]
         todo = [u for u in needed + mine if not run.done(u)]
+        failed: dict[str, str] = {}
         total = sum(cfg.source.generations if u.phase == "source" else cfg.generations for u in todo)
         t_start = time.perf_counter()
         from tqdm import tqdm
@@ -624,14 +641,25 @@ def main(argv: list[str] | None = None) -> int:
                   dynamic_ncols=True, file=sys.stderr) as bar:
             engine.progress = bar
             for u in todo:
-                engine.run_unit(u)
+                if any(s.algorithm == cfg.source_algorithm(u.algorithm) and s.seeds == u.seeds
+                       and s.uid in failed for s in needed) and u.phase == "target":
+                    failed[u.uid] = "its source run failed"
+                    continue
+                try:
+                    engine.run_unit(u)
+                except Exception as err:  # noqa: BLE001 - one broken cell must not stop a long sweep
+                    import traceback
+
+                    failed[u.uid] = f"{type(err).__name__}: {err}"
+                    atomic_write_text(run.checkpoints / f"{u.uid}.error.txt", traceback.format_exc())
+                    say(f"unit {u.uid} failed: {failed[u.uid]} (traceback in checkpoints/; a rerun retries it)")
         if sink is not None:
             sink.close()
         print(f"{len(todo)} unit(s) run in {time.perf_counter() - t_start:.1f} s; "
-              f"{len([u for u in needed + mine]) - len(todo)} already finished", file=sys.stderr)
+              f"{len(needed + mine) - len(todo)} already finished; {len(failed)} failed", file=sys.stderr)
     path = report.write_all(run.root, cfg)
     print(f"report: {path}")
-    return 0
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":

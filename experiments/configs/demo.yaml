@@ -27,4 +27,5 @@ checkpoint_every: 2
 hv_ref: {default: [25.0, 10.0]}
 transfer:
   solver: es
+  dim: 4                 # TCA latent dimension (paper: 20, with POP_S = 100)
   solver_options: {population_size: 4, generations: 3}   # 12 simulations per POP_S gait, all charged to Tr-GO

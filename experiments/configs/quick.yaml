@@ -19,4 +19,5 @@ benchmark_generation: 2
 checkpoint_every: 2
 transfer:
   solver: es
+  dim: 3
   solver_options: {population_size: 4, generations: 2}

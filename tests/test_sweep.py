@@ -1,0 +1,157 @@
+"""experiments.sweep / experiments.config: validation before compute, grid expansion, sharding, keys."""
+
+import time
+from pathlib import Path
+
+import jax
+import numpy as np
+import pytest
+import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from experiments import config, sweep
+
+BASE = {
+    "name": "bad", "seeds": [0], "simulation": {"episode_s": 0.5},
+    "source": {"pop_size": 8, "generations": 1, "pop_s": 4},
+    "targets": ["E1"], "algorithms": ["nsga2"], "strategies": ["random", "platdata", "trgo"],
+    "pop_size": 8, "generations": 1, "benchmark_generation": 1, "transfer": {"dim": 2},
+}
+
+
+def _with(**changes):
+    raw = yaml.safe_load(yaml.safe_dump(BASE))
+    for k, v in changes.items():
+        if "." in k:
+            a, b = k.split(".")
+            raw[a][b] = v
+        else:
+            raw[k] = v
+    return raw
+
+
+@pytest.mark.parametrize("changes, needle", [
+    ({"algorithms": ["nsga3"]}, "'algorithms': got 'nsga3'; allowed: nsga2, rmmeda, mopso"),
+    ({"strategies": ["random", "transfer"]}, "'strategies': got 'transfer'; allowed: random, platdata, trgo"),
+    ({"targets": ["E9"]}, "'targets': terrain 'E9' cannot be loaded"),
+    ({"source.terrain": "nowhere.yaml"}, "'source.terrain': terrain 'nowhere.yaml' cannot be loaded"),
+    ({"pop_size": -5}, "'pop_size': got -5; allowed: an integer >= 2"),
+    ({"generations": 0}, "'generations': got 0; allowed: an integer >= 1"),
+    ({"source.pop_size": -1}, "'source.pop_size': got -1"),
+    ({"source.pop_s": 12}, "'source.pop_s': got 12; allowed: an integer <= source.pop_size (8)"),
+    ({"pop_size": 3}, "'pop_size': got 3; allowed: an integer >= source.pop_s (4)"),
+    ({"seeds": -2}, "'seeds': got -2"),
+    ({"backend": "cuda"}, "'backend': got 'cuda'; allowed: auto, mjx, native"),
+    ({"generatoins": 3}, "'generatoins'"),
+    ({"simulation": {"episod_s": 1.0}}, "'simulation.episod_s'"),
+    ({"simulation": {"episode_s": -1.0}}, "'simulation.episode_s': got -1.0"),
+    ({"benchmark_generation": 5}, "'benchmark_generation': got 5; allowed: an integer in [0, generations=1]"),
+    ({"transfer": {"solver": "newton"}}, "'transfer.solver': got 'newton'; allowed: es, surrogate, nearest"),
+    ({"transfer": {"dim": 5}}, "'transfer.dim': got 5; allowed: an integer in [1, source.pop_s = 4]"),
+    ({"transfer": {"dim": 2, "X_source": 1}}, "'transfer.X_source'"),
+    ({"hv_ref": {"E1": [25.0]}}, "'hv_ref.E1'"),
+    ({"algorithm_params": {"nsga2": {"eta_c": -1}}}, "'algorithm_params.nsga2': nsga2: eta_c must be >= 0"),
+])
+def test_bad_config_fails_before_compute(tmp_path, capsys, changes, needle):
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(_with(**changes)))
+    out = tmp_path / "run"
+    t0 = time.perf_counter()
+    rc = sweep.main(["--config", str(path), "--out", str(out), "--no-progress"])
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert needle in err, err
+    assert not out.exists()  # nothing written, nothing simulated
+    assert time.perf_counter() - t0 < 30
+
+
+def test_unwritable_output_and_bad_cli(tmp_path, capsys):
+    path = tmp_path / "ok.yaml"
+    path.write_text(yaml.safe_dump(BASE))
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a folder")
+    rc = sweep.main(["--config", str(path), "--out", str(blocker / "run"), "--no-progress"])
+    assert rc == 2 and "is not writable" in capsys.readouterr().err
+    rc = sweep.main(["--config", str(path), "--out", str(tmp_path / "r"), "--shard", "2/2"])
+    assert rc == 2 and "--shard: got '2/2'" in capsys.readouterr().err
+    rc = sweep.main(["--config", str(path), "--out", str(tmp_path / "r"), "--rerun", "save:"])
+    assert rc == 2 and "--rerun" in capsys.readouterr().err
+    rc = sweep.main(["--config", str(tmp_path / "missing.yaml")])
+    assert rc == 2 and "built-in configs: " in capsys.readouterr().err
+
+
+def test_builtin_configs_are_valid():
+    for name in ("demo", "quick", "paper", "failure"):
+        cfg = config.load(name)
+        assert cfg.name == name
+    paper = config.load("paper")
+    assert (paper.source.pop_size, paper.source.generations, paper.source.pop_s) == (200, 100, 100)
+    assert (paper.pop_size, paper.generations, paper.benchmark_generation) == (200, 100, 10)
+    assert paper.targets == ("E1", "E2", "E3") and len(paper.seeds) == 5
+    assert set(paper.algorithms) == set(config.ALGORITHMS) and set(paper.strategies) == set(config.STRATEGIES)
+    assert config.load(None).name == "demo"
+
+
+def test_changed_config_is_refused_in_the_same_folder(tmp_path):
+    cfg = config.validate(BASE, check_modules=False)
+    run = sweep.RunFolder(tmp_path / "r")
+    sweep.prepare_run_folder(run, cfg, fresh=False)
+    sweep.prepare_run_folder(run, cfg, fresh=False)  # same config: fine
+    other = config.validate(dict(BASE, generations=2, benchmark_generation=1), check_modules=False)
+    with pytest.raises(config.ConfigError, match="fields differ: generations"):
+        sweep.prepare_run_folder(run, other, fresh=False)
+    (run.cells / "x.npz").write_text("stale")
+    sweep.prepare_run_folder(run, other, fresh=True)
+    assert not (run.cells / "x.npz").exists()
+
+
+@settings(max_examples=40, deadline=None)
+@given(n_t=st.integers(1, 3), n_a=st.integers(1, 3), n_s=st.integers(1, 3), n_seeds=st.integers(1, 4),
+       n_shards=st.integers(1, 7), batch=st.booleans(), same=st.booleans())
+def test_shards_partition_the_grid(n_t, n_a, n_s, n_seeds, n_shards, batch, same):
+    raw = dict(BASE, targets=["E1", "E2", "E3"][:n_t], algorithms=list(config.ALGORITHMS[:n_a]),
+               strategies=list(config.STRATEGIES[:n_s]), seeds=n_seeds,
+               source=dict(BASE["source"], algorithm="same" if same else "nsga2"))
+    cfg = config.validate(raw, check_modules=False)
+    sources, targets = sweep.expand(cfg, batch_seeds=batch)
+    assert len({u.uid for u in targets}) == len(targets)
+    cells = [c for u in targets for c in u.cell_ids()]
+    assert len(cells) == len(set(cells)) == n_t * n_a * n_s * n_seeds
+    parts = [sweep.shard(targets, k, n_shards) for k in range(n_shards)]
+    assert [u for p in parts for u in p] == targets  # disjoint, complete, in order
+    assert max(map(len, parts)) - min(map(len, parts)) <= 1
+    assert sweep.shard(targets, 0, n_shards) == sweep.expand(cfg, batch)[1][:len(parts[0])]
+    # every target unit has exactly one source unit with its algorithm's source and its seeds
+    for u in targets:
+        assert sum(s.algorithm == cfg.source_algorithm(u.algorithm) and s.seeds == u.seeds for s in sources) == 1
+
+
+def test_keys_depend_on_cell_identity_only():
+    k = sweep.cell_key(3, "target", "E1", "nsga2", "trgo")
+    assert np.array_equal(k, sweep.cell_key(3, "target", "terrains/E1.yaml", "nsga2", "trgo"))
+    others = [sweep.cell_key(4, "target", "E1", "nsga2", "trgo"), sweep.cell_key(3, "target", "E2", "nsga2", "trgo"),
+              sweep.cell_key(3, "target", "E1", "mopso", "trgo"), sweep.cell_key(3, "target", "E1", "nsga2", "random"),
+              sweep.cell_key(3, "source", "E1", "nsga2", "trgo")]
+    assert all(not np.array_equal(k, o) for o in others)
+    assert sweep.stable_hash("target", "E1") == 0x7FFFFFFF & __import__("zlib").crc32(b"target|E1")
+    assert np.array_equal(jax.random.key_data(jax.random.wrap_key_data(k)), k)
+
+
+def test_lookup_rows_tracks_metrics_through_selection():
+    rng = np.random.default_rng(0)
+    pool = rng.random((10, 54)).astype(np.float32)
+    m = {"success": np.arange(10) % 3 == 0, "wv": np.arange(10, dtype=float)}
+    pick = np.array([7, 0, 3, 3, 9])
+    got = sweep.lookup_rows(pool[pick], pool, m)
+    assert np.array_equal(got["wv"], pick.astype(float)) and np.array_equal(got["success"], m["success"][pick])
+    stranger = sweep.lookup_rows(rng.random((1, 54)).astype(np.float32), pool, m)
+    assert np.isnan(stranger["wv"][0]) and not stranger["success"][0]
+
+
+def test_atomic_savez_leaves_no_temporary(tmp_path):
+    p = tmp_path / "a.npz"
+    sweep.atomic_savez(p, x=np.arange(3))
+    sweep.atomic_savez(p, x=np.arange(4))
+    assert np.array_equal(np.load(p)["x"], np.arange(4))
+    assert [q.name for q in Path(tmp_path).iterdir()] == ["a.npz"]

@@ -1,0 +1,147 @@
+"""End to end with the real native simulator at tiny size: kill -9 and resume, shards, charges.
+
+Three runs of the same config: A is killed with SIGKILL once a target cell has finished and
+another has a checkpoint, then restarted; B runs as two shards (--shard 0/2, --shard 1/2) in
+parallel processes sharing one run folder. Every number except wall time must agree.
+The processes share a fresh JAX persistent compilation cache (compile once, not four times).
+"""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+REPO = Path(__file__).resolve().parents[1]
+N, M, G = 8, 4, 3  # population, POP_S, generations
+ES_POP, ES_GENS = 2, 1
+CFG = {
+    "name": "tiny", "seeds": [0], "backend": "native", "simulation": {"episode_s": 0.5},
+    "source": {"terrain": "E0", "pop_size": N, "generations": 2, "pop_s": M},
+    "targets": ["E1"], "algorithms": ["nsga2"], "strategies": ["random", "platdata", "trgo"],
+    "pop_size": N, "generations": G, "benchmark_generation": 1, "checkpoint_every": 1,
+    "transfer": {"solver": "es", "dim": 2, "solver_options": {"population_size": ES_POP, "generations": ES_GENS}},
+}
+
+
+def _cmd(cfg_path, out, *extra):
+    return [sys.executable, "-m", "experiments.sweep", "--config", str(cfg_path), "--out", str(out),
+            "--no-progress", *extra]
+
+
+def _env(cache):
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(REPO) + os.pathsep + env.get("PYTHONPATH", "")
+    env["JAX_COMPILATION_CACHE_DIR"] = str(cache)
+    env["JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS"] = "0"
+    return env
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    root = tmp_path_factory.mktemp("sweep")
+    cfg_path = root / "tiny.yaml"
+    cfg_path.write_text(yaml.safe_dump(CFG))
+    a, b = root / "A", root / "B"
+    kw = dict(cwd=REPO, env=_env(root / "jax-cache"), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    victim = subprocess.Popen(_cmd(cfg_path, a), **kw)
+    killed_with = None
+    deadline = time.time() + 240
+    while time.time() < deadline and victim.poll() is None:
+        done = list((a / "cells").glob("*.npz"))
+        ckpts = [p for p in (a / "checkpoints").glob("E1__*.npz")]
+        if done and ckpts:
+            killed_with = {p.name: p.stat().st_mtime_ns for p in done}
+            victim.send_signal(signal.SIGKILL)
+            break
+        time.sleep(0.02)
+    victim.wait()
+    assert killed_with is not None, f"the run ended before it could be killed: {victim.communicate()[1][-2000:]}"
+    shards = [subprocess.Popen(_cmd(cfg_path, b, "--shard", f"{k}/2"), **kw) for k in (0, 1)]
+    resumed = subprocess.run(_cmd(cfg_path, a), timeout=240, **kw)
+    outs = [p.communicate(timeout=240) for p in shards]
+    assert all(p.returncode == 0 for p in shards), [o[1][-2000:] for o in outs]
+    assert resumed.returncode == 0, resumed.stderr[-3000:]
+    return {"A": a, "B": b, "killed_with": killed_with, "resumed_stderr": resumed.stderr, "victim_rc": victim.returncode}
+
+
+def _cell(folder, name):
+    with np.load(folder / "cells" / f"{name}.npz") as z:
+        return {k: z[k] for k in z.files}
+
+
+CELLS = [f"E1__nsga2__{s}__s0" for s in ("random", "platdata", "trgo")]
+
+
+def test_killed_run_resumes_without_recomputing(runs):
+    assert runs["victim_rc"] == -signal.SIGKILL
+    a = runs["A"]
+    # finished cells were skipped, not rewritten; an unfinished one resumed from its checkpoint
+    for name, mtime in runs["killed_with"].items():
+        assert (a / "cells" / name).stat().st_mtime_ns == mtime
+    assert "resumed E1__nsga2__" in runs["resumed_stderr"]
+    assert sorted(p.name for p in (a / "cells").glob("*.npz")) == sorted(f"{c}.npz" for c in CELLS)
+    assert not list((a / "checkpoints").glob("*.npz"))  # finished units drop their checkpoints
+
+
+def test_resumed_and_sharded_runs_agree_exactly(runs):
+    for name in CELLS:
+        ca, cb = _cell(runs["A"], name), _cell(runs["B"], name)
+        assert set(ca) == set(cb)
+        for k in ca:
+            if k in ("hist_wall_s", "info"):
+                continue
+            assert np.array_equal(ca[k], cb[k]), (name, k)
+        ia, ib = json.loads(str(ca["info"])), json.loads(str(cb["info"]))
+        assert ia["init_evals"] == ib["init_evals"]
+    with np.load(runs["A"] / "source" / "nsga2__s0.npz") as sa, np.load(runs["B"] / "source" / "nsga2__s0.npz") as sb:
+        assert np.array_equal(sa["pop_s_X"], sb["pop_s_X"]) and np.array_equal(sa["F"], sb["F"])
+    # the strategies really differ (keys are per cell): different initial populations
+    X = [_cell(runs["A"], n)["X"] for n in CELLS]
+    assert not np.array_equal(X[0], X[1]) and not np.array_equal(X[0], X[2])
+
+
+def test_every_simulation_is_charged(runs):
+    a = runs["A"]
+    budget = {"random": N, "platdata": N, "trgo": (N - M) + M * ES_POP * ES_GENS}
+    for s, init in budget.items():
+        c = _cell(a, f"E1__nsga2__{s}__s0")
+        info = json.loads(str(c["info"]))
+        assert info["init_evals"] == init
+        assert np.array_equal(c["hist_evals"], init + N * np.arange(G + 1))  # N offspring per generation
+        assert np.array_equal(c["hist_gen"], np.arange(G + 1))
+        w = c["hist_wall_s"]
+        assert w[0] > 0 and np.all(np.diff(w) > 0)
+        F = c["F"]
+        assert F.shape == (N, 2) and np.all(np.isfinite(F)) and np.all(F > 0)
+        assert np.allclose(c["hist_f1_mean"][-1], F[:, 0].mean(), rtol=1e-6)
+        # population metrics follow the rows through selection: penalised rows are fallen or reversed
+        fails = c["pop_fell"] | c["pop_reversed"]
+        assert np.array_equal(fails, F[:, 0] >= 100.0)
+        assert np.isclose(c["hist_success_rate"][-1], c["pop_success"].mean())
+    with np.load(a / "source" / "nsga2__s0.npz") as z:
+        assert np.array_equal(z["hist_evals"], N * np.arange(3) + N)
+        assert z["pop_s_X"].shape == (M, 54)
+
+
+def test_report_summary_and_plots(runs):
+    a = runs["A"]
+    text = (a / "report.md").read_text()
+    assert "3 of 3 target cells finished" in text
+    assert "Table III analogue" in text and "NSGA-II Tr-GO" in text
+    lines = (a / "summary.csv").read_text().strip().splitlines()
+    assert len(lines) == 4 and lines[0].startswith("terrain,algorithm,strategy,seed")
+    trgo = [l for l in lines if ",trgo," in l][0].split(",")
+    header = lines[0].split(",")
+    assert float(trgo[header.index("init_evals")]) == (N - M) + M * ES_POP * ES_GENS
+    # Tr-GO reaches its own benchmark by the benchmark generation, by definition
+    assert float(trgo[header.index("gens_to_f1")]) <= 1 and float(trgo[header.index("gens_to_f2")]) <= 1
+    for p in ("E1__nsga2__fronts.png", "E1__nsga2__curves.png"):
+        assert (a / "plots" / p).stat().st_size > 5000
+    assert yaml.safe_load((a / "config.yaml").read_text())["generations"] == G
