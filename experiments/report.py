@@ -45,7 +45,7 @@ def load_cells(root: Path, phase: str = "target") -> list[dict]:
     for path in sorted(folder.glob("*.npz")):
         with np.load(path) as z:
             c = json.loads(str(z["info"]))
-            c["history"] = {k[5:]: z[k] for k in z.files if k.startswith("hist_")}
+            c["history"] = {k[5:]: z[k] for k in z.files if k.startswith("hist_") and k != "hist_F"}
             c["X"], c["F"] = z["X"], z["F"]
             c["pop"] = {k[4:]: z[k] for k in z.files if k.startswith("pop_") and not k.startswith("pop_s_")}
         cells.append(c)
@@ -380,6 +380,7 @@ def make_plots(root: Path, cells: list[dict], benchmark_generation: int, penalty
     folder = Path(root) / "plots"
     folder.mkdir(parents=True, exist_ok=True)
     for (terrain, alg), by_strategy in sorted(_groups(cells).items()):
+        by_strategy = {s: by_strategy[s] for s in _order(set(by_strategy), list(STRATEGY_LABEL))}
         fronts = {s: [seeds[k]["F"] for k in sorted(seeds)] for s, seeds in by_strategy.items()}
         p = folder / f"{terrain}__{alg}__fronts.png"
         plots.plot_fronts(p, fronts, title=f"{terrain}, {ALG_LABEL.get(alg, alg)}: final fronts",

@@ -49,7 +49,7 @@ from experiments import config as config_mod
 from experiments.config import ConfigError, SweepConfig
 
 HISTORY_KEYS = ("gen", "evals", "wall_s", "f1_mean", "f2_mean", "f1_min", "f2_min", "hv",
-                "success_rate", "offspring_success_rate", "front_size")
+                "success_rate", "offspring_success_rate", "front_size", "F")  # F: (N, 2) population objectives
 METRIC_KEYS = ("wv", "fs", "dtheta", "dx", "dy", "displacement", "fell", "reversed", "success")
 CKPT_VERSION = 1
 
@@ -163,7 +163,8 @@ class RunFolder:
 
     config.yaml            the resolved config (a restart with another config is refused)
     source/ALG__sSEED.npz  source run: final population, history, POP_S (X_s, F_s)
-    cells/ID.npz, ID.json  one target cell: final population, metrics, per-generation history
+    cells/ID.npz, ID.json  one target cell: final population X, F and its metrics (pop_*), the
+                         per-generation history (hist_*, hist_F: (G + 1, N, 2) objectives)
     checkpoints/UID.npz    the latest checkpoint of an unfinished unit
     summary.csv, report.md, plots/*.png
     """
@@ -480,6 +481,7 @@ class Engine:
         h["success_rate"].append(float(np.mean(pm["success"])))
         h["offspring_success_rate"].append(float(np.mean(offspring_success)))
         h["front_size"].append(int(np.sum(np.asarray(moea.non_dominated_rank(F)) == 0)))
+        h["F"].append(F)
 
     # ---- checkpoints
     def _save_checkpoint(self, path: Path, unit: Unit, states, us: UnitState) -> None:
@@ -517,7 +519,8 @@ class Engine:
             leaves = [jnp.asarray(z[f"leaf_{i}"], dtype=t.dtype) for i, t in enumerate(tleaves)]
             us = UnitState(
                 gen=int(meta["gen"]),
-                hist=[{k: z[f"hist_{k}"][i].tolist() for k in HISTORY_KEYS} for i in range(S)],
+                hist=[{k: list(z[f"hist_{k}"][i]) if k == "F" else z[f"hist_{k}"][i].tolist() for k in HISTORY_KEYS}
+                      for i in range(S)],
                 pop_metrics=[{k: z[f"pop_{k}"][i] for k in METRIC_KEYS} for i in range(S)],
                 init_evals=z["init_evals"].tolist(), init_wall_s=z["init_wall_s"].tolist())
         return jax.tree_util.tree_unflatten(treedef, leaves), us
@@ -544,7 +547,7 @@ class Engine:
                 arrays["pop_s_X"], arrays["pop_s_F"] = popX[i][idx], popF[i][idx]
             arrays["info"] = np.array(json.dumps(info))
             path = self.run.result_path(unit.phase, cid)
-            summary = dict(info, history={k: us.hist[i][k] for k in HISTORY_KEYS})
+            summary = dict(info, history={k: us.hist[i][k] for k in HISTORY_KEYS if k != "F"})
             atomic_write_text(path.with_suffix(".json"), json.dumps(summary, indent=1))
             atomic_savez(path, **arrays)  # last: its existence marks the cell finished
 
@@ -564,7 +567,7 @@ class Engine:
                 self.sink.log_terrain(path, terrains.load(unit.terrain))
             rank0 = np.asarray(moea.non_dominated_rank(popF[i])) == 0
             self.sink.log_generation(path, us.gen, popF[i], rank0,
-                                     {k: v[-1] for k, v in us.hist[i].items() if k != "gen"}, ref=ref)
+                                     {k: v[-1] for k, v in us.hist[i].items() if k not in ("gen", "F")}, ref=ref)
 
 
 # --------------------------------------------------------------------------- CLI

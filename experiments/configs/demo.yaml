@@ -14,15 +14,15 @@ simulation:
 source:
   terrain: E0
   algorithm: same
-  pop_size: 16
-  generations: 6
-  pop_s: 8
+  pop_size: 24
+  generations: 8
+  pop_s: 12
 targets: [E1]
 algorithms: [nsga2]
 strategies: [random, platdata, trgo]
-pop_size: 16
-generations: 6
-benchmark_generation: 2
+pop_size: 24
+generations: 8
+benchmark_generation: 3
 checkpoint_every: 2
 hv_ref: {default: [25.0, 10.0]}
 transfer:
