@@ -168,3 +168,30 @@ def ev_metrics(ev):
     p0 = jnp.asarray(robot.initial_qpos(ev.model)[:3], jnp.float32)
     f = samples_to_metrics(ev.terrain, ev.episode_s, ev.penalty, None)
     return lambda pos, quat, acc: f(pos, quat, acc, p0)
+
+
+def test_unstable_simulations_are_falls_and_do_not_crash_the_batch():
+    """One solver iteration makes some E1 walks unstable: C MuJoCo's guard (mjWARN_BADQACC)
+    resets them mid-episode. Those individuals, and only those, are falls with penalties."""
+    import mujoco
+    from mujoco import rollout as mj_rollout
+
+    from trgo_jax.sim import native
+
+    X = gait.sample(jax.random.PRNGKey(1), 16)
+    ev = make_evaluator("E1", backend="native", episode_s=5.0, solver_iterations=1, ls_iterations=4)
+    F, m = ev(X)
+    # Ground truth, one individual at a time with the warning counter.
+    s0, _ = native.initial_state(ev.model)
+    ctrl = native.controls(X, ev.omega, ev.steps_per_episode, ev.model.opt.timestep)
+    blew = []
+    with mj_rollout.Rollout(nthread=0) as pool:
+        for i in range(len(X)):
+            d = mujoco.MjData(ev.model)
+            pool.rollout(ev.model, d, s0[None], ctrl[i:i + 1], nstep=ev.steps_per_episode)
+            blew.append(d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0)
+    blew = np.array(blew)
+    assert blew.any(), "expected at least one unstable rollout at 1 solver iteration"
+    assert np.all(m["fell"][blew])
+    assert np.all(F[blew] == objectives.DEFAULT_PENALTY)
+    assert np.all(np.isfinite(F))

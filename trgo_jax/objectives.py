@@ -21,7 +21,9 @@ Definitions:
   ``f2 = penalty``. A reversed (but upright) walk keeps its ``St``.
 - A fall is any of: the torso tilted more than ``FALL_TILT_DEG`` (60 deg) from upright at any
   sample; a bottom corner or the centre of the torso box within ``TOUCH_MARGIN`` of the terrain
-  (the torso does not collide, so touching means passing through); a non-finite sample.
+  (the torso does not collide, so touching means passing through); a non-finite sample, or a
+  torso jump of more than ``MAX_SAMPLE_JUMP`` between two samples (C MuJoCo resets a simulation
+  that becomes unstable instead of returning NaN: both are blow-ups).
 - ``success``: not fallen, not reversed, and ``dX . V* >= target_distance`` (default
   ``0.1 m/s * T``): "navigating through the terrain to the target point".
 
@@ -49,6 +51,9 @@ TARGET_SPEED = 0.1  # m/s, default success distance per second of episode
 # Progress along V* below this (m) counts as not walking forward: it keeps a robot that stands
 # still from flipping between "forward" and "reversed" on round-off (the paper's dX . V* > 0).
 MIN_PROGRESS = 1e-3
+# A torso jump larger than this between two 10 ms samples (10 m/s) is not physics: it is C
+# MuJoCo's instability guard resetting the state (mjWARN_BADQACC), which counts as a blow-up.
+MAX_SAMPLE_JUMP = 0.1  # m
 
 
 class Metrics(NamedTuple):
@@ -127,7 +132,9 @@ def evaluate_samples(
     corner = pos[:, None, :] + jax.vmap(lambda v: _rotate(quat, v), out_axes=1)(probes)  # (S, 5, 3)
     ground = height_at(heights, half_size, corner[..., 0], corner[..., 1])
     touched = jnp.any(corner[..., 2] < ground + TOUCH_MARGIN)
-    fell = tilted | touched | ~finite
+    steps = jnp.diff(jnp.concatenate([p0[None, :], pos]), axis=0)
+    jumped = jnp.any(jnp.linalg.norm(steps, axis=-1) > MAX_SAMPLE_JUMP)
+    fell = tilted | touched | ~finite | jumped
 
     # Walking velocity, Eq. (wv).
     v = jnp.asarray(target_dir, pos.dtype)
