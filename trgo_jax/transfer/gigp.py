@@ -52,7 +52,7 @@ def tr_gigp(
     solver_options: dict | None = None,
     dim: int = 20,
     mu: float = 0.5,
-    gamma: float = 1.0,
+    gamma: float = 0.3,
     scale: str = "standardize",
 ) -> GIGPResult:
     """Paper Algorithm 3 for source gaits ``X_source: (m, D)`` with source objectives
@@ -109,15 +109,16 @@ def tr_gigp(
             f"all {len(kept)} target samples are outliers (fallen or reversed): nothing to fit TCA on; "
             "sample more or closer to a working gait"
         )
-    fit = tca(F_source, F_target[kept], dim=dim, mu=mu, gamma=gamma, scale=scale)
+    # the mask keeps one compiled TCA for any number of outliers
+    fit = tca(F_source, F_target, dim=dim, mu=mu, gamma=gamma, scale=scale, target_mask=kept)
     targets = np.asarray(fit.transform(F_source))
     if solver == "nearest":
-        res = inner.nearest(fit, targets, F_target[kept])
-        idx = np.flatnonzero(kept)[res.sample_index]
+        res = inner.nearest(fit, targets, F_target, kept)
+        idx = res.sample_index
         res = dataclasses.replace(res, X=X_target[idx], F=F_target[idx], metrics=take(metrics_target, idx))
         sample_index = idx
     elif solver == "surrogate":
-        res = inner.surrogate(cfg, fit, targets, X_source, X_target[kept], F_target[kept], ev)
+        res = inner.surrogate(cfg, fit, targets, X_source, X_target, F_target, kept, ev)
         sample_index = None
     else:
         res = inner.es(cfg, key, fit, targets, X_source, ev)

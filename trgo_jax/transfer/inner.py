@@ -113,12 +113,15 @@ def _latent_error(fit: TCA, F, targets) -> np.ndarray:
 
 
 # ----------------------------------------------------------------------------------- nearest
-def nearest(fit: TCA, targets, F_kept) -> InnerResult:
-    lat = np.asarray(fit.transform(F_kept))
+def nearest(fit: TCA, targets, F_samples, kept) -> InnerResult:
+    """sample_index: indices into all n samples, only kept ones chosen."""
+    lat = np.asarray(fit.transform(F_samples))
     cost = np.sum((targets[:, None, :] - lat[None, :, :]) ** 2, axis=-1)  # (m, n)
-    if cost.shape[1] >= cost.shape[0]:
-        rows, cols = linear_sum_assignment(cost)
-        idx = cols[np.argsort(rows)]
+    cost = np.where(kept[None, :], cost, np.inf)
+    if kept.sum() >= cost.shape[0]:
+        cols = np.flatnonzero(kept)
+        rows, c = linear_sum_assignment(cost[:, cols])
+        idx = cols[c[np.argsort(rows)]]
     else:
         idx = np.argmin(cost, axis=1)
     err = np.sqrt(cost[np.arange(cost.shape[0]), idx])
@@ -131,14 +134,17 @@ def _sqdist(A, B):
 
 
 @partial(jax.jit, static_argnames=("steps",))
-def _surrogate_search(fit, X0, targets, Xk, Sk, lengthscale, ridge, lr, steps):
-    mean = jnp.mean(Sk, 0)
-    Kx = jnp.exp(-_sqdist(Xk, Xk) / (2 * lengthscale**2))
-    cho = jax.scipy.linalg.cho_factor(Kx + ridge * jnp.eye(Xk.shape[0], dtype=Kx.dtype))
-    alpha = jax.scipy.linalg.cho_solve(cho, Sk - mean)
+def _surrogate_search(fit, X0, targets, Xs, Ss, valid, lengthscale, ridge, lr, steps):
+    """Masked kernel ridge on the valid samples (one compile for any outlier count) + Adam."""
+    v = valid.astype(Xs.dtype)
+    mean = jnp.sum(Ss * v[:, None], 0) / jnp.sum(v)
+    Kx = jnp.exp(-_sqdist(Xs, Xs) / (2 * lengthscale**2)) * v[:, None] * v[None, :]
+    Kx = Kx + jnp.diag(ridge * v + (1.0 - v))  # identity rows for masked samples: alpha = 0 there
+    cho = jax.scipy.linalg.cho_factor(Kx)
+    alpha = jax.scipy.linalg.cho_solve(cho, (Ss - mean) * v[:, None])
 
     def loss(x, t):
-        s = jnp.exp(-_sqdist(x[None], Xk) / (2 * lengthscale**2)) @ alpha + mean
+        s = (jnp.exp(-_sqdist(x[None], Xs) / (2 * lengthscale**2)) * v) @ alpha + mean
         return jnp.sum((fit.embed_scaled(s)[0] - t) ** 2)
 
     opt = optax.adam(lr)
@@ -156,21 +162,23 @@ def _surrogate_search(fit, X0, targets, Xk, Sk, lengthscale, ridge, lr, steps):
     return jax.vmap(one)(X0, targets)
 
 
-def surrogate(cfg: SurrogateConfig, fit: TCA, targets, X0, X_kept, F_kept, evaluator: CountedEvaluator) -> InnerResult:
-    X_kept = np.asarray(X_kept, np.float64)
+def surrogate(cfg: SurrogateConfig, fit: TCA, targets, X0, X_samples, F_samples, kept,
+              evaluator: CountedEvaluator) -> InnerResult:
+    X_samples = np.asarray(X_samples, np.float64)
     if cfg.lengthscale is None:
-        d = np.sqrt(np.maximum(np.asarray(_sqdist(X_kept, X_kept)), 0))
-        off = d[np.triu_indices(len(X_kept), 1)]
+        Xk = X_samples[kept]
+        d = np.sqrt(np.maximum(np.sum((Xk[:, None] - Xk[None]) ** 2, -1), 0))
+        off = d[np.triu_indices(len(Xk), 1)]
         # half the median distance: the median itself (~1.3 for 10 uniform variables) lets the
         # model extrapolate linearly to the box corners, where the analytic tests' outliers sit
         ls = 0.5 * float(np.median(off)) if off.size and np.median(off) > 0 else 1.0
     else:
         ls = cfg.lengthscale
     with jax.enable_x64(True):
-        Sk = fit.scale_objectives(jnp.asarray(F_kept, jnp.float64))
+        S = fit.scale_objectives(jnp.asarray(F_samples, jnp.float64))
         X = _surrogate_search(
-            fit, jnp.asarray(X0, jnp.float64), jnp.asarray(targets, jnp.float64), jnp.asarray(X_kept), Sk,
-            ls, cfg.ridge, cfg.learning_rate, steps=cfg.steps,
+            fit, jnp.asarray(X0, jnp.float64), jnp.asarray(targets, jnp.float64), jnp.asarray(X_samples), S,
+            jnp.asarray(kept), ls, cfg.ridge, cfg.learning_rate, steps=cfg.steps,
         )
         X = np.clip(np.asarray(X), 0.0, 1.0)
     n0 = evaluator.count
@@ -179,8 +187,13 @@ def surrogate(cfg: SurrogateConfig, fit: TCA, targets, X0, X_kept, F_kept, evalu
 
 
 # ----------------------------------------------------------------------------------------- es
-@lru_cache(maxsize=16)
 def _es_parts(cfg: ESConfig, n_dim: int):
+    # the number of generations does not change the per-generation programs
+    return _es_parts_cached(dataclasses.replace(cfg, generations=1), n_dim)
+
+
+@lru_cache(maxsize=16)
+def _es_parts_cached(cfg: ESConfig, n_dim: int):
     from evosax.algorithms import algorithms
 
     es = algorithms[cfg.strategy](population_size=cfg.population_size, solution=jnp.zeros(n_dim))
@@ -253,8 +266,12 @@ def _es_compiled(cfg: ESConfig, n_dim: int, fn):
     return run
 
 
-@lru_cache(maxsize=16)
 def _es_host_parts(cfg: ESConfig, n_dim: int):
+    return _es_host_parts_cached(dataclasses.replace(cfg, generations=1), n_dim)
+
+
+@lru_cache(maxsize=16)
+def _es_host_parts_cached(cfg: ESConfig, n_dim: int):
     params, init, ask, tell = _es_parts(cfg, n_dim)
 
     @jax.jit

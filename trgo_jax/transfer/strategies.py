@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from functools import lru_cache
 
 import jax
 import numpy as np
@@ -52,15 +53,18 @@ class InitialPopulation:
 
 def best_by_nds(F, k: int) -> np.ndarray:
     """Indices of the best ``k`` rows of ``F`` by (non-dominated rank, -crowding distance)."""
-    from trgo_jax.moea.operators import survival_rank_crowding
-
     F = np.asarray(F)
+    k = min(int(k), len(F))
     if k <= 0:
         return np.zeros(0, int)
-    if k >= len(F):
-        k = len(F)
-    idx, _, _ = survival_rank_crowding(F, k)
-    return np.asarray(idx)
+    return np.asarray(_survival(k)(F)[0])
+
+
+@lru_cache(maxsize=32)
+def _survival(k: int):
+    from trgo_jax.moea.operators import survival_rank_crowding
+
+    return jax.jit(lambda F: survival_rank_crowding(F, k))
 
 
 def _default_sample_fn(key, n):
@@ -95,7 +99,7 @@ def initial_population(
     solver_options: dict | None = None,
     dim: int = 20,
     mu: float = 0.5,
-    gamma: float = 1.0,
+    gamma: float = 0.3,
     scale: str = "standardize",
 ) -> InitialPopulation:
     """Initial population of ``n`` individuals on the target evaluated by ``evaluate``.

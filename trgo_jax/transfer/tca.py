@@ -44,8 +44,8 @@ SCALES = ("standardize", "log", "none")
 
 @partial(
     jax.tree_util.register_dataclass,
-    data_fields=["W", "eigenvalues", "Z", "shift", "scale", "gamma"],
-    meta_fields=["n_source", "n_target", "log"],
+    data_fields=["W", "eigenvalues", "Z", "valid", "shift", "scale", "gamma", "n_target"],
+    meta_fields=["n_source", "log"],
 )
 @dataclasses.dataclass(frozen=True)
 class TCA:
@@ -55,20 +55,24 @@ class TCA:
       W: (N, d) transfer components, columns ``W^T (KLK + mu I) W = I``, eigenvalues descending.
       eigenvalues: (d,) leading generalised eigenvalues of ``KHK w = lambda (KLK + mu I) w``.
       Z: (N, k) training samples ``[Zs; Zt]`` after scaling (the kernel centres).
+      valid: (N,) 1.0 for the samples the fit uses, 0.0 for masked-out target rows (which then
+        play no part: zero kernel, zero weight in L and H, zero rows in W).
       shift, scale: (k,) the scaling ``(g(z) - shift) / scale`` with ``g = log`` or identity.
       gamma: kernel parameter, ``kappa(a, b) = exp(-gamma ||a - b||^2)`` on scaled objectives.
-      n_source, n_target: m and n.
+      n_source: m. n_target: the number of valid target samples n (a scalar array, so that fits
+        with different outlier counts share compiled code).
       log: whether objectives are log-transformed before standardising.
     """
 
     W: jax.Array
     eigenvalues: jax.Array
     Z: jax.Array
+    valid: jax.Array
     shift: jax.Array
     scale: jax.Array
     gamma: jax.Array
+    n_target: jax.Array
     n_source: int
-    n_target: int
     log: bool
 
     @property
@@ -82,7 +86,7 @@ class TCA:
 
     def embed_scaled(self, S):
         """(M, k) already-scaled objectives -> (M, d) latent points (pure, jit-able)."""
-        return _gaussian(S, self.Z, self.gamma) @ self.W
+        return (_gaussian(S, self.Z, self.gamma) * self.valid) @ self.W
 
     def embed(self, F):
         """(M, k) objectives -> (M, d) latent points (pure, jit-able; caller's precision)."""
@@ -105,7 +109,8 @@ class TCA:
 
     def astype(self, dtype) -> "TCA":
         """The same fit with arrays cast to ``dtype`` (e.g. float32 for use inside MJX code)."""
-        return jax.tree_util.tree_map(lambda a: jnp.asarray(a, dtype), self)
+        cast = lambda a: jnp.asarray(a, dtype) if jnp.issubdtype(jnp.asarray(a).dtype, jnp.floating) else a
+        return jax.tree_util.tree_map(cast, self)
 
 
 def _gaussian(A, B, gamma):
@@ -114,30 +119,39 @@ def _gaussian(A, B, gamma):
     return jnp.exp(-gamma * jnp.maximum(d2, 0.0))
 
 
-def tca_fit(Zs, Zt, dim: int = 20, mu: float = 0.5, gamma: float = 1.0, scale: str = "standardize") -> TCA:
+def tca_fit(Zs, Zt, dim: int = 20, mu: float = 0.5, gamma: float = 1.0, scale: str = "standardize",
+            target_mask=None) -> TCA:
     """Pure TCA solve (no validation); jit with ``static_argnames=("dim", "scale")``.
 
-    Computes in the dtype of its inputs under the caller's x64 setting. Use ``tca`` from host code.
+    ``target_mask``: optional (n,) bool; False rows of ``Zt`` are left out of the fit exactly as if
+    they were absent (their values must still be finite, and positive for ``scale="log"``), so one
+    compiled solve serves any number of outliers. Computes in the dtype of its inputs under the
+    caller's x64 setting. Use ``tca`` from host code.
     """
     m, n = Zs.shape[0], Zt.shape[0]
     Z = jnp.concatenate([Zs, Zt], 0)
+    tmask = jnp.ones((n,), bool) if target_mask is None else jnp.asarray(target_mask, bool)
+    v = jnp.concatenate([jnp.ones((m,), bool), tmask]).astype(Z.dtype)  # (N,) valid rows
+    n_valid = jnp.sum(tmask).astype(Z.dtype)
     G = jnp.log(Z) if scale == "log" else Z
     if scale == "none":
         shift = jnp.zeros(Z.shape[1], Z.dtype)
         sd = jnp.ones(Z.shape[1], Z.dtype)
     else:
-        shift = jnp.mean(G, 0)
-        sd = jnp.std(G, 0)
+        w = v[:, None] / jnp.sum(v)
+        shift = jnp.sum(w * G, 0)
+        sd = jnp.sqrt(jnp.sum(w * (G - shift) ** 2, 0))
         # a constant objective carries no information; leave it unscaled instead of dividing by 0
         sd = jnp.where(sd > 0, sd, 1.0)
     S = (G - shift) / sd
     N = m + n
-    K = _gaussian(S, S, gamma)
-    e = jnp.concatenate([jnp.full((m,), 1.0 / m), jnp.full((n,), -1.0 / n)]).astype(K.dtype)
+    K = _gaussian(S, S, gamma) * v[:, None] * v[None, :]
+    e = jnp.concatenate([jnp.full((m,), 1.0 / m, Z.dtype), tmask.astype(Z.dtype) / n_valid])
+    e = e * jnp.concatenate([jnp.ones((m,), Z.dtype), -jnp.ones((n,), Z.dtype)])
     Ke = K @ e
     KLK = jnp.outer(Ke, Ke)  # K L K with L = e e^T
-    Kc = K - jnp.mean(K, 0, keepdims=True)  # H K
-    KHK = K @ Kc
+    Kv = K @ v
+    KHK = K @ K - jnp.outer(Kv, Kv) / jnp.sum(v)  # H = I - v v^T / N_valid on the valid rows
     KHK = 0.5 * (KHK + KHK.T)
     B = KLK + mu * jnp.eye(N, dtype=K.dtype)
     C = jnp.linalg.cholesky(B)
@@ -147,7 +161,7 @@ def tca_fit(Zs, Zt, dim: int = 20, mu: float = 0.5, gamma: float = 1.0, scale: s
     M = 0.5 * (M + M.T)
     lam, V = jnp.linalg.eigh(M)
     lam, V = lam[::-1][:dim], V[:, ::-1][:, :dim]
-    W = jax.scipy.linalg.solve_triangular(C.T, V, lower=False)
+    W = jax.scipy.linalg.solve_triangular(C.T, V, lower=False) * v[:, None]
     # fix each column's sign (largest-magnitude entry positive) so fits are reproducible
     idx = jnp.argmax(jnp.abs(W), 0)
     W = W * jnp.sign(W[idx, jnp.arange(W.shape[1])])
@@ -155,11 +169,12 @@ def tca_fit(Zs, Zt, dim: int = 20, mu: float = 0.5, gamma: float = 1.0, scale: s
         W=W,
         eigenvalues=lam,
         Z=S,
+        valid=v,
         shift=shift,
         scale=sd,
         gamma=jnp.asarray(gamma, K.dtype),
         n_source=m,
-        n_target=n,
+        n_target=jnp.sum(tmask, dtype=jnp.int32),
         log=scale == "log",
     )
 
@@ -175,7 +190,8 @@ def _check_finite(Z, name, log):
         raise ValueError(f"scale='log' needs strictly positive objectives; {name} has values <= 0")
 
 
-def tca(Zs, Zt, dim: int = 20, mu: float = 0.5, gamma: float = 1.0, scale: str = "standardize") -> TCA:
+def tca(Zs, Zt, dim: int = 20, mu: float = 0.5, gamma: float = 1.0, scale: str = "standardize",
+        target_mask=None) -> TCA:
     """Fit TCA on source objectives ``Zs: (m, k)`` and target objectives ``Zt: (n, k)``.
 
     Args:
@@ -183,6 +199,8 @@ def tca(Zs, Zt, dim: int = 20, mu: float = 0.5, gamma: float = 1.0, scale: str =
       mu: trade-off coefficient (paper: 0.5), must be > 0.
       gamma: Gaussian kernel parameter on the scaled objectives, > 0.
       scale: ``"standardize"`` (default), ``"log"`` or ``"none"`` (paper's raw kernel); see module doc.
+      target_mask: optional (n,) bool, the target rows to use (the rest are ignored exactly, with
+        the same compiled solve for any count; Tr-GIGP passes its non-outlier mask here).
 
     Returns a ``TCA`` with float64 arrays. Raises ``ValueError`` for empty inputs, mismatched
     objective dimensions, non-finite values, ``dim`` out of range or bad parameters.
@@ -201,11 +219,18 @@ def tca(Zs, Zt, dim: int = 20, mu: float = 0.5, gamma: float = 1.0, scale: str =
         )
     if scale not in SCALES:
         raise ValueError(f"scale must be one of {SCALES}, got {scale!r}")
-    N = Zs.shape[0] + Zt.shape[0]
+    if target_mask is not None:
+        target_mask = np.asarray(target_mask)
+        if target_mask.dtype != bool or target_mask.shape != (Zt.shape[0],):
+            raise ValueError(f"target_mask must be a ({Zt.shape[0]},) bool array, got {target_mask.dtype} {target_mask.shape}")
+        if not target_mask.any():
+            raise ValueError("target_mask selects no target sample: TCA needs at least one per domain")
+    n_t = Zt.shape[0] if target_mask is None else int(target_mask.sum())
+    N = Zs.shape[0] + n_t
     if not (isinstance(dim, (int, np.integer)) and 1 <= dim < N):
         raise ValueError(
             f"dim must be an integer with 1 <= dim < m + n = {N} (m={Zs.shape[0]} source, "
-            f"n={Zt.shape[0]} target samples), got {dim!r}"
+            f"n={n_t} target samples), got {dim!r}"
         )
     if not mu > 0:
         raise ValueError(f"mu must be > 0 (it makes KLK + mu I positive definite), got {mu}")
@@ -214,7 +239,9 @@ def tca(Zs, Zt, dim: int = 20, mu: float = 0.5, gamma: float = 1.0, scale: str =
     _check_finite(Zs, "Zs (source)", scale == "log")
     _check_finite(Zt, "Zt (target)", scale == "log")
     with jax.enable_x64(True):
-        out = _tca_jit(jnp.asarray(Zs), jnp.asarray(Zt), dim=int(dim), mu=float(mu), gamma=float(gamma), scale=scale)
+        mask = None if target_mask is None else jnp.asarray(target_mask)
+        out = _tca_jit(jnp.asarray(Zs), jnp.asarray(Zt), dim=int(dim), mu=float(mu), gamma=float(gamma),
+                       scale=scale, target_mask=mask)
         if not bool(jnp.all(jnp.isfinite(out.W))):
             raise FloatingPointError("TCA produced non-finite components (ill-conditioned kernel)")
     return out
