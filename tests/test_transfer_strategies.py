@@ -128,3 +128,13 @@ def test_bad_input_errors(source):
         initial_population("platdata", key, ev, N, X_source=X, F_source=np.hstack([F, F]), sample_fn=uniform)
     with pytest.raises(ValueError, match="positive integer"):
         initial_population("random", key, ev, 0, sample_fn=uniform)
+
+
+def test_nearest_with_fewer_samples_than_source_points_keeps_n_distinct(source):
+    ev = ShiftedZDT1(0.5, n_var=D)
+    P = initial_population("trgo", jax.random.key(5), ev, N, X_source=source[0], F_source=source[1], n_source=M,
+                           sample_fn=uniform, solver="nearest", n_target_samples=10, dim=DIM)
+    idx = P.info["gigp"].sample_index
+    assert len(idx) == M and len(set(idx.tolist())) < M  # repeats were chosen ...
+    assert len({tuple(r) for r in P.X}) == N  # ... but the population holds each gait once
+    assert P.n_evals == ev.n_evals == 10 + P.breakdown["fill"] and P.breakdown["fill"] == N - 10

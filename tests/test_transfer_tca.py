@@ -134,3 +134,22 @@ def test_constant_objective_gives_finite_fit():
     Zt[:, 1] = 2.0
     fit = tca(Zs, Zt, dim=DIM)
     assert np.all(np.isfinite(np.asarray(fit.W))) and np.all(np.isfinite(np.asarray(fit.transform(Zs))))
+
+
+def test_target_mask_equals_fit_without_the_masked_rows():
+    """Tr-GIGP passes its outlier mask instead of slicing (one compiled solve for any count)."""
+    Zs, Zt = data(6)
+    mask = np.random.default_rng(6).random(N_T) > 0.3
+    Zt_bad = Zt.copy()
+    Zt_bad[~mask] = 100.0  # penalty objectives of fallen gaits must not influence the fit
+    masked = tca(Zs, Zt_bad, dim=DIM, target_mask=mask)
+    plain = tca(Zs, Zt[mask], dim=DIM)
+    assert int(masked.n_target) == int(mask.sum()) == int(plain.n_target)
+    np.testing.assert_allclose(np.asarray(masked.eigenvalues), np.asarray(plain.eigenvalues), rtol=1e-9)
+    Znew = np.random.default_rng(7).normal(size=(9, 2)) + 3.0
+    np.testing.assert_allclose(np.asarray(masked.transform(Znew)), np.asarray(plain.transform(Znew)),
+                               rtol=1e-7, atol=1e-10)
+    rows = np.concatenate([np.ones(M, bool), mask])
+    assert np.all(np.asarray(masked.W)[~rows] == 0)
+    with pytest.raises(ValueError, match="selects no target sample"):
+        tca(Zs, Zt, dim=DIM, target_mask=np.zeros(N_T, bool))

@@ -13,8 +13,8 @@ spent counted and the wall time of the whole strategy measured.
   found by the inner solver (its simulations count). The population is the ``m`` transferred gaits
   plus the best distinct evaluated target samples by (non-dominated rank, crowding distance),
   outliers included (with their penalty objectives) only if needed; if that still leaves fewer
-  than ``n`` distinct gaits (``nearest`` picks its gaits among the samples), fresh random samples
-  fill the rest (counted). With the defaults ``trgo`` differs from ``platdata`` only in what it
+  than ``n`` distinct gaits (``nearest`` picks its gaits among the samples, and keeps one copy of
+  a sample chosen for several source points), fresh random samples fill the rest (counted). With the defaults ``trgo`` differs from ``platdata`` only in what it
   puts in place of ``POP_S``.
 
 When ``m > n`` only the best ``n`` source gaits are used.
@@ -170,9 +170,12 @@ def initial_population(
     # fill with the best evaluated target samples that are not already in the population
     free = np.ones(n_t, bool)
     if res.sample_index is not None:
+        # nearest repeats a sample when there are fewer non-outliers than source points: keep one
+        first = np.sort(np.unique(res.sample_index, return_index=True)[1])
+        X, F, metrics = X[first], F[first], take(metrics, first)
         free[res.sample_index] = False
     free_idx = np.flatnonzero(free)
-    n_more = min(n - m, len(free_idx))
+    n_more = min(n - len(X), len(free_idx))
     if n_more > 0:
         pick = free_idx[best_by_nds(res.F_target[free_idx], n_more)]
         X = np.vstack([X, res.X_target[pick]])
