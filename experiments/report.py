@@ -277,6 +277,13 @@ def write_report(root: Path, cfg, cells: list[dict], sources: list[dict], rows: 
         f"{json.dumps(cfg.hv_ref)}",
         "",
     ]
+    errors = sorted((root / "checkpoints").glob("*.error.txt"))
+    if errors:
+        lines += ["## Failed units", "", "These units raised an error (a rerun retries them):", ""]
+        for e in errors:
+            last = e.read_text().strip().splitlines()[-1] if e.stat().st_size else "?"
+            lines.append(f"- `{e.name[:-len('.error.txt')]}`: {last} (`checkpoints/{e.name}`)")
+        lines.append("")
     if sources:
         lines += ["## Source runs", ""]
         srows = []

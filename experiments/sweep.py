@@ -604,6 +604,57 @@ def _check_rerun(mode: str) -> str:
     return mode
 
 
+def run_sweep(cfg: SweepConfig, run: RunFolder, k: int, n: int, rerun_mode: str = "off",
+              progress: bool = True) -> dict[str, str] | None:
+    """Run shard k of n into `run`. Returns {unit id: error} of failed units (empty: all
+    done), or None when the evaluator options are invalid (nothing was simulated)."""
+    engine = Engine(cfg, run, cfg.backend)
+    try:  # evaluator options are checked by building the evaluators, still before any episode
+        for name in (cfg.source.terrain,) + cfg.targets:
+            engine.evaluator(name)
+    except (TypeError, ValueError) as err:
+        print(f"error: config field 'simulation': {err}", file=sys.stderr)
+        return None
+    sources, targets = expand(cfg, engine.jittable())
+    mine = shard(targets, k, n)
+    needed = [s for s in sources
+              if any(cfg.source_algorithm(t.algorithm) == s.algorithm and t.seeds == s.seeds for t in mine)]
+    todo = [u for u in needed + mine if not run.done(u)]
+    total = sum(cfg.source.generations if u.phase == "source" else cfg.generations for u in todo)
+    failed: dict[str, str] = {}
+    if rerun_mode != "off":
+        from trgo_jax.viz.rerun_sink import RerunSink
+
+        engine.sink = RerunSink().open(rerun_mode)
+        engine.sink.send_blueprint()
+    from tqdm import tqdm
+
+    t_start = time.perf_counter()
+    with tqdm(total=total, unit="gen", desc=f"{cfg.name} [{k}/{n}]", disable=not progress,
+              dynamic_ncols=True, file=sys.stderr) as bar:
+        engine.progress = bar
+        for u in todo:
+            src = [s.uid for s in needed if s.algorithm == cfg.source_algorithm(u.algorithm) and s.seeds == u.seeds]
+            if u.phase == "target" and any(uid in failed for uid in src):
+                failed[u.uid] = "its source run failed"
+                continue
+            err_file = run.checkpoints / f"{u.uid}.error.txt"
+            try:
+                engine.run_unit(u)
+                err_file.unlink(missing_ok=True)
+            except Exception as err:  # noqa: BLE001 - one broken cell must not stop a long sweep
+                import traceback
+
+                failed[u.uid] = f"{type(err).__name__}: {err}"
+                atomic_write_text(err_file, traceback.format_exc())
+                say(f"unit {u.uid} failed: {failed[u.uid]} (traceback in {err_file}; a rerun retries it)")
+    if engine.sink is not None:
+        engine.sink.close()
+    say(f"{len(todo)} unit(s) run in {time.perf_counter() - t_start:.1f} s; "
+        f"{len(needed) + len(mine) - len(todo)} already finished; {len(failed)} failed")
+    return failed
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
@@ -612,8 +663,7 @@ def main(argv: list[str] | None = None) -> int:
             cfg = dataclasses.replace(cfg, backend=args.backend)
         k, n = parse_shard(args.shard)
         rerun_mode = _check_rerun(args.rerun)
-        out = Path(args.out) if args.out else Path("runs") / cfg.name
-        run = RunFolder(out)
+        run = RunFolder(Path(args.out) if args.out else Path("runs") / cfg.name)
         prepare_run_folder(run, cfg, fresh=args.fresh and not args.report_only)
     except ConfigError as err:
         print(f"error: {err}", file=sys.stderr)
@@ -621,45 +671,11 @@ def main(argv: list[str] | None = None) -> int:
 
     from experiments import report
 
+    failed: dict[str, str] = {}
     if not args.report_only:
-        sink = None
-        if rerun_mode != "off":
-            from trgo_jax.viz.rerun_sink import RerunSink
-
-            sink = RerunSink(application_id=f"trgo_jax/{cfg.name}")
-            sink.open(rerun_mode)
-            sink.send_blueprint()
-        engine = Engine(cfg, run, cfg.backend, sink=sink)
-        sources, targets = expand(cfg, engine.jittable())
-        mine = shard(targets, k, n)
-        needed = [s for s in sources
-                  if any(cfg.source_algorithm(t.algorithm) == s.algorithm and t.seeds == s.seeds for t in mine)]
-        todo = [u for u in needed + mine if not run.done(u)]
-        failed: dict[str, str] = {}
-        total = sum(cfg.source.generations if u.phase == "source" else cfg.generations for u in todo)
-        t_start = time.perf_counter()
-        from tqdm import tqdm
-
-        with tqdm(total=total, unit="gen", desc=f"{cfg.name} [{k}/{n}]", disable=args.no_progress,
-                  dynamic_ncols=True, file=sys.stderr) as bar:
-            engine.progress = bar
-            for u in todo:
-                if any(s.algorithm == cfg.source_algorithm(u.algorithm) and s.seeds == u.seeds
-                       and s.uid in failed for s in needed) and u.phase == "target":
-                    failed[u.uid] = "its source run failed"
-                    continue
-                try:
-                    engine.run_unit(u)
-                except Exception as err:  # noqa: BLE001 - one broken cell must not stop a long sweep
-                    import traceback
-
-                    failed[u.uid] = f"{type(err).__name__}: {err}"
-                    atomic_write_text(run.checkpoints / f"{u.uid}.error.txt", traceback.format_exc())
-                    say(f"unit {u.uid} failed: {failed[u.uid]} (traceback in checkpoints/; a rerun retries it)")
-        if sink is not None:
-            sink.close()
-        print(f"{len(todo)} unit(s) run in {time.perf_counter() - t_start:.1f} s; "
-              f"{len(needed + mine) - len(todo)} already finished; {len(failed)} failed", file=sys.stderr)
+        failed = run_sweep(cfg, run, k, n, rerun_mode, progress=not args.no_progress)
+        if failed is None:
+            return 2
     path = report.write_all(run.root, cfg)
     print(f"report: {path}")
     return 1 if failed else 0

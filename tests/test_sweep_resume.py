@@ -63,12 +63,16 @@ def runs(tmp_path_factory):
         time.sleep(0.02)
     victim.wait()
     assert killed_with is not None, f"the run ended before it could be killed: {victim.communicate()[1][-2000:]}"
-    shards = [subprocess.Popen(_cmd(cfg_path, b, "--shard", f"{k}/2"), **kw) for k in (0, 1)]
+    # shard 1 also streams to a Rerun file: the sink must not change any number
+    rrd = root / "B1.rrd"
+    shards = [subprocess.Popen(_cmd(cfg_path, b, "--shard", "0/2"), **kw),
+              subprocess.Popen(_cmd(cfg_path, b, "--shard", "1/2", "--rerun", f"save:{rrd}"), **kw)]
     resumed = subprocess.run(_cmd(cfg_path, a), timeout=240, **kw)
     outs = [p.communicate(timeout=240) for p in shards]
     assert all(p.returncode == 0 for p in shards), [o[1][-2000:] for o in outs]
     assert resumed.returncode == 0, resumed.stderr[-3000:]
-    return {"A": a, "B": b, "killed_with": killed_with, "resumed_stderr": resumed.stderr, "victim_rc": victim.returncode}
+    return {"A": a, "B": b, "killed_with": killed_with, "resumed_stderr": resumed.stderr,
+            "victim_rc": victim.returncode, "rrd": rrd}
 
 
 def _cell(folder, name):
@@ -105,6 +109,10 @@ def test_resumed_and_sharded_runs_agree_exactly(runs):
     # the strategies really differ (keys are per cell): different initial populations
     X = [_cell(runs["A"], n)["X"] for n in CELLS]
     assert not np.array_equal(X[0], X[1]) and not np.array_equal(X[0], X[2])
+
+
+def test_rerun_recording_of_a_shard(runs):
+    assert runs["rrd"].stat().st_size > 10_000  # fronts, curves and the terrain mesh of its cells
 
 
 def test_every_simulation_is_charged(runs):
