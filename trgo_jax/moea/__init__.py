@@ -1,6 +1,24 @@
-"""Multi-objective evolutionary algorithms as pure functional JAX transforms (SPEC §6, §10)."""
+"""Multi-objective evolutionary algorithms as pure functional JAX transforms (SPEC §6, §10).
 
+    algo = nsga2()                       # or rmmeda(), mopso(generations=G)
+    state = algo.init(key, X0, F0)       # X0 (N, D) in [0, 1], F0 (N, M), minimised
+    X, state = algo.ask(key, state)      # offspring / moved swarm, (N, D)
+    state = algo.tell(state, X, F)       # F = evaluate(X), (N, M)
+    X, F = algo.population(state)        # fixed shape
+
+`driver.run` scans a whole run for a jittable objective; `driver.generation` gives one jittable
+step. Shared operators live in `operators`, indicators in `indicators`.
+"""
+
+from trgo_jax.moea import driver
+from trgo_jax.moea.driver import generation, run
 from trgo_jax.moea.indicators import hypervolume, igd
+from trgo_jax.moea.mopso import mopso
+from trgo_jax.moea.nsga2 import nsga2
 from trgo_jax.moea.operators import crowding_distance, non_dominated_mask, non_dominated_rank
+from trgo_jax.moea.rmmeda import rmmeda
 
-__all__ = ["non_dominated_rank", "crowding_distance", "non_dominated_mask", "hypervolume", "igd"]
+ALGORITHMS = {"nsga2": nsga2, "rmmeda": rmmeda, "mopso": mopso}
+
+__all__ = ["nsga2", "rmmeda", "mopso", "ALGORITHMS", "non_dominated_rank", "crowding_distance",
+           "non_dominated_mask", "hypervolume", "igd", "driver", "run", "generation"]

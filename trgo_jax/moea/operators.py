@@ -23,7 +23,7 @@ __all__ = [
     "sbx",
     "polynomial_mutation",
     "repair_clip",
-    "repair_random",
+    "repair_midpoint",
 ]
 
 
@@ -244,17 +244,13 @@ def repair_clip(X: jax.Array) -> jax.Array:
     return jnp.clip(jnp.nan_to_num(X, nan=0.5), 0.0, 1.0)
 
 
-def repair_random(key: jax.Array, X: jax.Array, X_ref: jax.Array) -> jax.Array:
-    """Out-of-box components move to a uniform point between the violated bound and X_ref's value.
+def repair_midpoint(X: jax.Array, X_ref: jax.Array) -> jax.Array:
+    """Out-of-box components move halfway from the violated bound to X_ref's value.
 
-    X, X_ref: (N, D), X_ref inside the box (e.g. the model centre or a parent). Keeps the
-    distribution's spread near a bound instead of piling offspring onto it as clipping does.
-    NaN components are treated as out of box.
+    X, X_ref: (N, D), X_ref inside the box (a parent). This is the boundary check of Zhou's
+    reference RM-MEDA code: it keeps offspring spread near a bound instead of piling them onto
+    it as clipping does. NaN components are treated as below the lower bound.
     """
-    u = jax.random.uniform(key, X.shape, X.dtype)
     ref = jnp.clip(X_ref, 0.0, 1.0)
-    bad_lo = (X < 0.0) | jnp.isnan(X)
-    bad_hi = X > 1.0
-    X = jnp.where(bad_lo, u * ref, X)
-    X = jnp.where(bad_hi, ref + u * (1.0 - ref), X)
-    return X
+    X = jnp.where((X < 0.0) | jnp.isnan(X), 0.5 * ref, X)
+    return jnp.where(X > 1.0, 0.5 * (ref + 1.0), X)
