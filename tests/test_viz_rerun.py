@@ -10,6 +10,8 @@ import numpy as np
 import pytest
 import rerun as rr
 import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from experiments import replay
 from trgo_jax import gait, terrains
@@ -83,6 +85,13 @@ def first_front(F):
     return ~dom.any(axis=1)
 
 
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 6), st.integers(0, 6)), min_size=1, max_size=40))
+def test_first_front_matches_brute_force(points):
+    F = np.array(points, np.float64)  # small integers: many ties and duplicates
+    assert np.array_equal(rerun_sink.first_front(F), first_front(F))
+
+
 # --------------------------------------------------------------------------- modes
 
 @pytest.mark.parametrize("mode, parsed", [
@@ -135,7 +144,9 @@ def synthetic(tmp_path_factory):
             mask = first_front(F)
             metrics = {"f1_mean": F[:, 0].mean(), "f2_mean": F[:, 1].mean(), "hv": 10.0 + g,
                        "success_rate": rng.random(), "evals": 30 * (g + 1)}
-            sink.log_generation(c, g, F, mask, metrics, ref=(25.0, 10.0))
+            # The E2 cell leaves the first front to the sink.
+            sink.log_generation(c, g, F, None if c.startswith("E2") else mask, metrics,
+                                ref=(25.0, 10.0))
             logged[c, g] = (F, mask, metrics)
     T = 50
     t = np.arange(T) * 0.01
@@ -319,3 +330,4 @@ def test_replay_cell_filter_and_errors(tmp_path, capsys):
     assert replay.main([str(tmp_path), "--rerun", f"save:{rrd}"]) == 2
     assert "no result files" in capsys.readouterr().err
     assert replay.main([str(tmp_path / "run"), "--rerun", "off"]) == 2
+

@@ -2,7 +2,7 @@
 
 Host-side only (numpy in, Rerun out); call it from the sweep between generations, never from
 jitted code. Rerun batches and encodes on its own thread, so a ``log_generation`` call costs
-tens of microseconds (``docs/rerun.md`` has the measurement).
+about a millisecond (``docs/rerun.md`` has the measurement).
 
 Entity layout, for a cell path ``TERRAIN/ALGORITHM/STRATEGY/sSEED`` (see ``cell_path``):
 
@@ -72,6 +72,20 @@ def parse_mode(mode: str) -> tuple[str, str | None]:
                              f"rerun+https:// URL ending in /proxy, got {arg!r}")
         return kind, arg or None
     raise ValueError(f"unknown rerun mode {mode!r}; allowed: {MODES}")
+
+
+def first_front(F) -> np.ndarray:
+    """(N,) bool: rows of F (N, 2), minimised, that no other row dominates (ties kept).
+
+    O(N log N) numpy, for the host side: no JAX dispatch or compilation per generation.
+    """
+    F = np.asarray(F, np.float64)
+    f1, f2 = F[:, 0], F[:, 1]
+    u, group = np.unique(f1, return_inverse=True)  # u sorted ascending
+    gmin = np.full(len(u), np.inf)
+    np.minimum.at(gmin, group, f2)
+    before = np.concatenate([[np.inf], np.minimum.accumulate(gmin)[:-1]])  # best f2 at smaller f1
+    return (f2 <= gmin[group]) & (f2 < before[group])
 
 
 def _color(path: str) -> tuple[int, int, int]:
@@ -150,7 +164,7 @@ class RerunSink:
         """One generation of one cell.
 
         F: (N, 2) objectives (f1, f2), minimised, or None to log only the metrics.
-        rank0_mask: (N,) bool, the first front.
+        rank0_mask: (N,) bool, the first front; None: computed here (``first_front``).
         metrics: name -> scalar, each logged as ``curves/<name>/<cell>``.
         ref: (2,) optional (f1, f2) reference point (the hypervolume's); the first call per
         terrain key fixes the front plot's scale from it (else from that generation's drawn
@@ -161,7 +175,9 @@ class RerunSink:
         rec, rgb = self.rec, _color(cell)
         rec.set_time("generation", sequence=int(gen))
         if F is not None:
-            self._log_front(cell, np.asarray(F, np.float64), np.asarray(rank0_mask, bool), ref, rgb)
+            F = np.asarray(F, np.float64)
+            mask = first_front(F) if rank0_mask is None else np.asarray(rank0_mask, bool)
+            self._log_front(cell, F, mask, ref, rgb)
         for name, value in (metrics or {}).items():
             v = float(value)
             if name not in self._metrics:
