@@ -35,7 +35,7 @@ import jax
 import numpy as np
 import scipy.linalg as sl
 
-from trgo_jax.moea.indicators import hypervolume
+from trgo_jax.moea import hypervolume
 from trgo_jax.transfer import best_by_nds, initial_population, tca
 from trgo_jax.transfer.analytic import ShiftedZDT1
 

@@ -140,3 +140,29 @@ def test_bad_input_errors(problem):
         tr_gigp(key, ev, Xs, Fs, Xt, F_target=Ft, metrics_target={"reversed": mt["reversed"]}, dim=DIM)
     with pytest.raises(ValueError, match="population_size"):
         tr_gigp(key, ev, Xs, Fs, Xt, solver="es", solver_options=dict(population_size=1), dim=DIM)
+
+
+def test_sim_style_fn_returning_named_metrics_is_adapted():
+    """trgo_jax.sim evaluators' .fn return objectives.Metrics (f1, f2 and flags as fields)."""
+    from typing import NamedTuple
+
+    from trgo_jax.transfer.evaluation import CountedEvaluator
+
+    class Metrics(NamedTuple):
+        f1: jax.Array
+        f2: jax.Array
+        fell: jax.Array
+        reversed: jax.Array
+
+    class NamedZDT(ShiftedZDT1):
+        def fn(self, X):
+            F, met = super().fn(X)
+            return Metrics(F[:, 0], F[:, 1], met["fell"], met["reversed"])
+
+    X = np.asarray(jax.random.uniform(jax.random.key(1), (9, D)))
+    ev = CountedEvaluator(NamedZDT(0.5, n_var=D, jittable=True))
+    F, met = jax.jit(ev.fn)(X)
+    F_ref, met_ref = shifted_zdt1(X, 0.5)
+    np.testing.assert_allclose(np.asarray(F), F_ref, rtol=1e-6)
+    np.testing.assert_array_equal(np.asarray(met["fell"]), met_ref["fell"])
+    assert ev.fn is ev.fn  # one adapted function, so compiled searches are reused

@@ -5,8 +5,7 @@ import jax
 import numpy as np
 import pytest
 
-from trgo_jax.moea.indicators import hypervolume
-from trgo_jax.moea.operators import non_dominated_rank
+from trgo_jax.moea import hypervolume, non_dominated_rank
 from trgo_jax.transfer import InitialPopulation, best_by_nds, initial_population
 from trgo_jax.transfer.analytic import ShiftedZDT1, shifted_zdt1
 
@@ -138,3 +137,13 @@ def test_nearest_with_fewer_samples_than_source_points_keeps_n_distinct(source):
     assert len(idx) == M and len(set(idx.tolist())) < M  # repeats were chosen ...
     assert len({tuple(r) for r in P.X}) == N  # ... but the population holds each gait once
     assert P.n_evals == ev.n_evals == 10 + P.breakdown["fill"] and P.breakdown["fill"] == N - 10
+
+
+def test_best_by_nds_with_a_mask_equals_ranking_the_subset():
+    rng = np.random.default_rng(0)
+    F = rng.random((30, 2))
+    valid = rng.random(30) > 0.4
+    sub = np.flatnonzero(valid)
+    for k in (1, 5, int(valid.sum())):
+        assert set(best_by_nds(F, k, valid=valid).tolist()) == set(sub[best_by_nds(F[sub], k)].tolist())
+    assert len(best_by_nds(F, 100, valid=valid)) == valid.sum()

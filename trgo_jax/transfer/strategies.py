@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from functools import lru_cache
 
 import jax
 import numpy as np
@@ -51,20 +50,28 @@ class InitialPopulation:
     info: dict = dataclasses.field(default_factory=dict)
 
 
-def best_by_nds(F, k: int) -> np.ndarray:
-    """Indices of the best ``k`` rows of ``F`` by (non-dominated rank, -crowding distance)."""
-    F = np.asarray(F)
-    k = min(int(k), len(F))
+def best_by_nds(F, k: int, valid=None) -> np.ndarray:
+    """Indices of the best ``k`` rows of ``F`` by (non-dominated rank, -crowding distance).
+
+    ``valid``: optional (N,) bool; only those rows are candidates. Invalid rows are ranked as +inf
+    objectives (last, alone in their front), which leaves the valid rows' ranks and crowding
+    unchanged and keeps one compiled sort per shape of ``F`` whatever ``k`` and ``valid`` are.
+    """
+    F = np.asarray(F, np.float64)
+    if valid is not None:
+        valid = np.asarray(valid, bool)
+        F = np.where(valid[:, None], F, np.inf)
+    k = min(int(k), len(F) if valid is None else int(valid.sum()))
     if k <= 0:
         return np.zeros(0, int)
-    return np.asarray(_survival(k)(F)[0])
+    return np.asarray(_order(F))[:k]
 
 
-@lru_cache(maxsize=32)
-def _survival(k: int):
+@jax.jit
+def _order(F):
     from trgo_jax.moea.operators import survival_rank_crowding
 
-    return jax.jit(lambda F: survival_rank_crowding(F, k))
+    return survival_rank_crowding(F, F.shape[0])[0]
 
 
 def _default_sample_fn(key, n):
@@ -174,10 +181,9 @@ def initial_population(
         first = np.sort(np.unique(res.sample_index, return_index=True)[1])
         X, F, metrics = X[first], F[first], take(metrics, first)
         free[res.sample_index] = False
-    free_idx = np.flatnonzero(free)
-    n_more = min(n - len(X), len(free_idx))
+    n_more = min(n - len(X), int(free.sum()))
     if n_more > 0:
-        pick = free_idx[best_by_nds(res.F_target[free_idx], n_more)]
+        pick = best_by_nds(res.F_target, n_more, valid=free)
         X = np.vstack([X, res.X_target[pick]])
         F = np.vstack([F, res.F_target[pick]])
         metrics = concat([metrics, take(res.metrics_target, pick)])
