@@ -331,3 +331,60 @@ def test_replay_cell_filter_and_errors(tmp_path, capsys):
     assert "no result files" in capsys.readouterr().err
     assert replay.main([str(tmp_path / "run"), "--rerun", "off"]) == 2
 
+
+# --------------------------------------------------------------------------- through the sweep
+
+TINY_SWEEP = {
+    "name": "tiny", "seeds": [0], "backend": "native", "simulation": {"episode_s": 0.3},
+    "source": {"terrain": "E0", "algorithm": "same", "pop_size": 8, "generations": 2, "pop_s": 4},
+    "targets": ["E1"], "algorithms": ["nsga2"], "strategies": ["random", "platdata"],
+    "pop_size": 8, "generations": 3, "benchmark_generation": 1, "checkpoint_every": 2,
+}
+
+
+def test_sweep_streams_to_a_recording_that_matches_its_result_files(tmp_path):
+    from experiments import sweep
+
+    cfg = tmp_path / "tiny.yaml"
+    cfg.write_text(yaml.safe_dump(TINY_SWEEP))
+    run, rrd = tmp_path / "run", tmp_path / "live.rrd"
+    assert sweep.main(["--config", str(cfg), "--out", str(run), "--rerun", f"save:{rrd}",
+                       "--no-progress"]) == 0
+    data = read_rrd(rrd)
+    files = sorted((run / "cells").glob("*.npz")) + sorted((run / "source").glob("*.npz"))
+    assert len(files) == 3  # the source run and two target cells
+    for f in files:
+        cell = replay.read_cell(f)
+        src = cell.info["phase"] == "source"
+        G = TINY_SWEEP["source"]["generations"] if src else TINY_SWEEP["generations"]
+        hist = json.loads(f.with_suffix(".json").read_text())["history"]
+        for m in ("f1_mean", "f2_mean", "hv", "success_rate", "evals"):
+            d = data[f"/curves/{m}/{cell.path}"]
+            assert d["generation"] == list(range(G + 1)) == hist["gen"]
+            assert np.allclose([v[0] for v in d["Scalars:scalars"]], hist[m])
+        front = data[f"/fronts/{cell.path}/front"]
+        assert front["generation"] == list(range(G + 1))
+        F = np.asarray(cell.arrays["F"], np.float64)
+        ok = (F < cell.info["penalty"]).all(axis=1)
+        assert np.allclose(front["Points2D:positions"][-1], F[first_front(F) & ok][:, ::-1], rtol=1e-6)
+        hist_F = cell.arrays["hist_F"]
+        for g in range(G + 1):
+            Fg = np.asarray(hist_F[g], np.float64)
+            okg = (Fg < cell.info["penalty"]).all(axis=1)
+            assert np.allclose(front["Points2D:positions"][g], Fg[first_front(Fg) & okg][:, ::-1],
+                               rtol=1e-6)
+    assert {"/world/E0/terrain:static", "/world/E1/terrain:static"} <= set(data)
+    (_, _, _, _, cols), _ = read_blueprint(rrd)
+    assert [v[2] for v in cols[0][4]] == ["front E0", "front E1"]
+
+    # The replay of the run folder logs the same curves and fronts under the same paths.
+    again = tmp_path / "replay.rrd"
+    assert replay.main([str(run), "--no-gait", "--rerun", f"save:{again}"]) == 0
+    redo = read_rrd(again)
+    for key, d in data.items():
+        if key.startswith(("/curves/", "/fronts/")) and not key.endswith(":static"):
+            for col in ("Scalars:scalars", "Points2D:positions"):
+                if col in d:
+                    assert redo[key]["generation"] == d["generation"]
+                    assert np.allclose(np.concatenate([np.ravel(v) for v in redo[key][col]]),
+                                       np.concatenate([np.ravel(v) for v in d[col]]))
