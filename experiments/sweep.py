@@ -238,7 +238,13 @@ class CountingEvaluator:
         self.count += int(X.shape[0])
         return self.ev(X)
 
-    def __getattr__(self, name):  # terrain, penalty, backend, jittable, fn, ...
+    @property
+    def fn(self):
+        """The pure JAX evaluation as docs/ARCHITECTURE.md states it: X -> (F, metrics)."""
+        fn = getattr(self.ev, "fn", None)
+        return None if fn is None else (lambda X: split_output(fn(X)))
+
+    def __getattr__(self, name):  # terrain, penalty, backend, jittable, ...
         return getattr(self.ev, name)
 
 
@@ -276,6 +282,25 @@ def lookup_rows(pop_X: np.ndarray, pool_X: np.ndarray, pool_m: dict) -> dict:
     return out
 
 
+def population_view(alg):
+    """state -> (X, F, valid): the population the framework reads, with a validity mask.
+
+    MOPSO's population is its repository, whose unused slots repeat the valid members (slot i
+    holds valid member i mod n_valid, so the first n_valid rows are the members); statistics
+    are taken over valid rows only. Other algorithms: every row is valid.
+    """
+    import jax.numpy as jnp
+
+    def view(state):
+        X, F = alg.population(state)
+        if hasattr(alg, "archive"):
+            n_valid = jnp.maximum(jnp.sum(alg.archive(state)[2]), 1)
+            return X, F, jnp.arange(X.shape[0]) < n_valid
+        return X, F, jnp.ones(X.shape[0], bool)
+
+    return view
+
+
 # --------------------------------------------------------------------------- the engine
 
 @dataclass
@@ -309,10 +334,18 @@ class Engine:
             self._evaluators[terrain] = sim.make_evaluator(terrain, backend=self.backend, **self.cfg.simulation)
         return self._evaluators[terrain]
 
-    def algorithm(self, name: str):
+    def algorithm(self, name: str, generations: int):
+        """The configured algorithm; one whose config has a `generations` schedule (MOPSO's
+        mutation) gets the run's length unless the config sets it."""
         from trgo_jax import moea
 
-        return getattr(moea, name)(**self.cfg.algorithm_params.get(name, {}))
+        params = dict(self.cfg.algorithm_params.get(name, {}))
+        alg = getattr(moea, name)(**params)
+        fields = {f.name for f in dataclasses.fields(alg.config)} if dataclasses.is_dataclass(
+            getattr(alg, "config", None)) else set()
+        if "generations" in fields and "generations" not in params:
+            alg = getattr(moea, name)(**params, generations=generations)
+        return alg
 
     def jittable(self) -> bool:
         """Batch the seeds of a cell and compile whole generations (the evaluator is pure JAX)."""
@@ -365,7 +398,7 @@ class Engine:
         if sig in self._compiled:
             return self._compiled[sig]
         ask, tell = jax.vmap(alg.ask), jax.vmap(alg.tell)
-        pop = jax.jit(jax.vmap(alg.population)).lower(states).compile()
+        pop = jax.jit(jax.vmap(population_view(alg))).lower(states).compile()
         if jit_eval:
             fn = self.evaluator(unit.terrain).fn
 
@@ -393,8 +426,8 @@ class Engine:
         run, cfg = self.run, self.cfg
         if run.done(unit):
             return
-        alg = self.algorithm(unit.algorithm)
         G = cfg.source.generations if unit.phase == "source" else cfg.generations
+        alg = self.algorithm(unit.algorithm, G)
         N = cfg.source.pop_size if unit.phase == "source" else cfg.pop_size
         S = len(unit.seeds)
         ref = cfg.hv_reference(Path(unit.terrain).stem)
@@ -411,10 +444,10 @@ class Engine:
             states = jax.jit(jax.vmap(alg.init))(keys, Xi, Fi)
             us = UnitState(0, [{k: [] for k in HISTORY_KEYS} for _ in unit.seeds], [],
                            [x[3] for x in inits], [x[4] for x in inits])
-            popX, popF = (np.asarray(a) for a in jax.vmap(alg.population)(states))
+            popX, popF, valid = (np.asarray(a) for a in jax.vmap(population_view(alg))(states))
             for i in range(S):
                 us.pop_metrics.append(lookup_rows(popX[i], np.asarray(Xi[i]), inits[i][2]))
-                self._record(us.hist[i], 0, us.init_evals[i], us.init_wall_s[i], popF[i],
+                self._record(us.hist[i], 0, us.init_evals[i], us.init_wall_s[i], popF[i], valid[i],
                              us.pop_metrics[i], inits[i][2]["success"], ref)
             self._save_checkpoint(ck, unit, states, us)
         else:
@@ -446,13 +479,13 @@ class Engine:
             wall = (time.perf_counter() - t0) / S  # seeds batched together share the time
             Xn = np.asarray(Xn)
             n_new = Xn.shape[1]
-            popX, popF = (np.asarray(a) for a in pop(states))
+            popX, popF, valid = (np.asarray(a) for a in pop(states))
             for i in range(S):
                 m_new = _metrics_np({k: np.asarray(v).reshape(S, n_new)[i] for k, v in mn.items()}, n_new)
                 pool_m = {k: np.concatenate([us.pop_metrics[i][k], m_new[k]]) for k in METRIC_KEYS}
                 us.pop_metrics[i] = lookup_rows(popX[i], np.concatenate([prevX[i], Xn[i]]), pool_m)
                 h = us.hist[i]
-                self._record(h, g, h["evals"][-1] + n_new, h["wall_s"][-1] + wall, popF[i],
+                self._record(h, g, h["evals"][-1] + n_new, h["wall_s"][-1] + wall, popF[i], valid[i],
                              us.pop_metrics[i], m_new["success"], ref)
             us.gen = g
             if self.sink is not None:
@@ -465,11 +498,14 @@ class Engine:
         ck.unlink(missing_ok=True)
 
     @staticmethod
-    def _record(h: dict, gen: int, evals: int, wall: float, F: np.ndarray, pm: dict,
-                offspring_success: np.ndarray, ref) -> None:
+    def _record(h: dict, gen: int, evals: int, wall: float, F_all: np.ndarray, valid: np.ndarray,
+                pm: dict, offspring_success: np.ndarray, ref) -> None:
+        """Append generation `gen`'s statistics, over the valid population rows."""
         from trgo_jax import moea
 
-        F = np.asarray(F, np.float64)
+        F_all = np.asarray(F_all, np.float64)
+        F = F_all[valid]
+        pm = {k: v[valid] for k, v in pm.items()}
         h["gen"].append(gen)
         h["evals"].append(int(evals))
         h["wall_s"].append(float(wall))
@@ -481,7 +517,7 @@ class Engine:
         h["success_rate"].append(float(np.mean(pm["success"])))
         h["offspring_success_rate"].append(float(np.mean(offspring_success)))
         h["front_size"].append(int(np.sum(np.asarray(moea.non_dominated_rank(F)) == 0)))
-        h["F"].append(F)
+        h["F"].append(np.where(valid[:, None], F_all, np.nan))
 
     # ---- checkpoints
     def _save_checkpoint(self, path: Path, unit: Unit, states, us: UnitState) -> None:
@@ -529,13 +565,14 @@ class Engine:
     def _write_results(self, unit: Unit, states, pop, us: UnitState) -> None:
         from trgo_jax.moea.operators import survival_rank_crowding
 
-        popX, popF = (np.asarray(a) for a in pop(states))
+        popX, popF, valid = (np.asarray(a) for a in pop(states))
         ev = self.evaluator(unit.terrain)
         for i, seed in enumerate(unit.seeds):
             cid = cell_id(unit.phase, unit.terrain, unit.algorithm, unit.strategy, seed)
-            arrays = {"X": popX[i], "F": popF[i]}
+            v = valid[i]
+            arrays = {"X": popX[i][v], "F": popF[i][v]}
             arrays.update({f"hist_{k}": np.asarray(us.hist[i][k]) for k in HISTORY_KEYS})
-            arrays.update({f"pop_{k}": us.pop_metrics[i][k] for k in METRIC_KEYS})
+            arrays.update({f"pop_{k}": us.pop_metrics[i][k][v] for k in METRIC_KEYS})
             info = {"cell": cid, "phase": unit.phase, "terrain": Path(unit.terrain).stem,
                     "algorithm": unit.algorithm, "strategy": unit.strategy, "seed": seed,
                     "init_evals": int(us.init_evals[i]), "init_wall_s": float(us.init_wall_s[i]),
@@ -543,8 +580,9 @@ class Engine:
                     "penalty": float(getattr(ev, "penalty", 100.0)),
                     "hv_ref": list(self.cfg.hv_reference(Path(unit.terrain).stem))}
             if unit.phase == "source":
-                idx = np.asarray(survival_rank_crowding(popF[i], self.cfg.source.pop_s)[0])
-                arrays["pop_s_X"], arrays["pop_s_F"] = popX[i][idx], popF[i][idx]
+                k = min(self.cfg.source.pop_s, int(v.sum()))
+                idx = np.asarray(survival_rank_crowding(arrays["F"], k)[0])
+                arrays["pop_s_X"], arrays["pop_s_F"] = arrays["X"][idx], arrays["F"][idx]
             arrays["info"] = np.array(json.dumps(info))
             path = self.run.result_path(unit.phase, cid)
             summary = dict(info, history={k: us.hist[i][k] for k in HISTORY_KEYS if k != "F"})
@@ -558,15 +596,16 @@ class Engine:
         from trgo_jax import moea, terrains
         from trgo_jax.viz.rerun_sink import cell_path
 
-        popF = np.asarray(jax.vmap(alg.population)(states)[1])
+        _, popF, valid = (np.asarray(a) for a in jax.vmap(population_view(alg))(states))
         name = Path(unit.terrain).stem
         ref = self.cfg.hv_reference(name)
         for i, seed in enumerate(unit.seeds):
             path = cell_path(name, unit.algorithm, "source" if unit.phase == "source" else unit.strategy, seed)
             if terrain:
                 self.sink.log_terrain(path, terrains.load(unit.terrain))
-            rank0 = np.asarray(moea.non_dominated_rank(popF[i])) == 0
-            self.sink.log_generation(path, us.gen, popF[i], rank0,
+            F = popF[i][valid[i]]
+            rank0 = np.asarray(moea.non_dominated_rank(F)) == 0
+            self.sink.log_generation(path, us.gen, F, rank0,
                                      {k: v[-1] for k, v in us.hist[i].items() if k not in ("gen", "F")}, ref=ref)
 
 
