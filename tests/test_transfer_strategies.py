@@ -129,21 +129,43 @@ def test_bad_input_errors(source):
         initial_population("random", key, ev, 0, sample_fn=uniform)
 
 
-def test_nearest_with_fewer_samples_than_source_points_keeps_n_distinct(source):
+def test_nearest_with_fewer_kept_samples_than_source_points_keeps_n_distinct(source):
+    def mostly_fallen(key, n):  # the first 12 of the N - M = 24 samples fall (x_2 > 0.97)
+        X = uniform(key, n)
+        X[:12, 1] = 0.99
+        return X
+
     ev = ShiftedZDT1(0.5, n_var=D)
     P = initial_population("trgo", jax.random.key(5), ev, N, X_source=source[0], F_source=source[1], n_source=M,
-                           sample_fn=uniform, solver="nearest", n_target_samples=10, dim=DIM)
-    idx = P.info["gigp"].sample_index
+                           sample_fn=mostly_fallen, solver="nearest", dim=DIM)
+    res = P.info["gigp"]
+    assert res.kept.sum() < M and not res.kept[:12].any()
+    idx = res.sample_index
     assert len(idx) == M and len(set(idx.tolist())) < M  # repeats were chosen ...
     assert len({tuple(r) for r in P.X}) == N  # ... but the population holds each gait once
-    assert P.n_evals == ev.n_evals == 10 + P.breakdown["fill"] and P.breakdown["fill"] == N - 10
+    # all N - M samples are in the population (picked or filled in), fresh samples make up the rest
+    assert {tuple(r) for r in res.X_target} <= {tuple(r) for r in P.X} and P.breakdown["fill"] == M
+    assert P.n_evals == ev.n_evals == (N - M) + P.breakdown["fill"]
 
 
-def test_best_by_nds_with_a_mask_equals_ranking_the_subset():
+def test_best_by_nds_with_a_mask_takes_whole_fronts_of_the_valid_rows():
     rng = np.random.default_rng(0)
-    F = rng.random((30, 2))
-    valid = rng.random(30) > 0.4
+    F = rng.random((N - M, 2))  # the fill's shape: compiled once already
+    valid = rng.random(N - M) > 0.4
     sub = np.flatnonzero(valid)
-    for k in (1, 5, int(valid.sum())):
-        assert set(best_by_nds(F, k, valid=valid).tolist()) == set(sub[best_by_nds(F[sub], k)].tolist())
+    # brute-force Pareto ranks of the valid rows
+    rank = np.full(len(F), -1)
+    left, r = set(sub.tolist()), 0
+    while left:
+        front = {i for i in left if not any(np.all(F[j] <= F[i]) and np.any(F[j] < F[i]) for j in left)}
+        for i in front:
+            rank[i] = r
+        left -= front
+        r += 1
+    for k in (1, 5, len(sub)):
+        pick = best_by_nds(F, k, valid=valid)
+        assert len(pick) == k and valid[pick].all()
+        rest = np.setdiff1d(sub, pick)
+        if len(rest):
+            assert rank[pick].max() <= rank[rest].min()
     assert len(best_by_nds(F, 100, valid=valid)) == valid.sum()

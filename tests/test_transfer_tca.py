@@ -153,3 +153,14 @@ def test_target_mask_equals_fit_without_the_masked_rows():
     assert np.all(np.asarray(masked.W)[~rows] == 0)
     with pytest.raises(ValueError, match="selects no target sample"):
         tca(Zs, Zt, dim=DIM, target_mask=np.zeros(N_T, bool))
+
+
+def test_float32_copy_embeds_inside_a_float32_jit():
+    """The compiled es search embeds simulator objectives with fit.astype(float32)."""
+    Zs, Zt = data(8)
+    fit = tca(Zs, Zt, dim=DIM)
+    F = np.vstack([Zs[:5], Zt[:5]]) + 0.1
+    lat32 = jax.jit(lambda f, F: f.transform(F))(fit.astype(jnp.float32), jnp.asarray(F, jnp.float32))
+    assert lat32.dtype == jnp.float32
+    lat64 = np.asarray(fit.transform(F))
+    np.testing.assert_allclose(np.asarray(lat32), lat64, rtol=1e-4, atol=1e-5 * np.abs(lat64).max())

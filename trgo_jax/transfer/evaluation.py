@@ -47,6 +47,8 @@ class CountedEvaluator:
             raise ValueError(f"decision vectors must be (N, D), got shape {X.shape}")
         if X.shape[0] == 0:
             raise ValueError("evaluate called with no decision vectors")
+        if not np.all(np.isfinite(X)):
+            raise ValueError("non-finite decision vectors reached the evaluator (an inner solver diverged)")
         F, metrics = self.evaluate(X)
         self.count += X.shape[0]
         return self.check(F, metrics, X.shape[0])

@@ -67,7 +67,10 @@ def tr_gigp(
        fields), warm-started at ``X_source[i]``.
 
     ``evaluate`` is any ``X -> (F, metrics)`` callable (see ``trgo_jax.sim``); with ``.jittable``
-    and ``.fn`` the ``es`` search runs as one compiled loop.
+    and ``.fn`` the ``es`` search runs as one compiled loop. ``gamma`` defaults to 0.3 here (kernel
+    width 1.3 pooled standard deviations with ``scale="standardize"``), wider than ``tca``'s 1.0,
+    so that the latent distance still guides the search from source gaits outside the target
+    samples' cloud (docs/transfer.md has the measurement).
     """
     cfg = inner.make_config(solver, solver_options)
     X_source = np.asarray(X_source, np.float64)

@@ -197,9 +197,10 @@ def _es_parts_cached(cfg: ESConfig, n_dim: int):
     from evosax.algorithms import algorithms
 
     es = algorithms[cfg.strategy](population_size=cfg.population_size, solution=jnp.zeros(n_dim))
-    params = es.default_params
+    # one compiled program instead of dozens of eagerly dispatched (each compiled) small ops
+    params = jax.jit(lambda: es.default_params)()
     if hasattr(params, "std_init"):
-        params = params.replace(std_init=cfg.std_init)
+        params = params.replace(std_init=jnp.asarray(cfg.std_init, jnp.float32))
     init = jax.jit(jax.vmap(es.init, in_axes=(0, 0, None)))
     ask = jax.vmap(es.ask, in_axes=(0, 0, None))
     tell = jax.vmap(es.tell, in_axes=(0, 0, 0, 0, None))
