@@ -74,12 +74,34 @@ def bare_step_rate(terrain, steps: int = 4000) -> dict:
     return {"bare_mj_step": bare, "rollout_1thread": roll1}
 
 
-def time_backend(backend, terrain, batch, episode_s, solver, repeat, key) -> dict:
+def parse_variant(text: str) -> tuple[str, dict]:
+    """``"joint_limits=0,cone=elliptic,dt=0.01"`` -> ``(label, make_evaluator kwargs)``."""
+    text = text.strip()
+    if text in ("", "default"):
+        return "default", {}
+    physics, kw = {}, {}
+    for part in text.split(","):
+        k, _, v = part.partition("=")
+        k, v = k.strip(), v.strip()
+        if k == "dt":
+            kw["timestep"] = float(v)
+        elif k == "joint_limits":
+            physics[k] = v.lower() in ("1", "true", "yes")
+        elif k in ("cone", "solver"):
+            physics[k] = v
+        else:
+            raise SystemExit(f"--variants: unknown key {k!r}; allowed: dt, joint_limits, cone, solver")
+    if physics:
+        kw["physics"] = physics
+    return text, kw
+
+
+def time_backend(backend, terrain, batch, episode_s, solver, repeat, key, variant=("default", {})) -> dict:
     X = gait.sample(key, batch)
     it, ls = solver
     t0 = time.perf_counter()
     ev = make_evaluator(terrain, backend=backend, episode_s=episode_s, solver_iterations=it,
-                        ls_iterations=ls)
+                        ls_iterations=ls, **variant[1])
     build = time.perf_counter() - t0
     t0 = time.perf_counter()
     ev(X)
@@ -93,26 +115,27 @@ def time_backend(backend, terrain, batch, episode_s, solver, repeat, key) -> dic
     steps = batch * ev.steps_per_episode
     return {
         "backend": backend, "terrain": terrain.name, "batch": batch, "solver": f"{it}:{ls}",
-        "episode_s": episode_s, "steps_per_s": steps / best, "median_steps_per_s": steps / float(np.median(times)),
+        "variant": variant[0], "episode_s": episode_s, "sim_s_per_s": batch * episode_s / best, "steps_per_s": steps / best, "median_steps_per_s": steps / float(np.median(times)),
         "call_s": best, "compile_s": max(first - best, 0.0) if backend == "mjx" else 0.0,
         "build_s": build,
     }
 
 
-def fidelity(backend, terrain, solvers, n, episode_s, key) -> list[dict]:
+def fidelity(backend, terrain, solvers, n, episode_s, key, variants=(("default", {}),)) -> list[dict]:
     from scipy.stats import spearmanr
 
     X = gait.sample(key, n)
     ref = make_evaluator(terrain, backend=backend, episode_s=episode_s, solver_iterations=100,
                          ls_iterations=50)(X)[0]
     rows = []
-    for it, ls in solvers:
-        if (it, ls) == (100, 50):
+    for variant in variants:
+      for it, ls in solvers:
+        if (it, ls) == (100, 50) and variant[0] == "default":
             continue
         F = make_evaluator(terrain, backend=backend, episode_s=episode_s, solver_iterations=it,
-                           ls_iterations=ls)(X)[0]
+                           ls_iterations=ls, **variant[1])(X)[0]
         rows.append({
-            "backend": backend, "terrain": terrain.name, "solver": f"{it}:{ls}", "n": n,
+            "backend": backend, "terrain": terrain.name, "solver": f"{it}:{ls}", "variant": variant[0], "n": n,
             "episode_s": episode_s,
             "spearman_f1": float(spearmanr(ref[:, 0], F[:, 0]).statistic),
             "spearman_f2": float(spearmanr(ref[:, 1], F[:, 1]).statistic),
@@ -138,19 +161,20 @@ def markdown(result: dict) -> str:
     for name, r in result["reference"].items():
         lines.append(f"| {name} | {r['bare_mj_step']:,.0f} | {r['rollout_1thread']:,.0f} |")
     lines += ["", "## Backends", "",
-              "| backend | terrain | batch | solver | steps/s | median steps/s | compile (s) | vs bare x cores |",
-              "| --- | --- | ---: | --- | ---: | ---: | ---: | ---: |"]
+              "| backend | terrain | batch | solver | variant | steps/s | simulated s per s | compile (s) | vs bare x cores |",
+              "| --- | --- | ---: | --- | --- | ---: | ---: | ---: | ---: |"]
     cores = result["cores"]
     for r in result["rows"]:
         ref = result["reference"].get(r["terrain"], {}).get("bare_mj_step")
         ratio = f"{r['steps_per_s'] / (ref * cores):.2f}" if ref and r["backend"] == "native" else ""
-        lines.append(f"| {r['backend']} | {r['terrain']} | {r['batch']} | {r['solver']} | "
-                     f"{r['steps_per_s']:,.0f} | {r['median_steps_per_s']:,.0f} | {r['compile_s']:.1f} | {ratio} |")
+        lines.append(f"| {r['backend']} | {r['terrain']} | {r['batch']} | {r['solver']} | {r.get('variant', 'default')} | "
+                     f"{r['steps_per_s']:,.0f} | {r.get('sim_s_per_s', 0):,.0f} | {r['compile_s']:.1f} | {ratio} |")
     if result.get("fidelity"):
         lines += ["", "## Solver fidelity (Spearman vs 100:50 over random gaits)", "",
-                  "| backend | terrain | solver | n | episode (s) | rho f1 | rho f2 |", "| --- | --- | --- | ---: | ---: | ---: | ---: |"]
+                  "| backend | terrain | solver | variant | n | episode (s) | rho f1 | rho f2 |",
+                  "| --- | --- | --- | --- | ---: | ---: | ---: | ---: |"]
         for r in result["fidelity"]:
-            lines.append(f"| {r['backend']} | {r['terrain']} | {r['solver']} | {r['n']} | {r['episode_s']} | "
+            lines.append(f"| {r['backend']} | {r['terrain']} | {r['solver']} | {r.get('variant', 'default')} | {r['n']} | {r['episode_s']} | "
                          f"{r['spearman_f1']:.3f} | {r['spearman_f2']:.3f} |")
     return "\n".join(lines) + "\n"
 
@@ -164,6 +188,8 @@ def main(argv=None) -> dict:
     p.add_argument("--episode", type=float, default=1.0, help="episode length in seconds (200 steps/s)")
     p.add_argument("--solvers", default=None, help="ITER:LS list; default 100:50 (and the MJX GPU default on a GPU)")
     p.add_argument("--repeat", type=int, default=3)
+    p.add_argument("--variants", default="default",
+                   help="';'-separated model variants for mjx, e.g. 'default;joint_limits=0;cone=elliptic;dt=0.01'")
     p.add_argument("--fidelity", type=int, default=0, help="random gaits for the solver-fidelity check")
     p.add_argument("--fidelity-episode", type=float, default=5.0)
     p.add_argument("--out", default=None, help="output path without extension")
@@ -175,6 +201,7 @@ def main(argv=None) -> dict:
     solvers = _parse_solvers(args.solvers) if args.solvers else (
         [REFERENCE_SOLVER, MJX_GPU_SOLVER] if on_gpu else [REFERENCE_SOLVER])
     backends = [b.strip() for b in args.backends.split(",") if b.strip()]
+    variants = [parse_variant(v) for v in args.variants.split(";")]
     batches = [int(b) for b in args.batches.split(",")]
     mjx_batches = [int(b) for b in args.mjx_batches.split(",")] if args.mjx_batches else batches
     names = [t.strip() for t in args.terrains.split(",")]
@@ -192,21 +219,23 @@ def main(argv=None) -> dict:
             for solver in solvers:
                 if backend == "native" and solver != REFERENCE_SOLVER and not args.solvers:
                     continue
-                for batch in (mjx_batches if backend == "mjx" else batches):
+                for batch, variant in [(b, v) for v in (variants if backend == "mjx" else variants[:1])
+                                       for b in (mjx_batches if backend == "mjx" else batches)]:
                     try:
-                        row = time_backend(backend, t, batch, args.episode, solver, args.repeat, key)
+                        row = time_backend(backend, t, batch, args.episode, solver, args.repeat, key, variant)
                     except Exception as e:  # out of memory at large batches: record and go on
                         print(f"[{backend} {t.name} {batch} {solver}] failed: {type(e).__name__}: {e}"[:300], flush=True)
                         result["rows"].append({"backend": backend, "terrain": t.name, "batch": batch,
                                                "solver": f"{solver[0]}:{solver[1]}", "error": str(e)[:200]})
                         continue
                     result["rows"].append(row)
-                    print(f"[{backend} {t.name} batch {batch} solver {row['solver']}] "
+                    print(f"[{backend} {t.name} batch {batch} solver {row['solver']} {variant[0]}] "
                           f"{row['steps_per_s']:,.0f} steps/s, compile {row['compile_s']:.1f} s", flush=True)
     if args.fidelity:
         for backend in backends:
             for t in ters:
-                rows = fidelity(backend, t, solvers, args.fidelity, args.fidelity_episode, jax.random.PRNGKey(1))
+                rows = fidelity(backend, t, solvers, args.fidelity, args.fidelity_episode, jax.random.PRNGKey(1),
+                                variants)
                 result["fidelity"] += rows
                 for r in rows:
                     print(f"[fidelity] {r}", flush=True)

@@ -111,18 +111,27 @@ def _actuators_xml() -> str:
     return "\n    ".join(rows)
 
 
+SOLVERS = ("Newton", "CG")
+CONES = ("pyramidal", "elliptic")
+
+
 def mjcf(half_size: float, grid: int, torso_z: float = 0.3, solver_iterations: int = 100,
-         ls_iterations: int = 50, timestep: float = TIMESTEP) -> str:
+         ls_iterations: int = 50, timestep: float = TIMESTEP, solver: str = "Newton",
+         cone: str = "pyramidal", joint_limits: bool = True) -> str:
     """The MJCF text of the hexapod on a ``grid x grid`` heightfield spanning ``[-half, half]^2``."""
+    if solver not in SOLVERS:
+        raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")
+    if cone not in CONES:
+        raise ValueError(f"cone must be one of {CONES}, got {cone!r}")
     legs = "".join(_leg_xml(leg) for leg in range(1, gait.N_LEGS + 1))
     sx, sy, sz = (s / 2.0 for s in TORSO_SIZE)
     return f"""
 <mujoco model="trgo_hexapod">
   <compiler angle="degree" autolimits="true"/>
-  <option timestep="{timestep}" integrator="implicitfast" cone="pyramidal" solver="Newton"
+  <option timestep="{timestep}" integrator="implicitfast" cone="{cone}" solver="{solver}"
           iterations="{solver_iterations}" ls_iterations="{ls_iterations}"/>
   <default>
-    <joint damping="{DAMPING}" armature="{ARMATURE}"/>
+    <joint damping="{DAMPING}" armature="{ARMATURE}" limited="{'true' if joint_limits else 'false'}"/>
   </default>
   <asset>
     <hfield name="terrain" nrow="{grid}" ncol="{grid}" size="{half_size} {half_size} {HFIELD_Z} {HFIELD_BASE}"/>
@@ -173,12 +182,16 @@ def standing_height(half_size: float, grid: int) -> float:
 
 
 def build_model(terrain, solver_iterations: int = 100, ls_iterations: int = 50,
-                timestep: float = TIMESTEP) -> mujoco.MjModel:
+                timestep: float = TIMESTEP, solver: str = "Newton", cone: str = "pyramidal",
+                joint_limits: bool = True) -> mujoco.MjModel:
     """The hexapod on ``terrain`` (a :class:`trgo_jax.terrains.Terrain` or anything with
     ``heights (R, C)`` in metres and ``half_size``), as a compiled ``mujoco.MjModel``.
 
     The keyframe ``home`` holds the initial posture of Table II with the torso at the centre
     standing on z = 0; :func:`initial_qpos` lifts it above the terrain (:func:`start_ground`).
+
+    ``solver``, ``cone``, ``joint_limits``: physics variants for speed studies (the servo's
+    ``ctrlrange`` keeps the targets in the joint range either way); defaults are the reference.
     """
     heights = np.asarray(terrain.heights, dtype=np.float64)
     if heights.ndim != 2 or heights.shape[0] != heights.shape[1]:
@@ -193,7 +206,7 @@ def build_model(terrain, solver_iterations: int = 100, ls_iterations: int = 50,
     z0 = standing_height(half, grid)
     m = mujoco.MjModel.from_xml_string(
         mjcf(half, grid, torso_z=z0, solver_iterations=solver_iterations, ls_iterations=ls_iterations,
-             timestep=timestep)
+             timestep=timestep, solver=solver, cone=cone, joint_limits=joint_limits)
     )
     # Normalised elevation, row r at y = -half + r * cell (MuJoCo's hfield layout).
     m.hfield_data[:] = ((heights + HFIELD_OFFSET) / HFIELD_Z).astype(np.float32).ravel()

@@ -117,6 +117,7 @@ def make_evaluator(
     nthread: int | None = None,
     chunk: int | None = None,
     timestep: float = robot.TIMESTEP,
+    physics: dict | None = None,
 ) -> Evaluator:
     """An evaluator of gaits on ``terrain`` (a name, a path or a :class:`Terrain`).
 
@@ -125,7 +126,8 @@ def make_evaluator(
     (100, 50) for ``native`` and on CPU, and to ``MJX_GPU_SOLVER`` for ``mjx`` on an accelerator.
     ``nthread`` (native): threads of ``mujoco.rollout`` (default: all cores).
     ``chunk``: individuals per rollout call (bounds memory). ``timestep``: physics step (s); it
-    must divide the 10 ms sampling period.
+    must divide the 10 ms sampling period. ``physics``: extra :func:`trgo_jax.robot.build_model`
+    options (``solver``, ``cone``, ``joint_limits``) for speed and fidelity studies.
     """
     from trgo_jax import terrains
 
@@ -147,7 +149,11 @@ def make_evaluator(
         raise ValueError(f"solver iterations must be >= 1, got {solver}")
     if not (timestep > 0 and abs(round(1.0 / (SAMPLE_HZ * timestep)) * timestep * SAMPLE_HZ - 1.0) < 1e-9):
         raise ValueError(f"timestep must be a positive divisor of {1 / SAMPLE_HZ} s, got {timestep}")
-    common = dict(terrain=terrain, timestep=float(timestep), episode_s=float(episode_s), omega=float(omega), penalty=float(penalty),
+    physics = dict(physics or {})
+    unknown = set(physics) - {"solver", "cone", "joint_limits"}
+    if unknown:
+        raise ValueError(f"unknown physics options {sorted(unknown)}; allowed: solver, cone, joint_limits")
+    common = dict(terrain=terrain, timestep=float(timestep), physics=physics, episode_s=float(episode_s), omega=float(omega), penalty=float(penalty),
                   solver=solver, target_distance=target_distance)
     if backend == "native":
         from trgo_jax.sim import native
@@ -160,6 +166,7 @@ def make_evaluator(
         run, fn, traj, steps = mjx_backend.make_run(chunk=chunk, **common)
     common.pop("target_distance")
     common.pop("timestep")
+    common.pop("physics")
     return Evaluator(backend=backend, _run=run, fn=fn, _trajectory=traj, steps_per_episode=steps,
                      model=run.model, **common)
 

@@ -68,8 +68,9 @@ def rollout_sensors(mx, d0, X, *, samples, sub, omega):
     return jax.vmap(one)(X)
 
 
-def make_run(terrain, episode_s, omega, penalty, solver, target_distance, timestep, chunk=None):
-    m = robot.build_model(terrain, solver_iterations=solver[0], ls_iterations=solver[1], timestep=timestep)
+def make_run(terrain, episode_s, omega, penalty, solver, target_distance, timestep, physics, chunk=None):
+    m = robot.build_model(terrain, solver_iterations=solver[0], ls_iterations=solver[1], timestep=timestep,
+                          **physics)
     samples = int(round(episode_s * SAMPLE_HZ))
     sub = int(round(1.0 / (SAMPLE_HZ * m.opt.timestep)))
     d = robot.initial_data(m)

@@ -40,8 +40,9 @@ def controls(X: np.ndarray, omega: float, steps: int, dt: float) -> np.ndarray:
     return gait.targets(amp[:, None, :], phase[:, None, :], offset[:, None, :], omega, t, xp=np)
 
 
-def make_run(terrain, episode_s, omega, penalty, solver, target_distance, timestep, nthread=None, chunk=None):
-    m = robot.build_model(terrain, solver_iterations=solver[0], ls_iterations=solver[1], timestep=timestep)
+def make_run(terrain, episode_s, omega, penalty, solver, target_distance, timestep, physics, nthread=None, chunk=None):
+    m = robot.build_model(terrain, solver_iterations=solver[0], ls_iterations=solver[1], timestep=timestep,
+                          **physics)
     samples, sub = episode_steps(m, episode_s)
     steps = samples * sub
     nthread = nthread or os.cpu_count() or 1
