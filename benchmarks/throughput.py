@@ -89,8 +89,10 @@ def parse_variant(text: str) -> tuple[str, dict]:
             physics[k] = v.lower() in ("1", "true", "yes")
         elif k in ("cone", "solver"):
             physics[k] = v
+        elif k == "foot_radius":
+            physics[k] = float(v)
         else:
-            raise SystemExit(f"--variants: unknown key {k!r}; allowed: dt, joint_limits, cone, solver")
+            raise SystemExit(f"--variants: unknown key {k!r}; allowed: dt, joint_limits, cone, solver, foot_radius")
     if physics:
         kw["physics"] = physics
     return text, kw

@@ -701,6 +701,9 @@ def main(argv: list[str] | None = None) -> int:
         if args.backend is not None:
             cfg = dataclasses.replace(cfg, backend=args.backend)
         k, n = parse_shard(args.shard)
+        if args.fresh and n > 1:
+            raise ConfigError("--fresh with --shard K/N (N > 1) would delete the other shards' results; "
+                              "start once with --fresh (or an empty --out), then run the shards")
         rerun_mode = _check_rerun(args.rerun)
         run = RunFolder(Path(args.out) if args.out else Path("runs") / cfg.name)
         prepare_run_folder(run, cfg, fresh=args.fresh and not args.report_only)

@@ -77,6 +77,8 @@ def test_unwritable_output_and_bad_cli(tmp_path, capsys):
     assert rc == 2 and "--shard: got '2/2'" in capsys.readouterr().err
     rc = sweep.main(["--config", str(path), "--out", str(tmp_path / "r"), "--rerun", "save:"])
     assert rc == 2 and "--rerun" in capsys.readouterr().err
+    rc = sweep.main(["--config", str(path), "--out", str(tmp_path / "r"), "--fresh", "--shard", "0/2"])
+    assert rc == 2 and "would delete the other shards" in capsys.readouterr().err
     rc = sweep.main(["--config", str(tmp_path / "missing.yaml")])
     assert rc == 2 and "built-in configs: " in capsys.readouterr().err
 

@@ -43,7 +43,7 @@ TORSO_SIZE = (0.72, 0.42, 0.10)  # m, Table I
 TORSO_MASS = 5.2  # kg
 LEG_MASS = 0.9  # kg per leg: coxa 0.3, femur 0.3, tibia 0.25, foot 0.05
 COXA_LEN, FEMUR_LEN, TIBIA_LEN = 0.06, 0.12, 0.16  # m
-FOOT_RADIUS = 0.025  # m, below one terrain cell
+FOOT_RADIUS = 0.022  # m: below half a terrain cell (4.7 cm), so MJX collides each foot with a 2x2 cell subgrid (8 prisms) instead of 3x3 (18)
 HIP_X = (0.30, 0.0, -0.30)  # front, middle, rear
 
 KP = 60.0  # N m / rad
@@ -62,7 +62,7 @@ HFIELD_BASE = 0.1  # m, thickness of the heightfield's base box
 FALL_TILT_DEG = 60.0
 
 
-def _leg_xml(leg: int) -> str:
+def _leg_xml(leg: int, foot_radius: float = FOOT_RADIUS) -> str:
     side = "L" if leg % 2 == 1 else "R"
     row = (leg - 1) // 2  # 0 front, 1 middle, 2 rear
     y = TORSO_SIZE[1] / 2.0 * (1.0 if side == "L" else -1.0)
@@ -90,7 +90,7 @@ def _leg_xml(leg: int) -> str:
           <joint name="{n}_tibia" axis="0 -1 0" range="{lo[2]} {hi[2]}"/>
           <geom name="{n}_tibia_geom" type="capsule" fromto="0 0 0 {TIBIA_LEN} 0 0" size="0.015"
                 mass="0.25" contype="0" conaffinity="0" rgba="0.8 0.5 0.1 1"/>
-          <geom name="{n}_foot" type="sphere" pos="{TIBIA_LEN} 0 0" size="{FOOT_RADIUS}" mass="0.05"
+          <geom name="{n}_foot" type="sphere" pos="{TIBIA_LEN} 0 0" size="{foot_radius}" mass="0.05"
                 contype="1" conaffinity="0" condim="3" friction="{FRICTION} 0.005 0.0001"
                 rgba="0.1 0.1 0.1 1"/>
         </body>
@@ -117,13 +117,13 @@ CONES = ("pyramidal", "elliptic")
 
 def mjcf(half_size: float, grid: int, torso_z: float = 0.3, solver_iterations: int = 100,
          ls_iterations: int = 50, timestep: float = TIMESTEP, solver: str = "Newton",
-         cone: str = "pyramidal", joint_limits: bool = True) -> str:
+         cone: str = "pyramidal", joint_limits: bool = True, foot_radius: float = FOOT_RADIUS) -> str:
     """The MJCF text of the hexapod on a ``grid x grid`` heightfield spanning ``[-half, half]^2``."""
     if solver not in SOLVERS:
         raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")
     if cone not in CONES:
         raise ValueError(f"cone must be one of {CONES}, got {cone!r}")
-    legs = "".join(_leg_xml(leg) for leg in range(1, gait.N_LEGS + 1))
+    legs = "".join(_leg_xml(leg, foot_radius) for leg in range(1, gait.N_LEGS + 1))
     sx, sy, sz = (s / 2.0 for s in TORSO_SIZE)
     return f"""
 <mujoco model="trgo_hexapod">
@@ -170,27 +170,27 @@ N_SENSOR = 10
 
 
 @functools.lru_cache(maxsize=4)
-def standing_height(half_size: float, grid: int) -> float:
+def standing_height(half_size: float, grid: int, foot_radius: float = FOOT_RADIUS) -> float:
     """Torso height (m above z = 0) at which the initial posture's lowest foot just touches z = 0."""
-    m = mujoco.MjModel.from_xml_string(mjcf(half_size, grid, torso_z=1.0))
+    m = mujoco.MjModel.from_xml_string(mjcf(half_size, grid, torso_z=1.0, foot_radius=foot_radius))
     d = mujoco.MjData(m)
     d.qpos[7:] = gait.INITIAL_POSTURE
     mujoco.mj_kinematics(m, d)
     feet = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"leg{leg}_foot") for leg in range(1, 7)]
-    lowest = min(d.geom_xpos[g][2] for g in feet) - FOOT_RADIUS
+    lowest = min(d.geom_xpos[g][2] for g in feet) - foot_radius
     return 1.0 - lowest + 0.002
 
 
 def build_model(terrain, solver_iterations: int = 100, ls_iterations: int = 50,
                 timestep: float = TIMESTEP, solver: str = "Newton", cone: str = "pyramidal",
-                joint_limits: bool = True) -> mujoco.MjModel:
+                joint_limits: bool = True, foot_radius: float = FOOT_RADIUS) -> mujoco.MjModel:
     """The hexapod on ``terrain`` (a :class:`trgo_jax.terrains.Terrain` or anything with
     ``heights (R, C)`` in metres and ``half_size``), as a compiled ``mujoco.MjModel``.
 
     The keyframe ``home`` holds the initial posture of Table II with the torso at the centre
     standing on z = 0; :func:`initial_qpos` lifts it above the terrain (:func:`start_ground`).
 
-    ``solver``, ``cone``, ``joint_limits``: physics variants for speed studies (the servo's
+    ``solver``, ``cone``, ``joint_limits``, ``foot_radius``: physics variants for speed studies (the servo's
     ``ctrlrange`` keeps the targets in the joint range either way); defaults are the reference.
     """
     heights = np.asarray(terrain.heights, dtype=np.float64)
@@ -203,10 +203,11 @@ def build_model(terrain, solver_iterations: int = 100, ls_iterations: int = 50,
     half = float(terrain.half_size)
     # The keyframe stands on z = 0 for every terrain; initial_qpos() lifts it above the terrain.
     # (key_qpos is a static field of an MJX model: a terrain-dependent value would recompile.)
-    z0 = standing_height(half, grid)
+    z0 = standing_height(half, grid, foot_radius)
     m = mujoco.MjModel.from_xml_string(
         mjcf(half, grid, torso_z=z0, solver_iterations=solver_iterations, ls_iterations=ls_iterations,
-             timestep=timestep, solver=solver, cone=cone, joint_limits=joint_limits)
+             timestep=timestep, solver=solver, cone=cone, joint_limits=joint_limits,
+             foot_radius=foot_radius)
     )
     # Normalised elevation, row r at y = -half + r * cell (MuJoCo's hfield layout).
     m.hfield_data[:] = ((heights + HFIELD_OFFSET) / HFIELD_Z).astype(np.float32).ravel()

@@ -45,6 +45,7 @@ def _hv3(F: jax.Array, ref: jax.Array) -> jax.Array:
     return jnp.sum(jax.vmap(slice_area)(idx) * thick)
 
 
+@jax.jit
 def hypervolume(F: jax.Array, ref, mask: jax.Array | None = None) -> jax.Array:
     """Exact hypervolume dominated by F and bounded by the reference point (Zitzler & Thiele 1998).
 
@@ -65,6 +66,7 @@ def hypervolume(F: jax.Array, ref, mask: jax.Array | None = None) -> jax.Array:
     return _hv2(F, ref) if F.shape[1] == 2 else _hv3(F, ref)
 
 
+@jax.jit
 def igd(F: jax.Array, front: jax.Array, mask: jax.Array | None = None) -> jax.Array:
     """Inverted generational distance: mean over the reference front of the Euclidean distance to
     the nearest point of F (Coello & Reyes Sierra 2004; pymoo's IGD).

@@ -9,6 +9,8 @@ infinity from a failed evaluation can never win a comparison nor break a sort (S
 
 from __future__ import annotations
 
+from functools import partial
+
 import jax
 import jax.numpy as jnp
 
@@ -36,6 +38,7 @@ def sanitize_objectives(F: jax.Array) -> jax.Array:
     return jnp.nan_to_num(F, nan=big, posinf=big, neginf=-big)
 
 
+@jax.jit
 def dominance_matrix(F: jax.Array) -> jax.Array:
     """F: (N, M) -> D: (N, N) bool, D[i, j] = point i Pareto-dominates point j.
 
@@ -100,6 +103,7 @@ def _rank_general(F: jax.Array, n_stop: int) -> jax.Array:
     return jax.lax.while_loop(cond, body, init)[1]
 
 
+@partial(jax.jit, static_argnames="n_stop")
 def non_dominated_rank(F: jax.Array, mask: jax.Array | None = None,
                        n_stop: int | None = None) -> jax.Array:
     """Pareto rank of each point, 0 = first (non-dominated) front (Deb et al. 2002, §III-A).
@@ -126,11 +130,13 @@ def non_dominated_rank(F: jax.Array, mask: jax.Array | None = None,
     return rank
 
 
+@jax.jit
 def non_dominated_mask(F: jax.Array, mask: jax.Array | None = None) -> jax.Array:
     """(N,) bool: point is valid and dominated by no valid point. Duplicates are all kept."""
     return non_dominated_rank(F, mask, n_stop=1) == 0
 
 
+@jax.jit
 def crowding_distance(F: jax.Array, rank: jax.Array) -> jax.Array:
     """Crowding distance of each point within its front (Deb et al. 2002, §III-B).
 
@@ -161,6 +167,7 @@ def crowding_distance(F: jax.Array, rank: jax.Array) -> jax.Array:
     return total
 
 
+@partial(jax.jit, static_argnames="n_survive")
 def survival_rank_crowding(F: jax.Array, n_survive: int) -> tuple[jax.Array, jax.Array, jax.Array]:
     """(mu + lambda) survival of NSGA-II: the n_survive best by (rank, -crowding distance).
 

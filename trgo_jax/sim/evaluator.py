@@ -150,9 +150,9 @@ def make_evaluator(
     if not (timestep > 0 and abs(round(1.0 / (SAMPLE_HZ * timestep)) * timestep * SAMPLE_HZ - 1.0) < 1e-9):
         raise ValueError(f"timestep must be a positive divisor of {1 / SAMPLE_HZ} s, got {timestep}")
     physics = dict(physics or {})
-    unknown = set(physics) - {"solver", "cone", "joint_limits"}
+    unknown = set(physics) - {"solver", "cone", "joint_limits", "foot_radius"}
     if unknown:
-        raise ValueError(f"unknown physics options {sorted(unknown)}; allowed: solver, cone, joint_limits")
+        raise ValueError(f"unknown physics options {sorted(unknown)}; allowed: solver, cone, joint_limits, foot_radius")
     common = dict(terrain=terrain, timestep=float(timestep), physics=physics, episode_s=float(episode_s), omega=float(omega), penalty=float(penalty),
                   solver=solver, target_distance=target_distance)
     if backend == "native":

@@ -12,10 +12,10 @@ interior-point solver; here the solver is chosen by name:
   candidates get fitness +inf. The answer per point is its best evaluated candidate (no extra
   simulation).
 - ``surrogate``: kernel-ridge regression of the target objectives (in TCA's scaled objective
-  space) on the evaluated, non-outlier target samples, Gaussian kernel on ``x`` with half the median
-  pairwise distance as length scale (default); the latent distance of the prediction is minimised with optax
-  Adam from ``x0 = p_i``, projected onto the box after each step; then one true evaluation per
-  point (``m`` simulations).
+  space) on the evaluated, non-outlier target samples, Gaussian kernel on ``x`` with half the
+  median pairwise distance as length scale (default); the latent distance of the prediction is
+  minimised with optax Adam from ``x0 = p_i``, projected onto the box after each step; then one
+  true evaluation per point (``m`` simulations).
 - ``nearest``: among the evaluated non-outlier target samples, the one whose embedding is nearest;
   when there are at least ``m`` of them each source point gets a distinct sample (minimum total
   latent distance, ``scipy.optimize.linear_sum_assignment``), otherwise plain arg-min (repeats).
@@ -85,7 +85,7 @@ class SurrogateConfig:
 class InnerResult:
     """X: (m, D) found gaits, F: (m, k) their target objectives, metrics: (m,) arrays,
     n_evals: simulations spent, error: (m,) latent distance ``||phi(F) - t||``,
-    sample_index: (m,) indices into the kept samples (``nearest`` only)."""
+    sample_index: (m,) indices into all n target samples, kept ones only (``nearest`` only)."""
 
     X: np.ndarray
     F: np.ndarray
