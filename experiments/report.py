@@ -150,6 +150,13 @@ def table3(cells: list[dict], benchmark_generation: int) -> list[dict]:
     return rows
 
 
+def value_at_evals(history: dict, key: str, budget: float) -> float:
+    """history[key] at the last generation whose cumulative evaluations are <= budget (NaN if
+    even the initial population cost more)."""
+    ok = np.flatnonzero(np.asarray(history["evals"]) <= budget)
+    return float(np.asarray(history[key])[ok[-1]]) if ok.size else math.nan
+
+
 def final_stats(cell: dict, penalty: float | None = None) -> dict:
     """Last-generation numbers of one cell."""
     h = cell["history"]
@@ -188,6 +195,8 @@ def _num(v: float, kind: str) -> str:
         return f"{v:.1f}" if v < 1000 else f"{v:,.0f}"
     if kind == "x":
         return f"{v:.2f}×"
+    if kind == "hv":  # areas of order f1_ref * f2_ref: differences show in the first decimal
+        return f"{v:.2f}"
     return f"{v:.3g}"
 
 
@@ -291,7 +300,7 @@ def write_report(root: Path, cfg, cells: list[dict], sources: list[dict], rows: 
             st = final_stats(s, penalty)
             srows.append([ALG_LABEL.get(s["algorithm"], s["algorithm"]), str(s["seed"]), _num(st["evals"], "int"),
                           _num(st["wall_s"], "s"), _num(st["f1_mean"], "g"), _num(st["f2_mean"], "g"),
-                          _num(st["hv"], "g"), f"{st['success_rate']:.2f}", _num(st["best_wv"], "g")])
+                          _num(st["hv"], "hv"), f"{st['success_rate']:.2f}", _num(st["best_wv"], "g")])
         lines += [_md_table(["algorithm", "seed", "evaluations", "wall s", "mean f1", "mean f2 (St)",
                              "hypervolume", "success", "best Wv"], srows), ""]
 
@@ -346,25 +355,33 @@ def write_report(root: Path, cfg, cells: list[dict], sources: list[dict], rows: 
         lines += ["### Final populations (Tables IV-V analogue)", ""]
         fbody = []
         for a in algs:
+            group = [c for c in cells if c["terrain"] == terrain and c["algorithm"] == a]
+            budget = min(int(c["history"]["evals"][-1]) for c in group) if group else 0
             for s in strategies:
-                cs = [c for c in cells if c["terrain"] == terrain and c["algorithm"] == a and c["strategy"] == s]
+                cs = [c for c in group if c["strategy"] == s]
                 if not cs:
                     continue
                 st = [final_stats(c, penalty) for c in cs]
+                for x, c in zip(st, cs):
+                    x["hv_budget"] = value_at_evals(c["history"], "hv", budget)
 
                 def col(k, kind):
                     return _mid([x[k] for x in st if not math.isnan(x[k])], kind)
 
                 fbody.append([ALG_LABEL.get(a, a), STRATEGY_LABEL.get(s, s), str(len(cs)),
                               col("init_evals", "int"), col("evals", "int"), col("wall_s", "s"),
-                              col("hv", "g"), col("success_rate", "g"), col("walking_fraction", "g"),
+                              col("hv", "hv"), f"{col('hv_budget', 'hv')} @ {budget:,}",
+                              col("success_rate", "g"), col("walking_fraction", "g"),
                               col("f2_mean_walking", "g") if any(x["walking_fraction"] > 0 for x in st) else "-1",
                               col("f1_mean_walking", "g") if any(x["walking_fraction"] > 0 for x in st) else "-1",
                               col("best_wv", "g")])
         lines += [_md_table(["algorithm", "strategy", "seeds", "initial-population evaluations",
-                             "total evaluations", "total wall s", "hypervolume", "success rate",
+                             "total evaluations", "total wall s", "hypervolume",
+                             "hypervolume at equal evaluations", "success rate",
                              "walking fraction", "St (walking)", "1/Wv (walking)", "best Wv"], fbody), "",
-                  "Last generation, median [IQR] over seeds. 'walking': neither fallen nor reversed; the "
+                  "Last generation, median [IQR] over seeds; 'hypervolume at equal evaluations': at the "
+                  "last generation within the smallest total budget of the algorithm's strategies (@ that "
+                  "many evaluations). 'walking': neither fallen nor reversed; the "
                   "St and 1/Wv columns are means over walking individuals (the paper's Tables IV-V), -1 "
                   "where no individual walks.", ""]
         for a in algs:
