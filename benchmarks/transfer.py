@@ -208,7 +208,7 @@ def main(argv=None):
     if "analytic" in sections:
         out["analytic"] = section_analytic(args.n_var, args.m, args.n, args.seeds, args.es_pop, args.es_gens, args.jittable)
     if "sim" in sections:
-        out["sim"] = section_sim(args.terrain, args.sim_n, args.sim_m, args.episode_s, args.backend, args.es_pop, 2)
+        out["sim"] = section_sim(args.terrain, args.sim_n, args.sim_m, args.episode_s, args.backend, args.es_pop, args.es_gens)
     slug = re.sub(r"[^A-Za-z0-9]+", "-", out["device"]).strip("-").lower()
     path = Path(args.out or f"benchmarks/results/transfer-{slug}")
     path.parent.mkdir(parents=True, exist_ok=True)
