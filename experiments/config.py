@@ -267,6 +267,9 @@ def validate(raw: dict, *, check_modules: bool = True) -> SweepConfig:
               f"an integer <= source.pop_size ({source.pop_size}): POP_S is taken from the source population")
 
     targets = _choice_list(raw, "targets", ("E1", "E2", "E3"), None)
+    stems = [Path(t).stem for t in targets]
+    if len(set(stems)) != len(stems):  # results are filed under the terrain's name
+        _fail("targets", targets, "terrains with distinct names (file stems)")
     algorithms = _choice_list(raw, "algorithms", ALGORITHMS, ALGORITHMS)
     strategies = _choice_list(raw, "strategies", STRATEGIES, STRATEGIES)
 

@@ -40,8 +40,10 @@ import time
 import zlib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
+import jax
+import jax.numpy as jnp
 import numpy as np
 import yaml
 
@@ -71,7 +73,7 @@ class Unit:
         seeds = "-".join(str(s) for s in self.seeds)
         if self.phase == "source":
             return f"source__{self.algorithm}__s{seeds}"
-        return f"{self.terrain}__{self.algorithm}__{self.strategy}__s{seeds}"
+        return f"{Path(self.terrain).stem}__{self.algorithm}__{self.strategy}__s{seeds}"
 
     def cell_ids(self) -> list[str]:
         return [cell_id(self.phase, self.terrain, self.algorithm, self.strategy, s) for s in self.seeds]
@@ -89,8 +91,6 @@ def stable_hash(*names: str) -> int:
 
 
 def cell_key(seed: int, phase: str, terrain: str, algorithm: str, strategy: str):
-    import jax
-
     key = jax.random.PRNGKey(seed)
     return jax.random.fold_in(key, stable_hash(phase, Path(terrain).stem, algorithm, strategy))
 
@@ -252,8 +252,6 @@ def split_output(out) -> tuple[Any, dict]:
     """(F (..., 2), metrics dict) from an evaluator's pure function output: either that pair
     or an objectives.Metrics record with f1, f2 fields."""
     if hasattr(out, "_asdict"):
-        import jax.numpy as jnp
-
         d = out._asdict()
         return jnp.stack([d.pop("f1"), d.pop("f2")], axis=-1), d
     F, m = out
@@ -289,7 +287,6 @@ def population_view(alg):
     holds valid member i mod n_valid, so the first n_valid rows are the members); statistics
     are taken over valid rows only. Other algorithms: every row is valid.
     """
-    import jax.numpy as jnp
 
     def view(state):
         X, F = alg.population(state)
@@ -389,11 +386,8 @@ class Engine:
         jittable: step(keys, states) -> (states, X, F, metrics), the whole generation.
         host: step = (ask, tell) around a host evaluation.
         """
-        import jax
-        import jax.numpy as jnp
-
         jit_eval = self.jittable()
-        sig = (unit.algorithm, unit.terrain if jit_eval else "", len(unit.seeds),
+        sig = (alg, unit.terrain if jit_eval else "", len(unit.seeds),  # alg: frozen config, hashable
                tuple((tuple(l.shape), str(l.dtype)) for l in jax.tree_util.tree_leaves(states)))
         if sig in self._compiled:
             return self._compiled[sig]
@@ -420,9 +414,6 @@ class Engine:
 
     # ---- one unit
     def run_unit(self, unit: Unit) -> None:
-        import jax
-        import jax.numpy as jnp
-
         run, cfg = self.run, self.cfg
         if run.done(unit):
             return
@@ -521,8 +512,6 @@ class Engine:
 
     # ---- checkpoints
     def _save_checkpoint(self, path: Path, unit: Unit, states, us: UnitState) -> None:
-        import jax
-
         leaves = jax.tree_util.tree_leaves(states)
         arrays = {f"leaf_{i}": np.asarray(l) for i, l in enumerate(leaves)}
         for k in HISTORY_KEYS:
@@ -537,9 +526,6 @@ class Engine:
 
     def _load_checkpoint(self, path: Path, unit: Unit, alg, N: int):
         """(states, UnitState) from a checkpoint, or None if it belongs to something else."""
-        import jax
-        import jax.numpy as jnp
-
         S = len(unit.seeds)
         with np.load(path) as z:
             meta = json.loads(str(z["meta"]))
@@ -591,7 +577,6 @@ class Engine:
 
     def _log_sink(self, unit: Unit, states, alg, us: UnitState, terrain: bool = False) -> None:
         """Stream the generation just finished to Rerun (host data only, outside the timing)."""
-        import jax
 
         from trgo_jax import moea, terrains
         from trgo_jax.viz.rerun_sink import cell_path
