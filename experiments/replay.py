@@ -156,14 +156,23 @@ def replay(run_dir: Path, sink: RerunSink, patterns: list[str] | None = None,
     return cells
 
 
-def screenshot(rrd: Path, png: Path, wait_s: float = 30.0, size=(1800, 1000),
-               web_port: int = 9090, grpc_port: int = 9876) -> Path:
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def screenshot(rrd: Path, png: Path, wait_s: float = 30.0, size=(1800, 1000)) -> Path:
     """Open ``rrd`` in Rerun's web viewer (served locally by the ``rerun`` CLI) in headless
     Chromium and save a PNG of the page after ``wait_s`` seconds (the wasm viewer and a
     software WebGL need that long). Needs ``chromium`` on PATH and the ``websockets`` package."""
     import asyncio
     import base64
+    import os
     import shutil
+    import signal
     import subprocess
     import tempfile
     import time
@@ -176,16 +185,17 @@ def screenshot(rrd: Path, png: Path, wait_s: float = 30.0, size=(1800, 1000),
     chromium = shutil.which("chromium") or shutil.which("chromium-browser")
     if chromium is None:
         raise FileNotFoundError("chromium not found on PATH (Debian: apt-get install chromium)")
+    web_port, grpc_port, debug_port = _free_port(), _free_port(), _free_port()
+    # Own process groups: the rerun wrapper and chromium start children that must go too.
     server = subprocess.Popen([rerun_cli, "--serve-web", "--bind", "127.0.0.1", "--web-viewer-port",
                                str(web_port), "--port", str(grpc_port), str(rrd)],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     profile = tempfile.mkdtemp(prefix="trgo-chromium-")
-    debug_port = web_port + 243
     browser = subprocess.Popen([chromium, "--headless=new", "--no-sandbox", "--enable-unsafe-swiftshader",
                                 "--use-angle=swiftshader", "--ignore-gpu-blocklist",
                                 f"--window-size={size[0]},{size[1]}", f"--remote-debugging-port={debug_port}",
                                 f"--user-data-dir={profile}", "about:blank"],
-                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     proxy = urllib.parse.quote(f"rerun+http://127.0.0.1:{grpc_port}/proxy", safe="")
     url = f"http://127.0.0.1:{web_port}/?url={proxy}"
 
@@ -224,7 +234,10 @@ def screenshot(rrd: Path, png: Path, wait_s: float = 30.0, size=(1800, 1000),
         png.write_bytes(asyncio.run(capture(ws_url)))
     finally:
         for p in (browser, server):
-            p.terminate()
+            try:
+                os.killpg(p.pid, signal.SIGTERM)
+            except ProcessLookupError:
+                pass
             p.wait(timeout=10)
         shutil.rmtree(profile, ignore_errors=True)
     return png

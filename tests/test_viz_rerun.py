@@ -47,8 +47,8 @@ def read_rrd(path):
 
 
 def read_blueprint(path):
-    """The last blueprint sent, as a tree: ('container', kind, name, shares, children) or
-    ('view', class, name, origin, contents); and the time panel's timeline."""
+    """The last blueprint sent, as a tree: ('container', kind, name, shares, children, index of
+    the active tab) or ('view', class, name, origin, contents); and the time panel's timeline."""
     import pyarrow as pa
 
     reader = rr.chunk.RrdReader(path)
@@ -69,8 +69,10 @@ def read_blueprint(path):
     def node(ref):
         p = parts["/" + ref]
         if ref.startswith("container/"):
+            active = p.get("active_tab")
             return ("container", p["container_kind"][0], (p.get("display_name") or [None])[0],
-                    p.get("col_shares"), [node(c) for c in p["contents"]])
+                    p.get("col_shares"), [node(c) for c in p["contents"]],
+                    p["contents"].index(active[0]) if active else None)
         q = parts["/" + ref + "/ViewContents"]["query"]
         return ("view", p["class_identifier"][0], p["display_name"][0], p["space_origin"][0], q)
 
@@ -160,8 +162,7 @@ def synthetic(tmp_path_factory):
 
 def test_entity_paths(synthetic):
     _, cells, _, _, data = synthetic
-    expect = {"/fronts/E1:static", "/fronts/E1/axes:static", "/fronts/E2:static",
-              "/fronts/E2/axes:static", "/world/E1/terrain:static", "/world/E2/terrain:static",
+    expect = {"/fronts/E1", "/fronts/E2", "/world/E1/terrain:static", "/world/E2/terrain:static",
               f"/world/{cells[0]}/trajectory:static", f"/world/{cells[0]}/torso"}
     for c in cells:
         expect |= {f"/fronts/{c}/population", f"/fronts/{c}/front"}
@@ -187,9 +188,15 @@ def test_generations_and_values(synthetic):
             # x = St (f2), y = 1/Wv (f1), as in the paper's figures; failed rows left out.
             assert np.allclose(front["Points2D:positions"][g], F[mask & ok][:, ::-1], rtol=1e-6)
             assert np.allclose(pop["Points2D:positions"][g], F[~mask & ok][:, ::-1], rtol=1e-6)
-    # Fronts scaled to a unit square by the reference point, y up.
-    scale = data["/fronts/E1:static"]["Transform3D:scale"][0]
-    assert np.allclose(scale, [1 / 10.0, -1 / 25.0, 1.0])
+    # Front axes scaled per generation by the spread over the terrain's cells (square aspect),
+    # y up.
+    frame = data["/fronts/E1"]
+    for g in range(4):
+        both = np.concatenate([logged[c, g][0] for c in cells[:2]])
+        spread = np.ptp(both[(both < PENALTY).all(axis=1)], axis=0)
+        last = max(i for i, t in enumerate(frame["generation"]) if t == g)  # the latest write
+        assert np.allclose(frame["Transform3D:scale"][last], [1 / spread[1], -1 / spread[0], 1.0],
+                           rtol=1e-6)
 
 
 def test_terrain_mesh_matches_heights(synthetic):
@@ -220,17 +227,19 @@ def test_trajectory_and_pose(synthetic):
 
 
 def test_blueprint_fronts_curves_scene_side_by_side(synthetic):
-    (kind, ckind, _, shares, cols), timeline = read_blueprint(synthetic[0])
+    (kind, ckind, _, shares, cols, _), timeline = read_blueprint(synthetic[0])
     assert timeline == "generation"
     assert ckind == rr.blueprint.components.ContainerKind.Horizontal.value and len(cols) == 3
     assert [c[2] for c in cols] == ["fronts", "curves", "scene"]
     fronts, curves, scene = cols
     # The blueprint sent before logging was refreshed as terrains and metrics appeared.
     assert [(v[1], v[2], v[3], v[4]) for v in fronts[4]] == [
-        ("2D", "front E1", "/fronts", ["/fronts/E1/**"]), ("2D", "front E2", "/fronts", ["/fronts/E2/**"])]
+        ("2D", "front E1: x St, y 1/Wv", "/fronts", ["/fronts/E1/**"]),
+        ("2D", "front E2: x St, y 1/Wv", "/fronts", ["/fronts/E2/**"])]
     assert [(v[1], v[3]) for v in curves[4]] == [("TimeSeries", f"/curves/{m}")
                                                  for m in ("f1_mean", "f2_mean", "hv", "success_rate")]
     assert [(v[1], v[3]) for v in scene[4]] == [("3D", "/world/E1"), ("3D", "/world/E2")]
+    assert fronts[5] == scene[5] == 1  # the newest terrain's tabs are active
 
 
 def test_logging_cost_per_generation(tmp_path):
@@ -374,8 +383,8 @@ def test_sweep_streams_to_a_recording_that_matches_its_result_files(tmp_path):
             assert np.allclose(front["Points2D:positions"][g], Fg[first_front(Fg) & okg][:, ::-1],
                                rtol=1e-6)
     assert {"/world/E0/terrain:static", "/world/E1/terrain:static"} <= set(data)
-    (_, _, _, _, cols), _ = read_blueprint(rrd)
-    assert [v[2] for v in cols[0][4]] == ["front E0", "front E1"]
+    (_, _, _, _, cols, _), _ = read_blueprint(rrd)
+    assert [v[2].split(":")[0] for v in cols[0][4]] == ["front E0", "front E1"]
 
     # The replay of the run folder logs the same curves and fronts under the same paths.
     again = tmp_path / "replay.rrd"

@@ -9,9 +9,9 @@ Entity layout, for a cell path ``TERRAIN/ALGORITHM/STRATEGY/sSEED`` (see ``cell_
 - ``fronts/<cell>/population`` Points2D of the population's objectives, dim;
   ``fronts/<cell>/front`` the first non-dominated front, bright; both on the ``generation``
   timeline. As in the paper's figures (and ``viz.plots``) x = f2 = St, y = f1 = 1/Wv: a point
-  is ``(F[i, 1], F[i, 0])``, raw values. ``fronts/<TERRAIN>`` carries a static transform that
-  scales each terrain's objectives to a unit square with y pointing up (Rerun's 2-D views point
-  y down), and ``fronts/<TERRAIN>/axes`` two labelled arrows spanning the scale.
+  is ``(F[i, 1], F[i, 0])``, raw values. ``fronts/<TERRAIN>`` carries a per-generation transform
+  that gives the terrain's objectives a square aspect with y pointing up (Rerun's 2-D views
+  point y down and keep a 1:1 aspect).
   Rows with an objective >= ``penalty`` (failed gaits) or non-finite are not drawn.
 - ``curves/<metric>/<cell>`` one Scalars series per metric and cell (e.g. ``f1_mean``,
   ``f2_mean``, ``hv``, ``success_rate``) on the ``generation`` timeline; metric first, so that
@@ -112,7 +112,8 @@ class RerunSink:
         self.rec: rr.RecordingStream | None = None
         self.mode = "off"
         self._terrains: dict[str, str] = {}   # terrain key -> terrain name
-        self._front_scale: set[str] = set()   # terrain keys whose front transform is logged
+        self._front_scale: set[str] = set()   # terrain keys with fronts logged
+        self._front_box: dict = {}            # (terrain key, generation) -> objective bounds
         self._series: set[str] = set()        # curve entities with a SeriesLines style
         self._metrics: list[str] = []         # metric names seen, in order
         self._blueprint_sent = None           # layout last sent automatically, or True
@@ -166,9 +167,8 @@ class RerunSink:
         F: (N, 2) objectives (f1, f2), minimised, or None to log only the metrics.
         rank0_mask: (N,) bool, the first front; None: computed here (``first_front``).
         metrics: name -> scalar, each logged as ``curves/<name>/<cell>``.
-        ref: (2,) optional (f1, f2) reference point (the hypervolume's); the first call per
-        terrain key fixes the front plot's scale from it (else from that generation's drawn
-        objectives).
+        ref: (2,) optional (f1, f2) reference point (the hypervolume's): the front plot's
+        scale when a generation has nothing to draw.
         """
         if self.rec is None:
             return
@@ -177,7 +177,7 @@ class RerunSink:
         if F is not None:
             F = np.asarray(F, np.float64)
             mask = first_front(F) if rank0_mask is None else np.asarray(rank0_mask, bool)
-            self._log_front(cell, F, mask, ref, rgb)
+            self._log_front(cell, int(gen), F, mask, ref, rgb)
         for name, value in (metrics or {}).items():
             v = float(value)
             if name not in self._metrics:
@@ -191,7 +191,7 @@ class RerunSink:
         rec.reset_time()
         self._refresh_blueprint()
 
-    def _log_front(self, cell: str, F: np.ndarray, mask: np.ndarray, ref, rgb) -> None:
+    def _log_front(self, cell: str, gen: int, F: np.ndarray, mask: np.ndarray, ref, rgb) -> None:
         if F.ndim != 2 or F.shape[1] != 2 or mask.shape != (F.shape[0],):
             raise ValueError(f"log_generation wants F (N, 2) and rank0_mask (N,), "
                              f"got {F.shape} and {mask.shape}")
@@ -199,9 +199,8 @@ class RerunSink:
         if self.penalty is not None:
             shown &= (F < self.penalty).all(axis=1)
         key = cell.split("/")[0]
-        if key not in self._front_scale:
-            self._front_scale.add(key)
-            self._log_front_frame(key, F[shown], ref)
+        self._front_scale.add(key)
+        self._log_front_frame(key, gen, F[shown], ref)
         pale = tuple(int(0.5 * v + 80) for v in rgb)  # readable on light and dark themes
         self.rec.log(f"fronts/{cell}/population", rr.Points2D(
             F[shown & ~mask][:, ::-1], colors=[pale], radii=rr.Radius.ui_points(2.5)))
@@ -241,22 +240,19 @@ class RerunSink:
         rec.send_columns(f"world/{cell}/torso", indexes=[rr.TimeColumn("sim_time", duration=t)],
                          columns=rr.Transform3D.columns(translation=P, quaternion=Q[:, [1, 2, 3, 0]]))
 
-    def _log_front_frame(self, key: str, F: np.ndarray, ref) -> None:
-        """Static transform: (St, 1/Wv) -> unit square, y up; plus labelled axis arrows."""
-        if ref is not None:
-            span = np.asarray(ref, np.float64)[::-1]
-        elif len(F):
-            span = 1.1 * F.max(axis=0)[::-1]
-        else:
-            span = np.ones(2)
-        span = np.where(np.isfinite(span) & (span > 0), span, 1.0)
-        self.rec.log(f"fronts/{key}", rr.Transform3D(scale=[1 / span[0], -1 / span[1], 1.0]),
-                     static=True)
-        self.rec.log(f"fronts/{key}/axes",
-                     rr.Arrows2D(origins=[[0, 0], [0, 0]], vectors=[[span[0], 0], [0, span[1]]],
-                                 labels=[f"St (f2) {span[0]:.3g}", f"1/Wv (f1) {span[1]:.3g}"],
-                                 colors=[(200, 200, 200)], radii=rr.Radius.ui_points(1.0)),
-                     static=True)
+    def _log_front_frame(self, key: str, gen: int, F: np.ndarray, ref) -> None:
+        """Transform at ``fronts/<key>`` for this generation that gives (St, 1/Wv) a square
+        aspect, y up: each axis divided by its spread over every cell of the terrain logged at
+        this generation so far (fronts shrink by orders of magnitude during a run, so one fixed
+        scale would flatten the late ones). The viewer fits its bounds to the points."""
+        lo, hi = self._front_box.get((key, gen), (np.full(2, np.inf), np.full(2, -np.inf)))
+        if len(F):
+            lo, hi = np.minimum(lo, F.min(axis=0)), np.maximum(hi, F.max(axis=0))
+        self._front_box[key, gen] = (lo, hi)
+        span = hi - lo
+        fallback = np.asarray(ref, np.float64) if ref is not None else np.ones(2)
+        span = np.where(np.isfinite(span) & (span > 0), span, fallback)[::-1]
+        self.rec.log(f"fronts/{key}", rr.Transform3D(scale=[1 / span[0], -1 / span[1], 1.0]))
 
     # --- layout -----------------------------------------------------------------------------
 
@@ -273,16 +269,19 @@ class RerunSink:
         curves = list(curves or seen_curves or ("f1_mean", "f2_mean", "hv", "success_rate"))
         # Origin /fronts (not /fronts/<key>): the per-terrain scaling transform sits at
         # /fronts/<key>, and a view's origin frame ignores its own transform.
+        # The newest terrain's tabs are active: a live sweep shows the terrain it is on.
         fronts = rrb.Tabs(*[rrb.Spatial2DView(origin="/fronts", contents=f"/fronts/{k}/**",
-                                              name=f"front {k}") for k in terrains], name="fronts")
+                                              name=f"front {k}: x St, y 1/Wv") for k in terrains],
+                          name="fronts", active_tab=len(terrains) - 1)
         # One legend (the first view's) names the cells; colours follow the strategy.
         series = rrb.Vertical(*[rrb.TimeSeriesView(origin=f"/curves/{m}", name=m,
                                                    plot_legend=rrb.PlotLegend(visible=i == 0))
                                 for i, m in enumerate(curves)], name="curves")
         scene = rrb.Tabs(*[rrb.Spatial3DView(
             origin=f"/world/{k}", name=f"scene {k}",
-            eye_controls=rrb.EyeControls3D(position=[-1.2, -2.6, 1.6], look_target=[0.6, 0, 0.1],
-                                           eye_up=[0, 0, 1])) for k in terrains], name="scene")
+            eye_controls=rrb.EyeControls3D(position=[-0.7, -1.9, 1.1], look_target=[0.4, 0, 0.1],
+                                           eye_up=[0, 0, 1])) for k in terrains],
+                         name="scene", active_tab=len(terrains) - 1)
         return rrb.Blueprint(rrb.Horizontal(fronts, series, scene, column_shares=[1, 1, 1.2]),
                              rrb.TimePanel(timeline="generation"), collapse_panels=True)
 
