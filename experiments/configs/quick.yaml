@@ -1,5 +1,5 @@
 # A quick sweep over two terrains, two algorithms and two seeds: a smoke test of the grid,
-# sharding and resume at small cost (about ten minutes on a 2-core CPU, seconds on a GPU).
+# sharding and resume at small cost (4 minutes on a shared 2-core CPU with the native backend).
 name: quick
 seeds: 2
 backend: native
