@@ -201,8 +201,16 @@ def check_writable(root: Path) -> None:
         raise ConfigError(f"output folder {str(root)!r} is not writable: {err.strerror or err}") from None
 
 
+GRID_FIELDS = ("targets", "algorithms", "strategies", "seeds")
+
+
 def prepare_run_folder(run: RunFolder, cfg: SweepConfig, fresh: bool) -> None:
-    """Record the resolved config; refuse to mix two configs in one folder."""
+    """Record the resolved config; refuse to mix two configs in one folder.
+
+    A config that only adds to the grid (more targets, algorithms, strategies or seeds, every
+    other field equal) may reuse the folder: finished cells keep their numbers, because keys
+    depend on a cell's identity only, and the recorded config becomes the larger one.
+    """
     check_writable(run.root)
     resolved = cfg.to_dict()
     path = run.root / "config.yaml"
@@ -216,9 +224,13 @@ def prepare_run_folder(run: RunFolder, cfg: SweepConfig, fresh: bool) -> None:
         old = yaml.safe_load(path.read_text())
         if old != resolved:
             diff = sorted(k for k in set(old) | set(resolved) if old.get(k) != resolved.get(k))
-            raise ConfigError(
-                f"run folder {str(run.root)!r} holds results of another config (fields differ: "
-                f"{', '.join(diff)}); pass --fresh to discard them or --out for another folder")
+            grows = all(k in GRID_FIELDS + ("name", "description") for k in diff) and all(
+                set(old.get(k, [])) <= set(resolved[k]) for k in GRID_FIELDS)
+            if not grows:
+                raise ConfigError(
+                    f"run folder {str(run.root)!r} holds results of another config (fields differ: "
+                    f"{', '.join(diff)}); pass --fresh to discard them or --out for another folder")
+            fresh = True  # record the grown config
     run.create()
     if not path.exists() or fresh:
         atomic_write_text(path, yaml.safe_dump(resolved, sort_keys=False))

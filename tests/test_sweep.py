@@ -103,6 +103,11 @@ def test_changed_config_is_refused_in_the_same_folder(tmp_path):
     other = config.validate(dict(BASE, generations=2, benchmark_generation=1), check_modules=False)
     with pytest.raises(config.ConfigError, match="fields differ: generations"):
         sweep.prepare_run_folder(run, other, fresh=False)
+    grown = config.validate(dict(BASE, targets=["E1", "E2"], seeds=[0, 1]), check_modules=False)
+    sweep.prepare_run_folder(run, grown, fresh=False)  # a larger grid may reuse the folder...
+    assert yaml.safe_load((run.root / "config.yaml").read_text())["targets"] == ["E1", "E2"]
+    with pytest.raises(config.ConfigError, match="fields differ: seeds, targets"):
+        sweep.prepare_run_folder(run, cfg, fresh=False)  # ...a smaller one may not
     (run.cells / "x.npz").write_text("stale")
     sweep.prepare_run_folder(run, other, fresh=True)
     assert not (run.cells / "x.npz").exists()
