@@ -62,6 +62,13 @@ _SOURCE_KEYS = {"terrain", "algorithm", "pop_size", "generations", "pop_s"}
 _TRANSFER_RESERVED = {"strategy", "key", "evaluate", "n", "X_source", "F_source", "n_source", "sample_fn"}
 
 
+def terrain_name(terrain: str) -> str:
+    """The name results are filed under: a terrain name as is (E2_h0.6), a YAML path's stem."""
+    if terrain.endswith((".yaml", ".yml")) or "/" in terrain or "\\" in terrain:
+        return Path(terrain).stem
+    return terrain
+
+
 class ConfigError(ValueError):
     """A sweep configuration is invalid; the message names the field and the allowed values."""
 
@@ -267,7 +274,7 @@ def validate(raw: dict, *, check_modules: bool = True) -> SweepConfig:
               f"an integer <= source.pop_size ({source.pop_size}): POP_S is taken from the source population")
 
     targets = _choice_list(raw, "targets", ("E1", "E2", "E3"), None)
-    stems = [Path(t).stem for t in targets]
+    stems = [terrain_name(t) for t in targets]
     if len(set(stems)) != len(stems):  # results are filed under the terrain's name
         _fail("targets", targets, "terrains with distinct names (file stems)")
     algorithms = _choice_list(raw, "algorithms", ALGORITHMS, ALGORITHMS)
@@ -296,7 +303,7 @@ def validate(raw: dict, *, check_modules: bool = True) -> SweepConfig:
             _fail(f"hv_ref.{key}", ref, "a pair of positive numbers [f1_ref, f2_ref]")
         hv_ref[str(key)] = [float(ref[0]), float(ref[1])]
     for key in hv_ref:
-        if key != "default" and key not in targets and key != source.terrain:
+        if key != "default" and key not in {terrain_name(t) for t in targets + (source.terrain,)}:
             _fail(f"hv_ref.{key}", key, "'default' or one of the terrains " + ", ".join((source.terrain,) + targets))
 
     alg_params = raw.get("algorithm_params", {}) or {}

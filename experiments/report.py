@@ -31,6 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
+from experiments.config import terrain_name
+
 OBJECTIVES = (("stability", "f2_mean", "St"), ("velocity", "f1_mean", "1/Wv"))
 STRATEGY_LABEL = {"random": "Random", "platdata": "PlatData", "trgo": "Tr-GO"}
 ALG_LABEL = {"nsga2": "NSGA-II", "rmmeda": "RM-MEDA", "mopso": "MOPSO"}
@@ -307,7 +309,7 @@ def write_report(root: Path, cfg, cells: list[dict], sources: list[dict], rows: 
     by_terrain: dict = {}
     for r in rows:
         by_terrain.setdefault(r["terrain"], []).append(r)
-    for terrain in _order({c["terrain"] for c in cells}, [Path(t).stem for t in cfg.targets]):
+    for terrain in _order({c["terrain"] for c in cells}, [terrain_name(t) for t in cfg.targets]):
         trows = by_terrain.get(terrain, [])
         algs = _order({r["algorithm"] for r in trows} | {c["algorithm"] for c in cells if c["terrain"] == terrain},
                       list(cfg.algorithms))

@@ -48,7 +48,7 @@ import numpy as np
 import yaml
 
 from experiments import config as config_mod
-from experiments.config import ConfigError, SweepConfig
+from experiments.config import ConfigError, SweepConfig, terrain_name
 
 HISTORY_KEYS = ("gen", "evals", "wall_s", "f1_mean", "f2_mean", "f1_min", "f2_min", "hv",
                 "success_rate", "offspring_success_rate", "front_size", "F")  # F: (N, 2) population objectives
@@ -73,7 +73,7 @@ class Unit:
         seeds = "-".join(str(s) for s in self.seeds)
         if self.phase == "source":
             return f"source__{self.algorithm}__s{seeds}"
-        return f"{Path(self.terrain).stem}__{self.algorithm}__{self.strategy}__s{seeds}"
+        return f"{terrain_name(self.terrain)}__{self.algorithm}__{self.strategy}__s{seeds}"
 
     def cell_ids(self) -> list[str]:
         return [cell_id(self.phase, self.terrain, self.algorithm, self.strategy, s) for s in self.seeds]
@@ -82,7 +82,7 @@ class Unit:
 def cell_id(phase: str, terrain: str, algorithm: str, strategy: str, seed: int) -> str:
     if phase == "source":
         return f"{algorithm}__s{seed}"
-    return f"{Path(terrain).stem}__{algorithm}__{strategy}__s{seed}"
+    return f"{terrain_name(terrain)}__{algorithm}__{strategy}__s{seed}"
 
 
 def stable_hash(*names: str) -> int:
@@ -92,7 +92,7 @@ def stable_hash(*names: str) -> int:
 
 def cell_key(seed: int, phase: str, terrain: str, algorithm: str, strategy: str):
     key = jax.random.PRNGKey(seed)
-    return jax.random.fold_in(key, stable_hash(phase, Path(terrain).stem, algorithm, strategy))
+    return jax.random.fold_in(key, stable_hash(phase, terrain_name(terrain), algorithm, strategy))
 
 
 def expand(cfg: SweepConfig, batch_seeds: bool) -> tuple[list[Unit], list[Unit]]:
@@ -433,7 +433,7 @@ class Engine:
         alg = self.algorithm(unit.algorithm, G)
         N = cfg.source.pop_size if unit.phase == "source" else cfg.pop_size
         S = len(unit.seeds)
-        ref = cfg.hv_reference(Path(unit.terrain).stem)
+        ref = cfg.hv_reference(terrain_name(unit.terrain))
         keys = jnp.stack([cell_key(s, unit.phase, unit.terrain, unit.algorithm, unit.strategy)
                           for s in unit.seeds])
 
@@ -571,12 +571,12 @@ class Engine:
             arrays = {"X": popX[i][v], "F": popF[i][v]}
             arrays.update({f"hist_{k}": np.asarray(us.hist[i][k]) for k in HISTORY_KEYS})
             arrays.update({f"pop_{k}": us.pop_metrics[i][k][v] for k in METRIC_KEYS})
-            info = {"cell": cid, "phase": unit.phase, "terrain": Path(unit.terrain).stem,
+            info = {"cell": cid, "phase": unit.phase, "terrain": terrain_name(unit.terrain),
                     "algorithm": unit.algorithm, "strategy": unit.strategy, "seed": seed,
                     "init_evals": int(us.init_evals[i]), "init_wall_s": float(us.init_wall_s[i]),
                     "backend": str(getattr(ev, "backend", self.backend)),
                     "penalty": float(getattr(ev, "penalty", 100.0)),
-                    "hv_ref": list(self.cfg.hv_reference(Path(unit.terrain).stem))}
+                    "hv_ref": list(self.cfg.hv_reference(terrain_name(unit.terrain)))}
             if unit.phase == "source":
                 k = min(self.cfg.source.pop_s, int(v.sum()))
                 idx = np.asarray(survival_rank_crowding(arrays["F"], k)[0])
@@ -594,7 +594,7 @@ class Engine:
         from trgo_jax.viz.rerun_sink import cell_path
 
         _, popF, valid = (np.asarray(a) for a in jax.vmap(population_view(alg))(states))
-        name = Path(unit.terrain).stem
+        name = terrain_name(unit.terrain)
         ref = self.cfg.hv_reference(name)
         for i, seed in enumerate(unit.seeds):
             path = cell_path(name, unit.algorithm, "source" if unit.phase == "source" else unit.strategy, seed)
