@@ -164,7 +164,7 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def screenshot(rrd: Path, png: Path, wait_s: float = 30.0, size=(1800, 1000)) -> Path:
+def screenshot(rrd: Path, png: Path, wait_s: float = 60.0, size=(1800, 1000)) -> Path:
     """Open ``rrd`` in Rerun's web viewer (served locally by the ``rerun`` CLI) in headless
     Chromium and save a PNG of the page after ``wait_s`` seconds (the wasm viewer and a
     software WebGL need that long). Needs ``chromium`` on PATH and the ``websockets`` package."""
