@@ -13,7 +13,7 @@ each generation when the file stores ``hist_F (G + 1, N, 2)`` (else only the fin
 at the last generation), the terrain mesh, and the best gait: the successful individual with the
 lowest f1 (fastest), else the lowest f1 under the penalty. Its torso trajectory is read from the
 file (``best_pos (T, 3)``, ``best_quat (T, 4)`` wxyz, ``best_dt``) when present; otherwise one
-episode of that stored gait is simulated with C MuJoCo (milliseconds; ``--no-gait`` skips it).
+episode of that stored gait is simulated with C MuJoCo (~0.2 s; ``--no-gait`` skips it).
 """
 
 from __future__ import annotations
@@ -120,7 +120,7 @@ def gait_trajectory(terrain, x: np.ndarray, episode_s: float = 5.0, omega: float
 def replay(run_dir: Path, sink: RerunSink, patterns: list[str] | None = None,
            simulate: bool = True) -> list[Cell]:
     """Log the selected cells of a run folder to an open sink; returns the cells logged."""
-    from trgo_jax import moea, terrains
+    from trgo_jax import terrains
 
     run_dir = Path(run_dir)
     cfg_file = run_dir / "config.yaml"
@@ -141,8 +141,7 @@ def replay(run_dir: Path, sink: RerunSink, patterns: list[str] | None = None,
                 F = cell.arrays["F"]
             else:
                 F = None
-            rank0 = None if F is None else np.asarray(moea.non_dominated_rank(np.asarray(F))) == 0
-            sink.log_generation(cell.path, int(g), F, rank0, metrics, ref=ref)
+            sink.log_generation(cell.path, int(g), F, None, metrics, ref=ref)  # sink ranks F
         best = best_index(cell)
         if best is None:
             continue

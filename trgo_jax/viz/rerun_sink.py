@@ -17,8 +17,8 @@ Entity layout, for a cell path ``TERRAIN/ALGORITHM/STRATEGY/sSEED`` (see ``cell_
   ``f2_mean``, ``hv``, ``success_rate``) on the ``generation`` timeline; metric first, so that
   one time-series view per metric holds every cell (``/curves/<metric>/**``).
 - ``world/<TERRAIN>/terrain`` the terrain as a static Mesh3D (world frame, z up, metres,
-  z = ``Terrain.heights`` as in ``robot.build_model``); ``world/<cell>/trajectory`` the best gait's torso path
-  as a LineStrips3D; ``world/<cell>/torso`` its pose (Transform3D + a torso-sized box) on the
+  z = ``Terrain.heights`` as in ``robot.build_model``); ``world/<cell>/trajectory`` the best
+  gait's torso path as a LineStrips3D; ``world/<cell>/torso`` its pose (Transform3D + a torso-sized box) on the
   ``sim_time`` timeline (seconds of simulated time: pick that timeline to play the gait).
 
 The first path component of a cell is its terrain key: the mesh is logged once per key, and
@@ -312,10 +312,10 @@ class RerunSink:
         self.rec = None
 
 
-def terrain_mesh(terrain, stride: int = 1) -> rr.Mesh3D:
+def terrain_mesh(terrain) -> rr.Mesh3D:
     """The heightfield as a triangle mesh in world coordinates (z = heights), two
     triangles per cell (MuJoCo's split may differ), coloured by height."""
-    h = np.asarray(terrain.heights, np.float64)[::stride, ::stride]
+    h = np.asarray(terrain.heights, np.float64)
     n_r, n_c = h.shape
     g = np.linspace(-terrain.half_size, terrain.half_size, h.shape[0])
     X, Y = np.meshgrid(g, g)  # heights[r, c] at (x = g[c], y = g[r])
