@@ -59,7 +59,18 @@ ground clearance, within the legs' ~0.2 m reach below the hips: hard but passabl
 to 0.25 m, beyond the reach. A starting value, to be tuned against the robot."""
 MIN_HFIELD_HEIGHT = 1e-3
 """Floor for ``Terrain.max_height`` (m): MuJoCo needs a positive hfield z-size even when flat."""
-TERRAIN_DIR = Path(__file__).resolve().parent.parent / "terrains"
+def _terrain_dir() -> Path:
+    """``terrains/`` of the checkout (editable install), else the copy a wheel installs under
+    ``<prefix>/share/trgo_jax/terrains`` (pyproject ``data-files``)."""
+    import sys
+
+    here = Path(__file__).resolve().parent.parent / "terrains"
+    if here.is_dir():
+        return here
+    return Path(sys.prefix) / "share" / "trgo_jax" / "terrains"
+
+
+TERRAIN_DIR = _terrain_dir()
 """Where ``load(name)`` looks for ``NAME.yaml``."""
 
 _ROCK_DEFAULTS = {"count": 400, "radius": [0.05, 0.15], "clear_radius": 0.4}
