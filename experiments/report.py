@@ -234,7 +234,8 @@ def write_summary_csv(path: Path, cells: list[dict], rows: list[dict], penalty: 
             reach.setdefault((r["terrain"], r["algorithm"], r["strategy"], seed), {}).update({
                 f"benchmark_{short}": r["benchmark"][i], f"gens_to_{short}": r["gens"][i],
                 f"evals_to_{short}": r["evals"][i], f"wall_to_{short}": r["wall_s"][i]})
-    with open(path, "w", newline="") as f:
+    tmp = Path(path).with_name(f".{Path(path).name}.{os.getpid()}.tmp")
+    with open(tmp, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=SUMMARY_FIELDS)
         w.writeheader()
         for c in sorted(cells, key=lambda c: (c["terrain"], c["algorithm"], c["strategy"], c["seed"])):
@@ -242,6 +243,7 @@ def write_summary_csv(path: Path, cells: list[dict], rows: list[dict], penalty: 
                    "seed": c["seed"], **final_stats(c, penalty)}
             row.update(reach.get((c["terrain"], c["algorithm"], c["strategy"], c["seed"]), {}))
             w.writerow({k: row.get(k, "") for k in SUMMARY_FIELDS})
+    os.replace(tmp, path)
 
 
 def _machine() -> str:
@@ -393,9 +395,9 @@ def write_report(root: Path, cfg, cells: list[dict], sources: list[dict], rows: 
                 if p is not None:
                     lines += [f"![{ALG_LABEL.get(a, a)} {title}](plots/{p.name})", ""]
     path = root / "report.md"
-    from experiments.sweep import atomic_write_text
-
-    atomic_write_text(path, "\n".join(lines) + "\n")
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")  # atomic: shards may write it at once
+    tmp.write_text("\n".join(lines) + "\n")
+    os.replace(tmp, path)
     return path
 
 
