@@ -192,7 +192,7 @@ def binary_tournament(key: jax.Array, rank: jax.Array, crowd: jax.Array, n_selec
     n = rank.shape[0]
     n_perm = -(-2 * n_select // n)
     keys = jax.random.split(key, n_perm)
-    comp = jnp.concatenate([jax.random.permutation(k, n) for k in keys])[: 2 * n_select]
+    comp = jax.vmap(lambda k: jax.random.permutation(k, n))(keys).reshape(-1)[: 2 * n_select]
     a, b = comp[0::2], comp[1::2]
     a_wins = (rank[a] < rank[b]) | ((rank[a] == rank[b]) & (crowd[a] >= crowd[b]))
     return jnp.where(a_wins, a, b)
