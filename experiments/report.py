@@ -277,10 +277,13 @@ def write_report(root: Path, cfg, cells: list[dict], sources: list[dict], rows: 
     if cfg.description:
         lines += [cfg.description.strip(), ""]
     backends = sorted({c.get("backend", "?") for c in cells + sources})
+    codes = sorted({c.get("code", "unknown") for c in cells + sources})
     lines += [
         f"- written {_dt.datetime.now(_dt.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')} from the files in "
         f"`{root.name}/` ({len(cells)} of {expected} target cells finished, {len(sources)} source runs)",
         f"- machine: {_machine()}; simulation backend: {', '.join(backends)}",
+        f"- code: {', '.join(codes)}" + (" (**mixed: cells were computed by different code versions**)"
+                                         if len(codes) > 1 else ""),
         f"- source: {cfg.source.terrain}, population {cfg.source.pop_size}, {cfg.source.generations} generations, "
         f"POP_S = best {cfg.source.pop_s} (algorithm: {cfg.source.algorithm})",
         f"- targets: {', '.join(cfg.targets)} × {', '.join(cfg.algorithms)} × {', '.join(cfg.strategies)}; "

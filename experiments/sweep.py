@@ -130,6 +130,23 @@ def parse_shard(text: str) -> tuple[int, int]:
     return k, n
 
 
+def code_version() -> str:
+    """The git commit of the code that computes (+dirty if trgo_jax/, terrains/ or experiments/
+    have uncommitted changes), recorded in every cell: a run folder resumed or grown across
+    code changes then shows mixed versions in its report."""
+    import subprocess
+
+    root = Path(__file__).resolve().parents[1]
+    try:
+        head = subprocess.run(["git", "-C", str(root), "rev-parse", "--short", "HEAD"], capture_output=True,
+                              text=True, timeout=10, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--", "trgo_jax", "terrains",
+                                "experiments"], capture_output=True, text=True, timeout=10).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return head + ("+dirty" if dirty else "")
+
+
 def say(msg: str) -> None:
     """A line on stderr that does not break the progress bar."""
     from tqdm import tqdm
@@ -334,6 +351,7 @@ class Engine:
         self.sink = sink
         self._evaluators: dict[str, Any] = {}
         self._compiled: dict[tuple, Any] = {}
+        self.code_version = code_version()
 
     # ---- pieces
     def evaluator(self, terrain: str):
@@ -575,7 +593,7 @@ class Engine:
                     "algorithm": unit.algorithm, "strategy": unit.strategy, "seed": seed,
                     "init_evals": int(us.init_evals[i]), "init_wall_s": float(us.init_wall_s[i]),
                     "backend": str(getattr(ev, "backend", self.backend)),
-                    "penalty": float(getattr(ev, "penalty", 100.0)),
+                    "penalty": float(getattr(ev, "penalty", 100.0)), "code": self.code_version,
                     "hv_ref": list(self.cfg.hv_reference(terrain_name(unit.terrain)))}
             if unit.phase == "source":
                 k = min(self.cfg.source.pop_s, int(v.sum()))
