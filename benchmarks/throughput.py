@@ -194,6 +194,7 @@ def main(argv=None) -> dict:
                    help="';'-separated model variants for mjx, e.g. 'default;joint_limits=0;cone=elliptic;dt=0.01'")
     p.add_argument("--fidelity", type=int, default=0, help="random gaits for the solver-fidelity check")
     p.add_argument("--fidelity-episode", type=float, default=5.0)
+    p.add_argument("--no-reference", action="store_true", help="skip the one-thread C MuJoCo reference")
     p.add_argument("--out", default=None, help="output path without extension")
     args = p.parse_args(argv)
 
@@ -213,7 +214,7 @@ def main(argv=None) -> dict:
               "mujoco": mujoco.__version__, "date": time.strftime("%Y-%m-%d %H:%M"),
               "command": "python -m benchmarks.throughput " + " ".join(argv if argv is not None else os.sys.argv[1:]),
               "reference": {}, "rows": [], "fidelity": []}
-    for t in ters:
+    for t in ters if not args.no_reference else []:
         result["reference"][t.name] = bare_step_rate(t)
         print(f"[reference] {t.name}: {result['reference'][t.name]}", flush=True)
     for backend in backends:
