@@ -1,7 +1,7 @@
 name: paper_cpu
-description: 'Reduced Tr-GO protocol for a 2-core CPU: E0 -> E1, NSGA-II, Random/PlatData/Tr-GO,
-  5 seeds; population 50, 25 generations, POP_S 25, 2 s episodes, benchmark at generation
-  5.'
+description: 'Reduced Tr-GO protocol for a 2-core CPU: E0 -> E1, E2, E3, NSGA-II,
+  Random/PlatData/Tr-GO, 5 seeds; population 50, 25 generations, POP_S 25, 2 s episodes,
+  benchmark at generation 5.'
 seeds:
 - 0
 - 1
@@ -20,6 +20,8 @@ source:
   pop_s: 25
 targets:
 - E1
+- E2
+- E3
 algorithms:
 - nsga2
 strategies:
