@@ -96,6 +96,18 @@ def test_crowding_keeps_extremes_per_front_and_zero_range():
     assert np.isinf(cg[[0, 3]]).all() and not np.isnan(cg).any()
 
 
+@settings(max_examples=25, deadline=None)
+@given(st.builds(lambda n, seed: np.random.default_rng(seed).integers(0, 6, (n, 2)).astype(np.float32),
+                 st.sampled_from([2, 24]), st.integers(0, 2**31 - 1)))
+def test_front_crowding_equals_crowding_on_a_ranking(F):
+    # the one-sort 2-D form agrees with the per-objective definition wherever no duplicate
+    # decides which copy is the extreme
+    rank = non_dominated_rank(F)
+    a, b = np.asarray(ops.front_crowding(F, rank)), np.asarray(crowding_distance(F, rank))
+    dup = np.array([(F == f).all(1).sum() > 1 for f in F])
+    np.testing.assert_allclose(a[~dup], b[~dup], rtol=1e-5)
+
+
 def test_survival_takes_whole_fronts_then_least_crowded_out():
     x = np.linspace(0, 1, 11, dtype=np.float32)
     front0 = np.stack([x, 1 - x], 1)

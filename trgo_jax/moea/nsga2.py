@@ -5,9 +5,9 @@ p_c = 0.9, each variable with probability 0.5) and polynomial mutation (eta_m = 
 with probability 1/D), then (mu + lambda) survival by non-dominated rank with crowding distance
 on the splitting front. Departures, all to keep shapes fixed: exactly `n_offspring` (default N)
 offspring per generation, the odd one of an odd count dropped; no duplicate elimination
-(pymoo's default removes duplicate offspring and re-samples, a variable-size loop); survivors are
-stored best first by (rank, -crowding), and the stored rank and crowding are those of the merged
-2N set, which is what the paper's tournament reads.
+(pymoo's default removes duplicate offspring and re-samples, a variable-size loop). The stored
+rank and crowding are those computed on the merged 2N set, which is what the paper's
+tournament reads.
 """
 
 from __future__ import annotations

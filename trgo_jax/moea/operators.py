@@ -20,6 +20,7 @@ __all__ = [
     "non_dominated_rank",
     "non_dominated_mask",
     "crowding_distance",
+    "front_crowding",
     "survival_rank_crowding",
     "binary_tournament",
     "sbx",
@@ -126,7 +127,7 @@ def non_dominated_rank(F: jax.Array, mask: jax.Array | None = None,
     n_stop = n if n_stop is None else min(int(n_stop), n)
     rank = _rank_2d(F, n_stop) if F.shape[1] == 2 else _rank_general(F, n_stop)
     if mask is not None:
-        rank = jnp.where(mask, rank, n)
+        rank = jnp.where(jnp.asarray(mask, bool), rank, n)
     return rank
 
 
@@ -167,19 +168,52 @@ def crowding_distance(F: jax.Array, rank: jax.Array) -> jax.Array:
     return total
 
 
+def front_crowding(F: jax.Array, rank: jax.Array) -> jax.Array:
+    """crowding_distance(F, rank) for a non-dominated ranking (equal-rank points mutually
+    non-dominated), with one sort instead of M when M = 2: within a front, ascending f1 is
+    descending f2, so both objectives share neighbours and extremes. Groups that are not fronts
+    (e.g. unranked points) get meaningless values; callers never select on them."""
+    F = sanitize_objectives(F)
+    if F.shape[1] != 2:
+        return crowding_distance(F, rank)
+    n = F.shape[0]
+    idx = jnp.arange(n)
+    order = jnp.lexsort((F[:, 0], rank))
+    r, f1, f2 = rank[order], F[order, 0], F[order, 1]
+    first = jnp.concatenate([jnp.ones((1,), bool), r[1:] != r[:-1]])
+    last = jnp.concatenate([r[1:] != r[:-1], jnp.ones((1,), bool)])
+    start = jax.lax.cummax(jnp.where(first, idx, 0))
+    end = jax.lax.cummin(jnp.where(last, idx, n - 1), reverse=True)
+    span1, span2 = f1[end] - f1[start], f2[start] - f2[end]
+    prv, nxt = jnp.maximum(idx - 1, 0), jnp.minimum(idx + 1, n - 1)
+    d = ((f1[nxt] - f1[prv]) / jnp.where(span1 > 0, span1, 1.0)
+         + (f2[prv] - f2[nxt]) / jnp.where(span2 > 0, span2, 1.0))
+    d = jnp.where(first | last, jnp.inf, d)
+    return jnp.zeros((n,), F.dtype).at[order].set(d)
+
+
 @partial(jax.jit, static_argnames="n_survive")
 def survival_rank_crowding(F: jax.Array, n_survive: int) -> tuple[jax.Array, jax.Array, jax.Array]:
     """(mu + lambda) survival of NSGA-II: the n_survive best by (rank, -crowding distance).
 
     F: (N, M). Returns (idx (n_survive,), rank (n_survive,), crowding (n_survive,)) of the
-    survivors, best first. Peeling stops once n_survive points are ranked.
+    survivors: the whole fronts before the splitting one, then the splitting front's members by
+    decreasing crowding. Peeling stops once n_survive points are ranked.
     """
     n = F.shape[0]
     if not 0 < n_survive <= n:
         raise ValueError(f"n_survive must be in [1, {n}], got {n_survive}")
     rank = non_dominated_rank(F, n_stop=n_survive)
-    crowd = crowding_distance(F, rank)
-    idx = jnp.lexsort((-crowd, rank))[:n_survive]
+    crowd = front_crowding(F, rank)
+    # the splitting front: the first rank whose cumulative size reaches n_survive
+    counts = jnp.zeros((n + 1,), jnp.int32).at[rank].add(1)
+    r_last = jnp.searchsorted(jnp.cumsum(counts), n_survive)
+    # one top_k instead of a two-key sort: earlier fronts at +inf, the splitting front by
+    # crowding (its extremes at the largest float, below +inf), everything after at -inf
+    big = jnp.finfo(crowd.dtype).max
+    key = jnp.where(rank < r_last, jnp.inf,
+                    jnp.where(rank == r_last, jnp.minimum(crowd, big), -jnp.inf))
+    idx = jax.lax.top_k(key, n_survive)[1]
     return idx, rank[idx], crowd[idx]
 
 
@@ -239,10 +273,17 @@ def polynomial_mutation(key: jax.Array, X: jax.Array, eta: float = 20.0,
     k_do, k_u = jax.random.split(key)
     do = jax.random.uniform(k_do, (n, d)) < prob_var
     u = jax.random.uniform(k_u, (n, d))
+    # Deb's formula, val = 2u + (1-2u)(1-x)^(eta+1) and dq = val^(1/(eta+1)) - 1 for u < 0.5
+    # (mirrored for u >= 0.5), written with log1p/expm1: in float32, (1 - x) rounds to 1 for
+    # x < 6e-8 and the plain form stops moving variables near a bound, where ZDT6's optimum
+    # (x ~ 1e-12) lies
     e = 1.0 / (eta + 1.0)
-    lo = 2.0 * u + (1.0 - 2.0 * u) * (1.0 - X) ** (eta + 1.0)
-    hi = 2.0 * (1.0 - u) + 2.0 * (u - 0.5) * X ** (eta + 1.0)
-    dq = jnp.where(u < 0.5, lo ** e - 1.0, 1.0 - hi ** e)
+    lower = u < 0.5
+    dist = jnp.where(lower, X, 1.0 - X)  # distance to the bound the step heads for
+    s = jnp.where(lower, 1.0 - 2.0 * u, 2.0 * u - 1.0)  # in [0, 1]
+    val_m1 = s * jnp.expm1((eta + 1.0) * jnp.log1p(-jnp.minimum(dist, 1.0)))  # val - 1 in [-1, 0]
+    step = -jnp.expm1(e * jnp.log1p(jnp.maximum(val_m1, -1.0 + 1e-7)))  # 1 - val^e >= 0
+    dq = jnp.where(lower, -step, step)
     return jnp.where(do, jnp.clip(X + dq, 0.0, 1.0), X)
 
 

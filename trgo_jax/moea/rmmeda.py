@@ -26,7 +26,7 @@ import jax
 import jax.numpy as jnp
 
 from trgo_jax.moea.base import check_population, check_told, is_number, require
-from trgo_jax.moea.operators import crowding_distance, non_dominated_rank, repair_midpoint
+from trgo_jax.moea.operators import front_crowding, non_dominated_rank, repair_midpoint
 
 __all__ = ["RMMEDAConfig", "RMMEDAState", "RMMEDA", "rmmeda", "local_pca", "select_iterative"]
 
@@ -166,7 +166,7 @@ def select_iterative(F: jax.Array, n_survive: int) -> jax.Array:
         return jnp.sum(c) > n_survive
 
     def body(alive):
-        cd = crowding_distance(F, jnp.where(alive, rank, n + 1))
+        cd = front_crowding(F, jnp.where(alive, rank, n + 1))
         # candidates' inf (front extremes) -> largest float, so a candidate always wins argmin
         cd = jnp.where(alive & last, jnp.minimum(cd, jnp.finfo(cd.dtype).max), jnp.inf)
         return alive.at[jnp.argmin(cd)].set(False)
