@@ -135,10 +135,10 @@ def test_variation_stays_in_box_and_is_deterministic():
     for A in (C1, C2, M):
         A = np.asarray(A)
         assert np.isfinite(A).all() and (A >= 0).all() and (A <= 1).all()
-    np.testing.assert_array_equal(np.asarray(sbx(key, P[:32], P[32:])[0]),
-                                  np.asarray(sbx(key, P[:32], P[32:])[0]))
+    again = sbx(key, P[:32], P[32:], eta=20.0, prob=1.0, prob_var=1.0)
+    np.testing.assert_array_equal(np.asarray(again[0]), np.asarray(C1))
     # identical parents: nothing to cross
-    same = sbx(key, P[:32], P[:32], prob=1.0, prob_var=1.0)
+    same = sbx(key, P[:32], P[:32], eta=20.0, prob=1.0, prob_var=1.0)
     np.testing.assert_array_equal(np.asarray(same[0]), np.asarray(P[:32]))
 
 
@@ -146,7 +146,7 @@ def test_sbx_children_mean_equals_parents_mean():
     key = jax.random.key(2)
     P1 = jnp.full((4000, 1), 0.4)
     P2 = jnp.full((4000, 1), 0.6)
-    C1, C2 = sbx(key, P1, P2, prob=1.0, prob_var=1.0)
+    C1, C2 = sbx(key, P1, P2, eta=20.0, prob=1.0, prob_var=1.0)
     np.testing.assert_allclose(np.asarray(C1 + C2), 1.0, atol=1e-5)  # SBX is mean-preserving
 
 
