@@ -16,11 +16,14 @@ from trgo_jax import gait, objectives, robot
 BACKENDS = ("auto", "mjx", "native")
 SAMPLE_HZ = 100.0  # IMU sampling rate of the objectives (paper: 100 Hz)
 
-# Solver settings. MuJoCo's defaults (100 iterations, 50 line-search) are the reference physics;
-# on a GPU the MJX default is the cheaper setting whose objectives were checked to rank like the
-# reference (benchmarks/results/, issue 2 note).
+# Solver settings. MuJoCo's defaults (100 iterations, 50 line-search) are the reference physics.
+# On a GPU, MJX pays for every iteration of every world (vmapped while loops run to the slowest),
+# so its default is the cheapest setting whose objectives rank like the reference on every named
+# terrain: Spearman of f1 and f2 over 256 random 5 s gaits, C MuJoCo
+# (benchmarks/results/throughput-cpu-2core-solvers.md): 8:16 gives >= 0.9995 on E0, E1, E2;
+# 4:8 drops to 0.89 (f1) on the rocks of E2, 2:4 to 0.73.
 REFERENCE_SOLVER = (100, 50)
-MJX_GPU_SOLVER = (4, 8)
+MJX_GPU_SOLVER = (8, 16)
 
 
 def pick_backend(backend: str = "auto") -> str:
