@@ -26,6 +26,7 @@ import dataclasses
 import time
 
 import jax
+import jax.numpy as jnp
 import numpy as np
 
 from .evaluation import CountedEvaluator, concat, take
@@ -71,7 +72,10 @@ def best_by_nds(F, k: int, valid=None) -> np.ndarray:
 def _order(F):
     from trgo_jax.moea.operators import survival_rank_crowding
 
-    return survival_rank_crowding(F, F.shape[0])[0]
+    # survival returns the survivors as a set (earlier fronts in no particular order): order all
+    # of them by (rank, -crowding) here
+    idx, rank, crowd = survival_rank_crowding(F, F.shape[0])
+    return idx[jnp.lexsort((-crowd, rank))]
 
 
 def _default_sample_fn(key, n):
