@@ -517,6 +517,8 @@ class Engine:
                 self._save_checkpoint(ck, unit, states, us)
         self._write_results(unit, states, pop, us)
         ck.unlink(missing_ok=True)
+        if self.sink is not None:
+            self._log_best_gaits(unit)
 
     @staticmethod
     def _record(h: dict, gen: int, evals: int, wall: float, F_all: np.ndarray, valid: np.ndarray,
@@ -604,6 +606,21 @@ class Engine:
             summary = dict(info, history={k: us.hist[i][k] for k in HISTORY_KEYS if k != "F"})
             atomic_write_text(path.with_suffix(".json"), json.dumps(summary, indent=1))
             atomic_savez(path, **arrays)  # last: its existence marks the cell finished
+
+    def _log_best_gaits(self, unit: Unit) -> None:
+        """Stream each finished cell's best gait (torso line strip and pose over simulated time),
+        re-simulated once in C MuJoCo from the written result file (off the generation loop)."""
+        from experiments import replay
+        from trgo_jax import terrains
+
+        ter = terrains.load(unit.terrain)
+        for seed in unit.seeds:
+            cid = cell_id(unit.phase, unit.terrain, unit.algorithm, unit.strategy, seed)
+            cell = replay.read_cell(self.run.result_path(unit.phase, cid))
+            best = replay.best_index(cell)
+            if best is not None:
+                pos, quat, dt = replay.gait_trajectory(ter, cell.arrays["X"][best], **self.cfg.simulation)
+                self.sink.log_trajectory(cell.path, pos, quat, dt)
 
     def _log_sink(self, unit: Unit, states, alg, us: UnitState, terrain: bool = False) -> None:
         """Stream the generation just finished to Rerun (host data only, outside the timing)."""

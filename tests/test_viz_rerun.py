@@ -362,6 +362,7 @@ def test_sweep_streams_to_a_recording_that_matches_its_result_files(tmp_path):
     data = read_rrd(rrd)
     files = sorted((run / "cells").glob("*.npz")) + sorted((run / "source").glob("*.npz"))
     assert len(files) == 3  # the source run and two target cells
+    walked = 0
     for f in files:
         cell = replay.read_cell(f)
         src = cell.info["phase"] == "source"
@@ -382,6 +383,16 @@ def test_sweep_streams_to_a_recording_that_matches_its_result_files(tmp_path):
             okg = (Fg < cell.info["penalty"]).all(axis=1)
             assert np.allclose(front["Points2D:positions"][g], Fg[first_front(Fg) & okg][:, ::-1],
                                rtol=1e-6)
+        # The best gait's torso path: re-simulated from the result file, it is what was logged.
+        best = replay.best_index(cell)
+        if best is not None:
+            strip = np.asarray(data[f"/world/{cell.path}/trajectory:static"]["LineStrips3D:strips"][0][0])
+            pos, _, _ = replay.gait_trajectory(terrains.load(cell.info["terrain"]), cell.arrays["X"][best],
+                                               **TINY_SWEEP.get("simulation", {}))
+            assert np.allclose(strip, pos, atol=1e-5)
+            assert f"/world/{cell.path}/torso" in data
+            walked += 1
+    assert walked >= 1
     assert {"/world/E0/terrain:static", "/world/E1/terrain:static"} <= set(data)
     (_, _, _, _, cols, _), _ = read_blueprint(rrd)
     assert [v[2].split(":")[0] for v in cols[0][4]] == ["front E0", "front E1"]
