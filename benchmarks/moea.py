@@ -23,7 +23,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import time
 from pathlib import Path
 
@@ -31,26 +30,12 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from benchmarks.machine import device_name
 from trgo_jax import problems
 from trgo_jax.moea import ALGORITHMS, generation
 from trgo_jax.moea.operators import survival_rank_crowding
 
 ZDT1 = problems.zdt1()
-
-
-def device_name() -> str:
-    d = jax.devices()[0]
-    if d.platform == "cpu":
-        cpu = platform.processor() or "cpu"
-        try:
-            for line in Path("/proc/cpuinfo").read_text().splitlines():
-                if line.startswith("model name"):
-                    cpu = line.split(":", 1)[1].strip()
-                    break
-        except OSError:
-            pass
-        return f"{cpu} ({os.cpu_count()} cores)"
-    return f"{d.device_kind} x{len(jax.devices())}"
 
 
 def timed(fn, repeat: int) -> tuple[float, float]:

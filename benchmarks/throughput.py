@@ -21,7 +21,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import re
 import time
 from pathlib import Path
@@ -30,23 +29,9 @@ import jax
 import mujoco
 import numpy as np
 
+from benchmarks.machine import device_name
 from trgo_jax import gait, robot, terrains
 from trgo_jax.sim import make_evaluator
-
-
-def device_name() -> str:
-    d = jax.devices()[0]
-    if d.platform == "cpu":
-        cpu = platform.processor() or "cpu"
-        try:
-            for line in Path("/proc/cpuinfo").read_text().splitlines():
-                if line.startswith("model name"):
-                    cpu = line.split(":", 1)[1].strip()
-                    break
-        except OSError:
-            pass
-        return f"{cpu} ({os.cpu_count()} cores)"
-    return f"{d.device_kind} x{len(jax.devices())}"
 
 
 def bare_step_rate(terrain, steps: int = 4000) -> dict:
