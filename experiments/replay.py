@@ -95,7 +95,6 @@ def gait_trajectory(terrain, x: np.ndarray, episode_s: float = 5.0, omega: float
     """One episode of gait ``x (54,)`` on ``terrain`` in C MuJoCo: torso positions (T, 3) m,
     orientations (T, 4) wxyz and the sample interval dt (s), from the IMU sensors at 100 Hz,
     with the same model, start state and controls as the ``native`` evaluator."""
-    import mujoco
     from mujoco import rollout
 
     from trgo_jax import robot

@@ -117,7 +117,7 @@ def ranked(random_gaits):
 
 @pytest.mark.parametrize("terrain", ["E0", "E1"])
 def test_backends_rank_objectives_alike(ranked, terrain):
-    (Fa, ma), (Fb, mb) = ranked[terrain, "native"], ranked[terrain, "mjx"]
+    (Fa, _), (Fb, _) = ranked[terrain, "native"], ranked[terrain, "mjx"]
     for k in range(2):
         rho = spearmanr(Fa[:, k], Fb[:, k]).statistic
         assert rho >= 0.9, (terrain, k, rho)

@@ -14,7 +14,6 @@ import functools
 
 import jax
 import jax.numpy as jnp
-import mujoco
 import numpy as np
 from jax.sharding import Mesh, NamedSharding, PartitionSpec as P
 from mujoco import mjx
