@@ -36,6 +36,7 @@ import json
 import os
 import shutil
 import sys
+import threading
 import time
 import zlib
 from dataclasses import dataclass
@@ -351,15 +352,31 @@ class Engine:
         self.sink = sink
         self._evaluators: dict[str, Any] = {}
         self._compiled: dict[tuple, Any] = {}
+        self._lock = threading.Lock()
+        self.pool = None  # an EvaluationPool when units run concurrently (mjx)
         self.code_version = code_version()
 
     # ---- pieces
     def evaluator(self, terrain: str):
         from trgo_jax import sim
 
+        if self.pool is not None:
+            return self.pool.evaluator(terrain)
         if terrain not in self._evaluators:
             self._evaluators[terrain] = sim.make_evaluator(terrain, backend=self.backend, **self.cfg.simulation)
         return self._evaluators[terrain]
+
+    def start_pool(self, terrains, max_batch: int) -> None:
+        """Run units concurrently: their simulations are batched across units and terrains."""
+        from trgo_jax.sim.pool import EvaluationPool
+
+        self.pool = None
+        evs = {t: self.evaluator(t) for t in terrains}
+        self.pool = EvaluationPool(evs, max_batch=max_batch)
+
+    def _excess(self) -> float:
+        """Seconds this thread waited on pooled simulations beyond its share (see sim.pool)."""
+        return 0.0 if self.pool is None else self.pool.excess_s()
 
     def algorithm(self, name: str, generations: int):
         """The configured algorithm; one whose config has a `generations` schedule (MOPSO's
@@ -376,7 +393,12 @@ class Engine:
 
     def jittable(self) -> bool:
         """Batch the seeds of a cell and compile whole generations (the evaluator is pure JAX)."""
-        return bool(getattr(self.evaluator(self.cfg.source.terrain), "jittable", False))
+        from trgo_jax import sim
+
+        t = self.cfg.source.terrain
+        if t not in self._evaluators:
+            self._evaluators[t] = sim.make_evaluator(t, backend=self.backend, **self.cfg.simulation)
+        return bool(getattr(self._evaluators[t], "jittable", False))
 
     def sample(self, key, n: int) -> np.ndarray:
         from trgo_jax import gait
@@ -387,7 +409,7 @@ class Engine:
     def initial(self, unit: Unit, seed: int, key) -> tuple[np.ndarray, np.ndarray, dict, int, float]:
         """(X, F, metrics, evals, wall_s) of one seed's initial population, every simulation counted."""
         ev = CountingEvaluator(self.evaluator(unit.terrain))  # built before the clock starts
-        t0 = time.perf_counter()
+        t0, e0 = time.perf_counter(), self._excess()
         if unit.phase == "source":
             X = self.sample(key, self.cfg.source.pop_size)
             F, m = ev(X)
@@ -405,7 +427,7 @@ class Engine:
             X, F, m = ip.X, ip.F, ip.metrics
             # the wrapper sees host calls; simulations inside compiled code are reported by the strategy
             n_evals = max(ev.count, int(ip.n_evals))
-        wall = time.perf_counter() - t0
+        wall = time.perf_counter() - t0 - (self._excess() - e0)
         X = np.asarray(X)
         return X, np.asarray(F), _metrics_np(m, X.shape[0]), int(n_evals), wall
 
@@ -416,11 +438,15 @@ class Engine:
         jittable: step(keys, states) -> (states, X, F, metrics), the whole generation.
         host: step = (ask, tell) around a host evaluation.
         """
-        jit_eval = self.jittable()
+        jit_eval = self.jittable() and self.pool is None
         sig = (alg, unit.terrain if jit_eval else "", len(unit.seeds),  # alg: frozen config, hashable
                tuple((tuple(l.shape), str(l.dtype)) for l in jax.tree_util.tree_leaves(states)))
-        if sig in self._compiled:
+        with self._lock:  # units of a pool share compiled steps
+            if sig not in self._compiled:
+                self._compiled[sig] = self._compile_step(unit, alg, states, keys, jit_eval)
             return self._compiled[sig]
+
+    def _compile_step(self, unit: Unit, alg, states, keys, jit_eval: bool):
         ask, tell = jax.vmap(alg.ask), jax.vmap(alg.tell)
         pop = jax.jit(jax.vmap(population_view(alg))).lower(states).compile()
         if jit_eval:
@@ -439,7 +465,6 @@ class Engine:
             Fs = jax.ShapeDtypeStruct(Xs.shape[:2] + (2,), Xs.dtype)
             fns = ("host", (jax.jit(ask).lower(keys, states).compile(),
                             jax.jit(tell).lower(st, Xs, Fs).compile()), pop)
-        self._compiled[sig] = fns
         return fns
 
     # ---- one unit
@@ -485,7 +510,7 @@ class Engine:
         for g in range(us.gen + 1, G + 1):
             gkeys = jax.vmap(lambda k: jax.random.fold_in(k, g))(keys)
             prevX = np.asarray(pop(states)[0])
-            t0 = time.perf_counter()
+            t0, e0 = time.perf_counter(), self._excess()
             if kind == "jit":
                 states, Xn, Fn, mn = step(gkeys, states)
                 jax.block_until_ready(states)
@@ -497,7 +522,8 @@ class Engine:
                 Fn = jnp.asarray(np.asarray(Fflat).reshape(Xn.shape[:2] + (-1,)), Xn.dtype)
                 states = tell(asked, Xn, Fn)
                 jax.block_until_ready(states)
-            wall = (time.perf_counter() - t0) / S  # seeds batched together share the time
+            # seeds batched together share the time; pooled units pay their share of a batch
+            wall = (time.perf_counter() - t0 - (self._excess() - e0)) / S
             Xn = np.asarray(Xn)
             n_new = Xn.shape[1]
             popX, popF, valid = (np.asarray(a) for a in pop(states))
@@ -660,6 +686,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="discard earlier results in the run folder and start over")
     p.add_argument("--report-only", action="store_true", help="only rebuild summary, plots and report")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--sequential", action="store_true",
+                   help="mjx: run units one after another, each generation one compiled program "
+                        "(default: units run concurrently and their simulations are batched)")
+    p.add_argument("--max-batch", type=int, default=65536,
+                   help="mjx: most gaits simulated in one program (default 65536)")
     return p
 
 
@@ -675,10 +706,34 @@ def _check_rerun(mode: str) -> str:
     return mode
 
 
+def run_concurrently(units: list[Unit], fn, pool) -> None:
+    """fn(unit) for every unit, each in a thread registered with the pool; re-raises the first
+    exception that fn let through (fn handles a unit's own failure)."""
+    errors: list[BaseException] = []
+
+    def work(u):
+        try:
+            with pool.worker():
+                fn(u)
+        except BaseException as err:  # noqa: BLE001
+            errors.append(err)
+
+    threads = [threading.Thread(target=work, args=(u,), name=u.uid, daemon=True) for u in units]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    if errors:
+        raise errors[0]
+
+
 def run_sweep(cfg: SweepConfig, run: RunFolder, k: int, n: int, rerun_mode: str = "off",
-              progress: bool = True) -> dict[str, str] | None:
+              progress: bool = True, concurrent: bool = True, max_batch: int = 65536) -> dict[str, str] | None:
     """Run shard k of n into `run`. Returns {unit id: error} of failed units (empty: all
-    done), or None when the evaluator options are invalid (nothing was simulated)."""
+    done), or None when the evaluator options are invalid (nothing was simulated).
+
+    concurrent (jittable backends): run the units of a phase in threads whose simulations are
+    batched together, at most `max_batch` gaits per program; otherwise one unit after another."""
     engine = Engine(cfg, run, cfg.backend)
     try:  # evaluator options are checked by building the evaluators, still before any episode
         for name in (cfg.source.terrain,) + cfg.targets:
@@ -700,25 +755,42 @@ def run_sweep(cfg: SweepConfig, run: RunFolder, k: int, n: int, rerun_mode: str 
         engine.sink.send_blueprint()
     from tqdm import tqdm
 
+    def run_one(u: Unit) -> None:
+        src = [s.uid for s in needed if s.algorithm == cfg.source_algorithm(u.algorithm) and s.seeds == u.seeds]
+        if u.phase == "target" and any(uid in failed for uid in src):
+            failed[u.uid] = "its source run failed"
+            return
+        err_file = run.checkpoints / f"{u.uid}.error.txt"
+        try:
+            engine.run_unit(u)
+            err_file.unlink(missing_ok=True)
+        except Exception as err:  # noqa: BLE001 - one broken cell must not stop a long sweep
+            import traceback
+
+            failed[u.uid] = f"{type(err).__name__}: {err}"
+            atomic_write_text(err_file, traceback.format_exc())
+            say(f"unit {u.uid} failed: {failed[u.uid]} (traceback in {err_file}; a rerun retries it)")
+
     t_start = time.perf_counter()
     with tqdm(total=total, unit="gen", desc=f"{cfg.name} [{k}/{n}]", disable=not progress,
               dynamic_ncols=True, file=sys.stderr) as bar:
         engine.progress = bar
-        for u in todo:
-            src = [s.uid for s in needed if s.algorithm == cfg.source_algorithm(u.algorithm) and s.seeds == u.seeds]
-            if u.phase == "target" and any(uid in failed for uid in src):
-                failed[u.uid] = "its source run failed"
-                continue
-            err_file = run.checkpoints / f"{u.uid}.error.txt"
-            try:
-                engine.run_unit(u)
-                err_file.unlink(missing_ok=True)
-            except Exception as err:  # noqa: BLE001 - one broken cell must not stop a long sweep
-                import traceback
-
-                failed[u.uid] = f"{type(err).__name__}: {err}"
-                atomic_write_text(err_file, traceback.format_exc())
-                say(f"unit {u.uid} failed: {failed[u.uid]} (traceback in {err_file}; a rerun retries it)")
+        if engine.jittable() and concurrent:
+            # mjx: every unit of a phase runs in its own thread; their simulations are batched
+            # into one program across units and terrains (trgo_jax.sim.pool)
+            for phase in ("source", "target"):
+                units = [u for u in todo if u.phase == phase]
+                if not units:
+                    continue
+                engine.start_pool(sorted({u.terrain for u in units}, key=str), max_batch)
+                run_concurrently(units, run_one, engine.pool)
+                p, engine.pool = engine.pool, None
+                say(f"{phase} pool: {p.batches} batches, {p.rows} gaits ({p.padded_rows - p.rows} padding), "
+                    f"{p.sim_seconds:.1f} s simulating, {len(p._compiled)} programs compiled in "
+                    f"{p.compile_seconds:.1f} s")
+        else:
+            for u in todo:
+                run_one(u)
     if engine.sink is not None:
         engine.sink.close()
     say(f"{len(todo)} unit(s) run in {time.perf_counter() - t_start:.1f} s; "
@@ -737,6 +809,8 @@ def main(argv: list[str] | None = None) -> int:
             raise ConfigError("--fresh with --shard K/N (N > 1) would delete the other shards' results; "
                               "start once with --fresh (or an empty --out), then run the shards")
         rerun_mode = _check_rerun(args.rerun)
+        if args.max_batch < 1:
+            raise ConfigError(f"--max-batch: got {args.max_batch}; allowed: a positive number of gaits")
         run = RunFolder(Path(args.out) if args.out else Path("runs") / cfg.name)
         prepare_run_folder(run, cfg, fresh=args.fresh and not args.report_only)
     except ConfigError as err:
@@ -747,7 +821,8 @@ def main(argv: list[str] | None = None) -> int:
 
     failed: dict[str, str] = {}
     if not args.report_only:
-        failed = run_sweep(cfg, run, k, n, rerun_mode, progress=not args.no_progress)
+        failed = run_sweep(cfg, run, k, n, rerun_mode, progress=not args.no_progress,
+                           concurrent=not args.sequential, max_batch=args.max_batch)
         if failed is None:
             return 2
     path = report.write_all(run.root, cfg)

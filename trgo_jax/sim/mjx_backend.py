@@ -111,4 +111,46 @@ def make_run(terrain, episode_s, omega, penalty, solver, target_distance, timest
 
     run.model = m
     run.mx = mx
+    run.parts = (mx, d0, heights, p0, static)
     return run, fn, trajectory, samples * sub
+
+
+def stack_terrains(runs):
+    """One pure function for several terrains of one grid: ``(X (T, R, 54), idx (T,)) -> Metrics
+    (T, R)``, block ``t`` simulated on terrain ``runs[idx[t]]``.
+
+    The terrains' MJX models may differ in ``hfield_data`` only (same grid, placement and
+    physics: checked), so the model is vmapped over the terrain axis with every other field
+    shared, and gaits of different terrains run in one program. The gait axis ``R`` is sharded
+    over all local devices (``R`` must be a multiple of their count).
+    """
+    mx0, _, _, _, static0 = runs[0].parts
+    leaves0, tree0 = jax.tree_util.tree_flatten_with_path(mx0)
+    for r in runs[1:]:
+        leaves, tree = jax.tree_util.tree_flatten_with_path(r.parts[0])
+        if tree != tree0 or r.parts[4] != static0:
+            raise ValueError("stack_terrains: the terrains' models differ in structure or episode settings")
+        for (path, a), (_, b) in zip(leaves0, leaves):
+            if jax.tree_util.keystr(path) != ".hfield_data" and not (
+                    np.shape(a) == np.shape(b) and np.array_equal(np.asarray(a), np.asarray(b))):
+                raise ValueError(f"stack_terrains: models differ in {jax.tree_util.keystr(path)} (only "
+                                 "the heightfield may differ: same grid, placement and physics)")
+    hf = jax.device_put(jnp.stack([r.parts[0].hfield_data for r in runs]))
+    d0 = jax.device_put(jax.tree.map(lambda *a: jnp.stack(a), *[r.parts[1] for r in runs]))
+    heights = jax.device_put(jnp.stack([r.parts[2] for r in runs]))
+    p0 = jax.device_put(jnp.stack([r.parts[3] for r in runs]))
+    mesh = _device_mesh()
+    x_sharding = NamedSharding(mesh, P(None, "pop"))
+
+    @jax.jit
+    def fn(X, idx):
+        X = jax.lax.with_sharding_constraint(jnp.asarray(X, jnp.float32), x_sharding)
+        take = lambda a: jnp.take(a, idx, axis=0)
+
+        def one(hf_t, d0_t, h_t, p0_t, x):
+            return rollout_metrics(mx0.replace(hfield_data=hf_t), d0_t, h_t, p0_t, x, **static0)
+
+        return jax.vmap(one)(take(hf), jax.tree.map(take, d0), take(heights), take(p0), X)
+
+    fn.n_devices = mesh.devices.size
+    return fn

@@ -1,0 +1,106 @@
+"""EvaluationPool: concurrent callers' simulations batched across terrains (trgo_jax.sim.pool),
+and the sweep's concurrent mjx path built on it. Real MJX physics on CPU, short episodes."""
+
+import threading
+
+import jax
+import numpy as np
+import pytest
+from hypothesis import given, strategies as st
+
+from trgo_jax import gait, sim
+from trgo_jax.sim.pool import EvaluationPool, bucket
+
+EPISODE = 0.05
+
+
+@given(st.integers(1, 100_000), st.sampled_from([1, 8, 64, 256]), st.sampled_from([1, 2, 4, 8]))
+def test_bucket_bounds(n, minimum, multiple):
+    b = bucket(n, minimum, multiple)
+    assert b >= max(n, minimum) and b % multiple == 0
+    assert b <= 1.25 * max(n, minimum) + multiple  # quarter-octave steps: at most 25 % padding
+
+
+def test_bucket_few_shapes():
+    assert len({bucket(n) for n in range(1, 20_000)}) <= 4 * 9  # about four sizes per octave
+
+
+@pytest.fixture(scope="module")
+def evaluators():
+    return {t: sim.make_evaluator(t, backend="mjx", episode_s=EPISODE) for t in ("E1", "E2")}
+
+
+def test_concurrent_calls_are_one_batch_and_match_direct_evaluation(evaluators):
+    pool = EvaluationPool(evaluators, min_rows=8)
+    X = np.asarray(gait.sample(jax.random.PRNGKey(3), 16, mode="tripod"))
+    calls = [("E1", X[:5]), ("E2", X[5:12]), ("E1", X[12:15])]
+    results = [None] * len(calls)
+    start = threading.Barrier(len(calls))
+
+    def work(i, name, x):
+        with pool.worker():
+            start.wait()
+            results[i] = pool.evaluator(name)(x)
+
+    threads = [threading.Thread(target=work, args=(i, *c)) for i, c in enumerate(calls)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(timeout=600)
+    assert pool.batches == 1 and pool.rows == 15 and pool.padded_rows == 2 * 8
+    # the same rows, padded to the same 8-row shape, simulated one terrain at a time
+    e1 = np.concatenate([X[:5], X[12:15]])
+    direct = {"E1": evaluators["E1"](e1)[0], "E2": evaluators["E2"](np.concatenate([X[5:12], X[:1]]))[0]}
+    np.testing.assert_allclose(results[0][0], direct["E1"][:5], atol=1e-5)
+    np.testing.assert_allclose(results[2][0], direct["E1"][5:8], atol=1e-5)
+    np.testing.assert_allclose(results[1][0], direct["E2"][:7], atol=1e-5)
+    for F, m in results:
+        assert F.shape[1] == 2 and np.all(np.isfinite(F)) and set(m) >= {"fell", "reversed", "success"}
+        assert all(v.shape == (F.shape[0],) for v in m.values())
+
+
+def test_lone_caller_and_bad_input(evaluators):
+    pool = EvaluationPool(evaluators, min_rows=8)
+    X = np.asarray(gait.sample(jax.random.PRNGKey(4), 8, mode="tripod"))
+    F, _ = pool.evaluator("E2")(X)  # not registered as a worker: a batch of its own
+    np.testing.assert_allclose(F, evaluators["E2"](X)[0], atol=1e-5)
+    # alone, it waited for its own share plus the (uncharged) compilation of the program
+    assert pool.excess_s() == pytest.approx(pool.compile_seconds, abs=1.0)
+    with pytest.raises(KeyError, match="not in this pool"):
+        pool.evaluator("E3")
+    with pytest.raises(ValueError, match="unit box"):
+        pool.evaluator("E1")(X * 2.0)
+    with pytest.raises(ValueError, match="mjx backend only"):
+        EvaluationPool({"E0": sim.make_evaluator("E0", backend="native", episode_s=EPISODE)})
+
+
+def test_sweep_concurrent_mjx_path(tmp_path, evaluators):
+    """The sweep on mjx runs units concurrently through the pool; the final populations'
+    objectives are those of their gaits simulated directly, and every simulation is counted."""
+    from experiments import sweep
+
+    cfg_path = tmp_path / "tiny.yaml"
+    cfg_path.write_text(f"""
+name: tiny
+seeds: [0]
+backend: mjx
+sampling: tripod
+simulation: {{episode_s: {EPISODE}}}
+source: {{terrain: E0, algorithm: same, pop_size: 8, generations: 2, pop_s: 4}}
+targets: [E1, E2]
+algorithms: [nsga2]
+strategies: [random, platdata]
+pop_size: 8
+generations: 2
+benchmark_generation: 1
+checkpoint_every: 1
+hv_ref: {{default: [25.0, 10.0]}}
+""")
+    out = tmp_path / "run"
+    assert sweep.main(["--config", str(cfg_path), "--out", str(out), "--no-progress"]) == 0
+    for t in ("E1", "E2"):
+        for s in ("random", "platdata"):
+            with np.load(out / "cells" / f"{t}__nsga2__{s}__s0.npz") as z:
+                X, F, evals = z["X"], z["F"], z["hist_evals"]
+            assert X.shape == (8, 54) and evals[-1] == evals[0] + 2 * 8
+            np.testing.assert_allclose(F, evaluators[t](X)[0], atol=1e-4)

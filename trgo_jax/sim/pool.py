@@ -1,0 +1,206 @@
+"""Batch the simulations of many concurrent runs into one GPU program.
+
+A study is many small runs (cells x seeds, population 200). One run's generation fills a
+fraction of a GPU, so an :class:`EvaluationPool` lets every run proceed in its own thread with
+an ordinary evaluator (``pool.evaluator(terrain)``) and gathers their calls: when every
+registered thread is waiting for a simulation, the rows of all pending calls, whatever their
+terrain, are simulated together in one program of the ``mjx`` backend
+(:func:`trgo_jax.sim.mjx_backend.stack_terrains`: the model is vmapped over the terrain axis),
+and each caller gets its own rows back. Nothing in the algorithms or the transfer strategies
+changes, and a run's numbers do not depend on which runs it was batched with (rows are
+independent; padding rows are dropped).
+
+Every program covers all the pool's terrains (a terrain with no pending rows gets padding), and
+the rows per terrain are bucketed (quarter-octave steps, at least ``min_rows``), so that a long
+study compiles a handful of programs; they are compiled ahead of time, off the clock. Calls
+larger than ``max_batch`` gaits are split.
+
+Time accounting: each caller is charged its share of a batch's simulation time, in proportion
+to its rows, not the time it waited (``excess_s()`` per thread: waited minus charged seconds).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import threading
+import time
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from trgo_jax.sim.evaluator import metrics_to_numpy
+
+
+def bucket(n: int, minimum: int = 64, multiple: int = 1) -> int:
+    """The padded size for ``n`` rows: ``minimum`` or more, then quarter-octave steps (at most
+    25 % padding), rounded up to a multiple of ``multiple`` (the device count)."""
+    n = max(int(n), int(minimum))
+    step = max(1, 2 ** (int(math.floor(math.log2(n))) - 2))
+    n = -(-n // step) * step
+    return -(-n // multiple) * multiple
+
+
+class _Request:
+    __slots__ = ("terrain", "X", "result", "error", "done", "share_s")
+
+    def __init__(self, terrain: int, X: np.ndarray):
+        self.terrain, self.X = terrain, X
+        self.result = self.error = None
+        self.done = False
+        self.share_s = 0.0
+
+
+class EvaluationPool:
+    """``pool = EvaluationPool({name: mjx Evaluator})``; in each worker thread
+    ``with pool.worker(): ... pool.evaluator(name)(X) ...``."""
+
+    def __init__(self, evaluators: dict, max_batch: int = 65536, min_rows: int = 64):
+        from trgo_jax.sim import mjx_backend
+
+        if not evaluators:
+            raise ValueError("EvaluationPool needs at least one evaluator")
+        bad = [n for n, ev in evaluators.items() if getattr(ev, "backend", None) != "mjx"]
+        if bad:
+            raise ValueError(f"EvaluationPool batches the mjx backend only; not mjx: {bad}")
+        self.names = list(evaluators)
+        self._evs = dict(evaluators)
+        self._index = {n: i for i, n in enumerate(self.names)}
+        self._fn = mjx_backend.stack_terrains([ev._run for ev in evaluators.values()])
+        self.max_batch, self.min_rows = int(max_batch), int(min_rows)
+        self._cond = threading.Condition()
+        self._active = 0
+        self._busy = False
+        self._pending: list[_Request] = []
+        self._local = threading.local()
+        self.batches = 0          # programs run
+        self.rows = 0             # gaits simulated for callers
+        self.padded_rows = 0      # gaits simulated including padding
+        self.sim_seconds = 0.0
+        self.compile_seconds = 0.0
+        self._compiled: dict[tuple[int, int], object] = {}  # (terrains, rows) -> executable
+
+    # ---- threads
+    @contextlib.contextmanager
+    def worker(self):
+        """Register the current thread: batches wait for it to call or to leave."""
+        with self._cond:
+            self._active += 1
+        self._local.registered = True
+        try:
+            yield self
+        finally:
+            self._local.registered = False
+            with self._cond:
+                self._active -= 1
+                self._cond.notify_all()
+
+    def excess_s(self) -> float:
+        """Seconds this thread waited for simulations beyond its charged share (cumulative)."""
+        return getattr(self._local, "excess", 0.0)
+
+    def evaluator(self, name: str) -> "PooledEvaluator":
+        if name not in self._index:
+            raise KeyError(f"terrain {name!r} is not in this pool; it has {self.names}")
+        return PooledEvaluator(self, name)
+
+    # ---- batching
+    def submit(self, name: str, X: np.ndarray):
+        if not getattr(self._local, "registered", False):
+            with self.worker():  # a lone caller is a batch of its own
+                return self.submit(name, X)
+        t0 = time.perf_counter()
+        req = _Request(self._index[name], np.asarray(X, np.float32))
+        batch = None
+        with self._cond:
+            self._pending.append(req)
+            self._cond.notify_all()
+            while not req.done:
+                if not self._busy and len(self._pending) >= self._active:
+                    batch, self._pending, self._busy = self._pending, [], True
+                    break
+                self._cond.wait()
+        if batch is not None:
+            try:
+                self._run(batch)
+            except BaseException as err:  # noqa: BLE001 - handed to every caller of the batch
+                for r in batch:
+                    r.error = err
+            finally:
+                with self._cond:
+                    self._busy = False
+                    for r in batch:
+                        r.done = True
+                    self._cond.notify_all()
+        self._local.excess = self.excess_s() + (time.perf_counter() - t0) - req.share_s
+        if req.error is not None:
+            raise req.error
+        return req.result
+
+    def _run(self, batch: list[_Request]) -> None:
+        t0 = time.perf_counter()
+        terrains = list(range(len(self.names)))
+        per = {t: [r for r in batch if r.terrain == t] for t in terrains}
+        filler = batch[0].X[:1]
+        X_t = {t: np.concatenate([r.X for r in per[t]]) if per[t] else filler for t in terrains}
+        n_max = max(x.shape[0] for x in X_t.values())
+        ndev = self._fn.n_devices
+        chunk = bucket(min(n_max, max(1, self.max_batch // len(terrains))), self.min_rows, ndev)
+        out = {t: [] for t in terrains}
+        for lo in range(0, n_max, chunk):
+            blocks = []
+            for t in terrains:
+                x = X_t[t][lo:lo + chunk]
+                if x.shape[0] == 0:
+                    x = X_t[t][:1]
+                blocks.append(np.concatenate([x, np.repeat(x[-1:], chunk - x.shape[0], axis=0)]))
+            Xb, idx = jnp.asarray(np.stack(blocks)), jnp.asarray(terrains, jnp.int32)
+            shape = (len(terrains), chunk)
+            if shape not in self._compiled:  # compile time is kept out of every caller's share
+                tc = time.perf_counter()
+                self._compiled[shape] = self._fn.lower(Xb, idx).compile()
+                self.compile_seconds += time.perf_counter() - tc
+                t0 += time.perf_counter() - tc
+            m = self._compiled[shape](Xb, idx)
+            m = jax.tree.map(np.asarray, m)
+            for i, t in enumerate(terrains):
+                n_t = max(0, min(chunk, X_t[t].shape[0] - lo)) if per[t] else 0
+                out[t].append(jax.tree.map(lambda a: a[i, :n_t], m))
+            self.padded_rows += len(terrains) * chunk
+        dt = time.perf_counter() - t0
+        total = sum(r.X.shape[0] for r in batch)
+        for t in (t for t in terrains if per[t]):
+            mt = jax.tree.map(lambda *a: np.concatenate(a), *out[t])
+            lo = 0
+            for r in per[t]:
+                n = r.X.shape[0]
+                r.result = metrics_to_numpy(jax.tree.map(lambda a: a[lo:lo + n], mt))
+                r.share_s = dt * n / total
+                lo += n
+        self.batches += 1
+        self.rows += total
+        self.sim_seconds += dt
+
+
+class PooledEvaluator:
+    """An evaluator of one terrain whose calls go through an :class:`EvaluationPool`.
+
+    Same call and attributes as the wrapped :class:`~trgo_jax.sim.evaluator.Evaluator`, but not
+    ``jittable``: its simulations happen on the host side of a pool batch."""
+
+    jittable = False
+    fn = None
+
+    def __init__(self, pool: EvaluationPool, name: str):
+        self.pool, self.name = pool, name
+        self.ev = pool._evs[name]
+
+    def __call__(self, X):
+        X = self.ev.validate(X)
+        F, metrics = self.pool.submit(self.name, X)
+        self.ev.n_evals += X.shape[0]
+        return F, metrics
+
+    def __getattr__(self, attr):  # terrain, penalty, backend, trajectory, validate, ...
+        return getattr(self.ev, attr)
