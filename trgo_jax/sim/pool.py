@@ -43,10 +43,11 @@ def bucket(n: int, minimum: int = 64, multiple: int = 1) -> int:
 
 
 class _Request:
-    __slots__ = ("terrain", "X", "result", "error", "done", "share_s")
+    __slots__ = ("terrain", "X", "result", "error", "done", "share_s", "caller")
 
     def __init__(self, terrain: int, X: np.ndarray):
         self.terrain, self.X = terrain, X
+        self.caller = threading.current_thread().name
         self.result = self.error = None
         self.done = False
         self.share_s = 0.0
@@ -141,7 +142,9 @@ class EvaluationPool:
     def _run(self, batch: list[_Request]) -> None:
         t0 = time.perf_counter()
         terrains = list(range(len(self.names)))
-        per = {t: [r for r in batch if r.terrain == t] for t in terrains}
+        # rows in the order of the callers' thread names, not of arrival: each batch holds one
+        # call of every waiting thread, so its layout is the same in every run
+        per = {t: sorted((r for r in batch if r.terrain == t), key=lambda r: r.caller) for t in terrains}
         filler = batch[0].X[:1]
         X_t = {t: np.concatenate([r.X for r in per[t]]) if per[t] else filler for t in terrains}
         n_max = max(x.shape[0] for x in X_t.values())
