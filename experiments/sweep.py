@@ -786,7 +786,7 @@ def run_sweep(cfg: SweepConfig, run: RunFolder, k: int, n: int, rerun_mode: str 
                 run_concurrently(units, run_one, engine.pool)
                 p, engine.pool = engine.pool, None
                 say(f"{phase} pool: {p.batches} batches, {p.rows} gaits ({p.padded_rows - p.rows} padding), "
-                    f"{p.sim_seconds:.1f} s simulating, {len(p._compiled)} programs compiled in "
+                    f"{p.sim_seconds:.1f} s simulating, {len(p.programs)} program shapes, compiled in "
                     f"{p.compile_seconds:.1f} s")
         else:
             for u in todo:

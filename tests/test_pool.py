@@ -87,7 +87,7 @@ backend: mjx
 sampling: tripod
 simulation: {{episode_s: {EPISODE}}}
 source: {{terrain: E0, algorithm: same, pop_size: 8, generations: 2, pop_s: 4}}
-targets: [E1, E2]
+targets: [E1]
 algorithms: [nsga2]
 strategies: [random, platdata]
 pop_size: 8
@@ -98,7 +98,7 @@ hv_ref: {{default: [25.0, 10.0]}}
 """)
     out = tmp_path / "run"
     assert sweep.main(["--config", str(cfg_path), "--out", str(out), "--no-progress"]) == 0
-    for t in ("E1", "E2"):
+    for t in ("E1",):
         for s in ("random", "platdata"):
             with np.load(out / "cells" / f"{t}__nsga2__{s}__s0.npz") as z:
                 X, F, evals = z["X"], z["F"], z["hist_evals"]

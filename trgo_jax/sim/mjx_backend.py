@@ -11,6 +11,7 @@ of the device count.
 from __future__ import annotations
 
 import functools
+from typing import Any
 
 import jax
 import jax.numpy as jnp
@@ -115,7 +116,7 @@ def make_run(terrain, episode_s, omega, penalty, solver, target_distance, timest
     return run, fn, trajectory, samples * sub
 
 
-def stack_terrains(runs):
+def stack_terrains(runs) -> "StackedTerrains":
     """One pure function for several terrains of one grid: ``(X (T, R, 54), idx (T,)) -> Metrics
     (T, R)``, block ``t`` simulated on terrain ``runs[idx[t]]``.
 
@@ -135,22 +136,50 @@ def stack_terrains(runs):
                     np.shape(a) == np.shape(b) and np.array_equal(np.asarray(a), np.asarray(b))):
                 raise ValueError(f"stack_terrains: models differ in {jax.tree_util.keystr(path)} (only "
                                  "the heightfield may differ: same grid, placement and physics)")
-    hf = jax.device_put(jnp.stack([r.parts[0].hfield_data for r in runs]))
-    d0 = jax.device_put(jax.tree.map(lambda *a: jnp.stack(a), *[r.parts[1] for r in runs]))
-    heights = jax.device_put(jnp.stack([r.parts[2] for r in runs]))
-    p0 = jax.device_put(jnp.stack([r.parts[3] for r in runs]))
-    mesh = _device_mesh()
-    x_sharding = NamedSharding(mesh, P(None, "pop"))
+    return StackedTerrains(
+        mx0, jnp.stack([r.parts[0].hfield_data for r in runs]),
+        jax.tree.map(lambda *a: jnp.stack(a), *[r.parts[1] for r in runs]),
+        jnp.stack([r.parts[2] for r in runs]), jnp.stack([r.parts[3] for r in runs]), static0)
 
-    @jax.jit
-    def fn(X, idx):
-        X = jax.lax.with_sharding_constraint(jnp.asarray(X, jnp.float32), x_sharding)
-        take = lambda a: jnp.take(a, idx, axis=0)
 
-        def one(hf_t, d0_t, h_t, p0_t, x):
-            return rollout_metrics(mx0.replace(hfield_data=hf_t), d0_t, h_t, p0_t, x, **static0)
+@functools.partial(jax.jit, static_argnames=("static",))
+def _stacked_rollout(mx0, hf, d0, heights, p0, X, idx, static):
+    X = jax.lax.with_sharding_constraint(jnp.asarray(X, jnp.float32), NamedSharding(_device_mesh(), P(None, "pop")))
+    take = lambda a: jnp.take(a, idx, axis=0)
 
-        return jax.vmap(one)(take(hf), jax.tree.map(take, d0), take(heights), take(p0), X)
+    def one(hf_t, d0_t, h_t, p0_t, x):
+        return rollout_metrics(mx0.replace(hfield_data=hf_t), d0_t, h_t, p0_t, x, **dict(static))
 
-    fn.n_devices = mesh.devices.size
-    return fn
+    return jax.vmap(one)(take(hf), jax.tree.map(take, d0), take(heights), take(p0), X)
+
+
+# compiled programs, shared by every StackedTerrains of the same model structure and shapes
+_EXECUTABLES: dict[tuple, Any] = {}
+
+
+class StackedTerrains:
+    """See :func:`stack_terrains`. The model and terrains are arguments of the compiled program,
+    so pools over other terrains of the same grid and physics reuse it."""
+
+    def __init__(self, mx0, hf, d0, heights, p0, static):
+        self.args = jax.device_put((mx0, hf, d0, heights, p0))
+        self.static = tuple(sorted(static.items()))
+        self.n_devices = _device_mesh().devices.size
+
+    def compiled(self, X, idx):
+        """(executable, seconds spent compiling it now: 0 if it was compiled before)."""
+        import time
+
+        mx0, hf, d0, _, _ = self.args
+        key = (jax.tree_util.tree_structure(mx0), jax.tree_util.tree_structure(d0), hf.shape, tuple(X.shape),
+               str(X.dtype), tuple(idx.shape), self.static, self.n_devices)
+        if key in _EXECUTABLES:
+            return _EXECUTABLES[key], 0.0
+        t0 = time.perf_counter()
+        exe = _stacked_rollout.lower(*self.args, X, idx, static=self.static).compile()
+        _EXECUTABLES[key] = exe
+        return exe, time.perf_counter() - t0
+
+    def __call__(self, X, idx):
+        X, idx = jnp.asarray(X, jnp.float32), jnp.asarray(idx, jnp.int32)
+        return self.compiled(X, idx)[0](*self.args, X, idx)

@@ -12,7 +12,8 @@ independent; padding rows are dropped).
 
 Every program covers all the pool's terrains (a terrain with no pending rows gets padding), and
 the rows per terrain are bucketed (quarter-octave steps, at least ``min_rows``), so that a long
-study compiles a handful of programs; they are compiled ahead of time, off the clock. Calls
+study compiles a handful of programs; they are compiled ahead of time, off the clock, and shared
+by every pool of the same physics and shapes (the terrains are arguments). Calls
 larger than ``max_batch`` gaits are split.
 
 Time accounting: each caller is charged its share of a batch's simulation time, in proportion
@@ -80,7 +81,7 @@ class EvaluationPool:
         self.padded_rows = 0      # gaits simulated including padding
         self.sim_seconds = 0.0
         self.compile_seconds = 0.0
-        self._compiled: dict[tuple[int, int], object] = {}  # (terrains, rows) -> executable
+        self.programs: set[tuple[int, int]] = set()  # (terrains, rows per terrain) run
 
     # ---- threads
     @contextlib.contextmanager
@@ -158,14 +159,12 @@ class EvaluationPool:
                 if x.shape[0] == 0:
                     x = X_t[t][:1]
                 blocks.append(np.concatenate([x, np.repeat(x[-1:], chunk - x.shape[0], axis=0)]))
-            Xb, idx = jnp.asarray(np.stack(blocks)), jnp.asarray(terrains, jnp.int32)
-            shape = (len(terrains), chunk)
-            if shape not in self._compiled:  # compile time is kept out of every caller's share
-                tc = time.perf_counter()
-                self._compiled[shape] = self._fn.lower(Xb, idx).compile()
-                self.compile_seconds += time.perf_counter() - tc
-                t0 += time.perf_counter() - tc
-            m = self._compiled[shape](Xb, idx)
+            Xb, idx = jnp.asarray(np.stack(blocks), jnp.float32), jnp.asarray(terrains, jnp.int32)
+            exe, tc = self._fn.compiled(Xb, idx)  # compile time is kept out of every caller's share
+            self.compile_seconds += tc
+            t0 += tc
+            self.programs.add((len(terrains), chunk))
+            m = exe(*self._fn.args, Xb, idx)
             m = jax.tree.map(np.asarray, m)
             for i, t in enumerate(terrains):
                 n_t = max(0, min(chunk, X_t[t].shape[0] - lo)) if per[t] else 0
