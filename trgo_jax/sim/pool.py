@@ -7,8 +7,9 @@ registered thread is waiting for a simulation, the rows of all pending calls, wh
 terrain, are simulated together in one program of the ``mjx`` backend
 (:func:`trgo_jax.sim.mjx_backend.stack_terrains`: the model is vmapped over the terrain axis),
 and each caller gets its own rows back. Nothing in the algorithms or the transfer strategies
-changes, and a run's numbers do not depend on which runs it was batched with (rows are
-independent; padding rows are dropped).
+changes. A run's numbers depend on which runs it was batched with only through float32
+rounding inside XLA (rows are independent, padding rows are dropped, and each batch is laid out
+by caller, the same in every run).
 
 Every program covers all the pool's terrains (a terrain with no pending rows gets padding), and
 the rows per terrain are bucketed (quarter-octave steps, at least ``min_rows``), so that a long
