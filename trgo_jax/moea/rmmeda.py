@@ -27,6 +27,7 @@ import jax.numpy as jnp
 
 from trgo_jax.moea.base import check_population, check_told, is_number, require
 from trgo_jax.moea.operators import front_crowding, non_dominated_rank, repair_midpoint
+from trgo_jax.parallel import tree_dot, tree_sum
 
 __all__ = ["RMMEDAConfig", "RMMEDAState", "RMMEDA", "rmmeda", "local_pca", "select_iterative"]
 
@@ -70,19 +71,35 @@ def _fit(X, labels, k, q):
     """Mean, top-q eigenvectors, residual variance and member count of each cluster."""
     d = X.shape[1]
     W = jax.nn.one_hot(labels, k, dtype=X.dtype)  # (N, K)
-    count = W.sum(0)
-    mean = (W.T @ X) / jnp.maximum(count, 1.0)[:, None]
+    # sums over the population axis in a fixed order (tree_sum, tree_dot), not a matmul: a matmul
+    # over a sharded axis adds per-device partial sums, and the model would then depend on the
+    # device count (docs/parallel.md)
+    count = jnp.sum(labels[:, None] == jnp.arange(k), axis=0).astype(X.dtype)  # exact integers
+    mean = tree_sum(W[:, :, None] * X[:, None]) / jnp.maximum(count, 1.0)[:, None]
     Xc = X[None] - mean[:, None]  # (K, N, D)
-    cov = jnp.einsum("nk,knd,kne->kde", W, Xc, Xc) / jnp.maximum(count, 1.0)[:, None, None]
-    evals, evecs = jnp.linalg.eigh(cov)  # ascending
+    Wc = W.T[:, :, None] * Xc  # exact: W is 0/1
+    cov = tree_dot(Wc[:, :, :, None], Xc[:, :, None, :], axis=1) / jnp.maximum(count, 1.0)[:, None, None]
+    # one matrix per LAPACK call: jaxlib 0.10's batched CPU eigh waits on sub-tasks in the
+    # intra-op pool, and several devices doing so at once can exhaust it and hang
+    evals, evecs = jax.lax.map(jnp.linalg.eigh, cov)  # ascending
     resid = jnp.mean(jnp.maximum(evals[:, : d - q], 0.0), axis=1)
     return count, mean, evecs[:, :, d - q:], resid, Xc
 
 
+def _project(Xc, U):
+    """Xc: (K, N, D), U: (K, D, q) -> (K, N, q) coordinates on each cluster's directions.
+
+    A fixed-order sum over D: einsum's order changed with the number of rows on a device."""
+    return tree_dot(Xc[..., None], U[:, None], axis=2)
+
+
+def _sqnorm(V):
+    return tree_dot(V, V, axis=-1)
+
+
 def _assign(Xc, U, count):
     """Squared distance of every point to every cluster's affine principal subspace -> labels."""
-    proj = jnp.einsum("knd,kdq->knq", Xc, U)
-    d2 = jnp.sum(Xc**2, -1) - jnp.sum(proj**2, -1)
+    d2 = _sqnorm(Xc) - _sqnorm(_project(Xc, U))
     d2 = jnp.where(count[:, None] > 0, d2, jnp.inf)
     return jnp.argmin(d2, axis=0).astype(jnp.int32)
 
@@ -91,7 +108,7 @@ def local_pca(key: jax.Array, X: jax.Array, n_clusters: int, q: int, max_iter: i
     """Local PCA of X: (N, D) into n_clusters clusters with q-dimensional principal subspaces."""
     n = X.shape[0]
     centres = X[jax.random.choice(key, n, (n_clusters,), replace=False)]
-    labels = jnp.argmin(jnp.sum((X[:, None] - centres[None]) ** 2, -1), axis=1).astype(jnp.int32)
+    labels = jnp.argmin(_sqnorm(X[:, None] - centres[None]), axis=1).astype(jnp.int32)
 
     def cond(c):
         it, labels, changed = c
@@ -105,7 +122,7 @@ def local_pca(key: jax.Array, X: jax.Array, n_clusters: int, q: int, max_iter: i
 
     _, labels, _ = jax.lax.while_loop(cond, body, (jnp.int32(0), labels, jnp.bool_(True)))
     count, mean, U, resid, Xc = _fit(X, labels, n_clusters, q)
-    proj = jnp.einsum("knd,kdq->knq", Xc, U)
+    proj = _project(Xc, U)
     member = (labels[None, :] == jnp.arange(n_clusters)[:, None])[..., None]
     lo = jnp.min(jnp.where(member, proj, jnp.inf), axis=1)
     hi = jnp.max(jnp.where(member, proj, -jnp.inf), axis=1)
@@ -148,7 +165,7 @@ def _sample(key, model: LocalPCA, n: int, extension: float, dtype) -> jax.Array:
     span = (1.0 + 2.0 * extension) * width
     theta = lo[cluster] + strata.T * span[cluster]  # (n, q)
     mean = model.mean[cluster]
-    line = jnp.einsum("ndq,nq->nd", model.U[cluster], theta)
+    line = tree_dot(model.U[cluster], theta[:, None, :], axis=2)
     noise = jnp.sqrt(model.resid)[cluster][:, None] * jax.random.normal(k_eps, (n, d))
     return (mean + line + noise).astype(dtype)
 
