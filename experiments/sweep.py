@@ -115,6 +115,12 @@ def expand(cfg: SweepConfig, batch_seeds: bool) -> tuple[list[Unit], list[Unit]]
     return sources, targets
 
 
+def needs_source(unit: Unit) -> bool:
+    """Whether a target unit's initial population is built from the source population (the
+    Random strategy's is not: it can run before or beside the source runs)."""
+    return unit.phase == "target" and unit.strategy != "random"
+
+
 def shard(units: list[Unit], k: int, n: int) -> list[Unit]:
     """The k-th of n contiguous blocks (deterministic; block sizes differ by at most one)."""
     lo, hi = (k * len(units)) // n, ((k + 1) * len(units)) // n
@@ -419,10 +425,12 @@ class Engine:
         else:
             from trgo_jax import transfer
 
-            src_cell = cell_id("source", self.cfg.source.terrain, self.cfg.source_algorithm(unit.algorithm),
-                               "random", seed)
-            with np.load(self.run.result_path("source", src_cell)) as z:
-                Xs, Fs = z["pop_s_X"], z["pop_s_F"]
+            Xs = Fs = None
+            if needs_source(unit):
+                src_cell = cell_id("source", self.cfg.source.terrain, self.cfg.source_algorithm(unit.algorithm),
+                                   "random", seed)
+                with np.load(self.run.result_path("source", src_cell)) as z:
+                    Xs, Fs = z["pop_s_X"], z["pop_s_F"]
             ip = transfer.initial_population(
                 unit.strategy, key, ev, self.cfg.pop_size, X_source=Xs, F_source=Fs,
                 n_source=self.cfg.source.pop_s, sample_fn=self.sample, **self.cfg.transfer)
@@ -746,7 +754,8 @@ def run_sweep(cfg: SweepConfig, run: RunFolder, k: int, n: int, rerun_mode: str 
     sources, targets = expand(cfg, engine.jittable())
     mine = shard(targets, k, n)
     needed = [s for s in sources
-              if any(cfg.source_algorithm(t.algorithm) == s.algorithm and t.seeds == s.seeds for t in mine)]
+              if any(needs_source(t) and cfg.source_algorithm(t.algorithm) == s.algorithm and t.seeds == s.seeds
+                     for t in mine)]
     todo = [u for u in needed + mine if not run.done(u)]
     total = sum(cfg.source.generations if u.phase == "source" else cfg.generations for u in todo)
     failed: dict[str, str] = {}
@@ -759,7 +768,7 @@ def run_sweep(cfg: SweepConfig, run: RunFolder, k: int, n: int, rerun_mode: str 
 
     def run_one(u: Unit) -> None:
         src = [s.uid for s in needed if s.algorithm == cfg.source_algorithm(u.algorithm) and s.seeds == u.seeds]
-        if u.phase == "target" and any(uid in failed for uid in src):
+        if needs_source(u) and any(uid in failed for uid in src):
             failed[u.uid] = "its source run failed"
             return
         err_file = run.checkpoints / f"{u.uid}.error.txt"
@@ -779,9 +788,10 @@ def run_sweep(cfg: SweepConfig, run: RunFolder, k: int, n: int, rerun_mode: str 
         engine.progress = bar
         if engine.jittable() and concurrent:
             # mjx: every unit of a phase runs in its own thread; their simulations are batched
-            # into one program across units and terrains (trgo_jax.sim.pool)
+            # into one program across units and terrains (trgo_jax.sim.pool). Phase 1: the
+            # source runs and the target units that do not need them (Random); phase 2: the rest.
             for phase in ("source", "target"):
-                units = [u for u in todo if u.phase == phase]
+                units = [u for u in todo if needs_source(u) == (phase == "target")]
                 if not units:
                     continue
                 engine.start_pool(sorted({u.terrain for u in units}, key=str), max_batch)
@@ -801,12 +811,19 @@ def run_sweep(cfg: SweepConfig, run: RunFolder, k: int, n: int, rerun_mode: str 
 
 
 def main(argv: list[str] | None = None) -> int:
+    from trgo_jax import parallel
+
     args = build_parser().parse_args(argv)
+    # under a cluster launcher (srun, mpirun, JAX_COORDINATOR_ADDRESS): one JAX process per task,
+    # each with its local GPUs; without --shard, task i of n runs shard i/n
+    distributed = parallel.initialize_distributed()
     try:
         cfg = config_mod.load(args.config)
         if args.backend is not None:
             cfg = dataclasses.replace(cfg, backend=args.backend)
         k, n = parse_shard(args.shard)
+        if distributed and args.shard == "0/1":
+            k, n = jax.process_index(), jax.process_count()
         if args.fresh and n > 1:
             raise ConfigError("--fresh with --shard K/N (N > 1) would delete the other shards' results; "
                               "start once with --fresh (or an empty --out), then run the shards")

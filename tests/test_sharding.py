@@ -118,9 +118,6 @@ def test_sharded_and_unsharded_algorithm_runs_give_bit_identical_populations(res
 
 def test_mjx_objectives_on_4_devices_equal_one_device(results):
     out, root = results
-    if out[10] == "mjx_error" and "incompatible_devices" in out[11]:
-        pytest.xfail("trgo_jax/sim/mjx_backend.py puts its model on device 0 only, so the sharded "
-                     "batch cannot meet it: " + out[11].replace("_", " "))
     assert out[10] == "mjx_saved", out[10:]
     four, one = np.load(root / "four.npz"), np.load(root / "one.npz")
     assert sorted(four.files) == sorted(one.files)

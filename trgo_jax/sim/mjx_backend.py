@@ -24,7 +24,8 @@ from trgo_jax.sim.evaluator import SAMPLE_HZ
 
 
 def _device_mesh() -> Mesh:
-    return Mesh(np.array(jax.devices()), ("pop",))
+    """This process's devices (after ``jax.distributed.initialize`` each process has its own)."""
+    return Mesh(np.array(jax.local_devices()), ("pop",))
 
 
 @functools.partial(jax.jit, static_argnames=("samples", "sub", "omega", "episode_s", "penalty",
@@ -85,6 +86,8 @@ def make_run(terrain, episode_s, omega, penalty, solver, target_distance, timest
     mesh = _device_mesh()
     ndev = mesh.devices.size
     sharding = NamedSharding(mesh, P("pop"))
+    # the model and the initial state are replicated on every device; gaits are split over them
+    mx, d0, heights, p0 = jax.device_put((mx, d0, heights, p0), NamedSharding(mesh, P()))
 
     def fn(X):
         """Pure JAX ``X (N, 54) -> Metrics`` (usable inside jit/scan)."""
@@ -162,7 +165,7 @@ class StackedTerrains:
     so pools over other terrains of the same grid and physics reuse it."""
 
     def __init__(self, mx0, hf, d0, heights, p0, static):
-        self.args = jax.device_put((mx0, hf, d0, heights, p0))
+        self.args = jax.device_put((mx0, hf, d0, heights, p0), NamedSharding(_device_mesh(), P()))  # replicated
         self.static = tuple(sorted(static.items()))
         self.n_devices = _device_mesh().devices.size
 
