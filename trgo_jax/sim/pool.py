@@ -11,8 +11,8 @@ changes. A run's numbers depend on which runs it was batched with only through f
 rounding inside XLA (rows are independent, padding rows are dropped, and each batch is laid out
 by caller, the same in every run).
 
-Every program covers all the pool's terrains (a terrain with no pending rows gets padding), and
-the rows per terrain are bucketed (quarter-octave steps, at least ``min_rows``), so that a long
+A program covers the terrains that have pending rows (the terrain axis gathers their models),
+and the rows per terrain are bucketed (quarter-octave steps, at least ``min_rows``), so that a long
 study compiles a handful of programs; they are compiled ahead of time, off the clock, and shared
 by every pool of the same physics and shapes (the terrains are arguments). Calls
 larger than ``max_batch`` gaits are split.
@@ -143,12 +143,11 @@ class EvaluationPool:
 
     def _run(self, batch: list[_Request]) -> None:
         t0 = time.perf_counter()
-        terrains = list(range(len(self.names)))
+        terrains = sorted({r.terrain for r in batch})
         # rows in the order of the callers' thread names, not of arrival: each batch holds one
         # call of every waiting thread, so its layout is the same in every run
         per = {t: sorted((r for r in batch if r.terrain == t), key=lambda r: r.caller) for t in terrains}
-        filler = batch[0].X[:1]
-        X_t = {t: np.concatenate([r.X for r in per[t]]) if per[t] else filler for t in terrains}
+        X_t = {t: np.concatenate([r.X for r in per[t]]) for t in terrains}
         n_max = max(x.shape[0] for x in X_t.values())
         ndev = self._fn.n_devices
         chunk = bucket(min(n_max, max(1, self.max_batch // len(terrains))), self.min_rows, ndev)
@@ -168,12 +167,12 @@ class EvaluationPool:
             m = exe(*self._fn.args, Xb, idx)
             m = jax.tree.map(np.asarray, m)
             for i, t in enumerate(terrains):
-                n_t = max(0, min(chunk, X_t[t].shape[0] - lo)) if per[t] else 0
+                n_t = max(0, min(chunk, X_t[t].shape[0] - lo))
                 out[t].append(jax.tree.map(lambda a: a[i, :n_t], m))
             self.padded_rows += len(terrains) * chunk
         dt = time.perf_counter() - t0
         total = sum(r.X.shape[0] for r in batch)
-        for t in (t for t in terrains if per[t]):
+        for t in terrains:
             mt = jax.tree.map(lambda *a: np.concatenate(a), *out[t])
             lo = 0
             for r in per[t]:
