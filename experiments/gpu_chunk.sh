@@ -1,11 +1,20 @@
-# One device call of a long GPU study: resume the run folder carried in runs/<name>_carry (config,
-# source runs, checkpoints), run the sweep for at most $1 seconds, pack the run folder (without
-# bulky finished-cell arrays beyond 16 MiB) into $OUT. Usage on the device machine:
-#   source benchmarks/device_env.sh && bash experiments/gpu_chunk.sh SECONDS CONFIG [sweep args...]
+# One device call of a long GPU study. Resumes the run state carried in runs/<name>_carry
+# (config.yaml, source/, checkpoints/: name runs/<name>_carry in the call's `carry`), runs the
+# sweep for at most SECONDS, then packs into $OUT:
+#   state.tgz          config, source runs and checkpoints: unpack into runs/<name>_carry for the
+#                      next call (finished cells are not needed there)
+#   cells.tgz.part-*   the finished cells (result files), split under the 16 MiB limit
+#   sweep.log, files.txt
+# Usage on the device machine (from the repo root):
+#   source benchmarks/device_env.sh && TRGO_CODE_VERSION=<commit> bash experiments/gpu_chunk.sh SECONDS CONFIG [sweep args]
+# Here, after the call (F = the reply's files_at):
+#   tar xzf F/state.tgz -C runs/<name>_carry && cat F/cells.tgz.part-* | tar xz -C runs/<name>_cells
 secs=$1; cfg=$2; shift 2
 run=/tmp/run_$cfg
 mkdir -p $run && [ -d runs/${cfg}_carry ] && cp -r runs/${cfg}_carry/. $run/
 timeout --signal=INT $secs python3 -m experiments.sweep --config $cfg --backend mjx --out $run --no-progress "$@" 2>&1 | grep -v warp | tee $OUT/sweep.log
 echo "sweep exit: ${PIPESTATUS[0]}"
-ls $run/source $run/cells $run/checkpoints 2>/dev/null | head -400 > $OUT/files.txt
-tar czf $OUT/run.tgz -C $run . && ls -la $OUT
+(cd $run && ls source cells checkpoints) > $OUT/files.txt 2>&1
+tar czf $OUT/state.tgz -C $run config.yaml source checkpoints
+tar czf - -C $run cells | split -b 15m -d - $OUT/cells.tgz.part-
+ls -la $OUT

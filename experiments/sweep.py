@@ -166,10 +166,10 @@ def say(msg: str) -> None:
 # --------------------------------------------------------------------------- files
 
 def atomic_savez(path: Path, **arrays) -> None:
-    """np.savez to a temporary file in the same folder, fsync, then rename over `path`."""
+    """np.savez_compressed to a temporary file in the same folder, fsync, then rename over `path`."""
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     with open(tmp, "wb") as f:
-        np.savez(f, **arrays)
+        np.savez_compressed(f, **arrays)
         f.flush()
         os.fsync(f.fileno())
     os.replace(tmp, path)
@@ -576,7 +576,8 @@ class Engine:
         h["success_rate"].append(float(np.mean(pm["success"])))
         h["offspring_success_rate"].append(float(np.mean(offspring_success)))
         h["front_size"].append(int(np.sum(np.asarray(moea.non_dominated_rank(F)) == 0)))
-        h["F"].append(np.where(valid[:, None], F_all, np.nan))
+        # float32: the objectives come from float32 populations, so nothing is lost
+        h["F"].append(np.where(valid[:, None], F_all, np.nan).astype(np.float32))
 
     # ---- checkpoints
     def _save_checkpoint(self, path: Path, unit: Unit, states, us: UnitState) -> None:
