@@ -494,7 +494,11 @@ class Engine:
         restored = self._load_checkpoint(ck, unit, alg, N) if ck.exists() else None
         if restored is None:
             init_keys = [jax.random.fold_in(k, stable_hash("init")) for k in keys]
-            inits = [self.initial(unit, s, init_keys[i]) for i, s in enumerate(unit.seeds)]
+            if self.pool is not None:  # the seeds' initial populations are batched together too
+                inits = self.pool.map(lambda i: self.initial(unit, unit.seeds[i], init_keys[i]), range(S),
+                                      [f"{unit.uid}/{s}" for s in unit.seeds])
+            else:
+                inits = [self.initial(unit, s, init_keys[i]) for i, s in enumerate(unit.seeds)]
             Xi = jnp.asarray(np.stack([x[0] for x in inits]), jnp.float32)
             Fi = jnp.asarray(np.stack([x[1] for x in inits]), jnp.float32)
             states = jax.jit(jax.vmap(alg.init))(keys, Xi, Fi)
@@ -718,24 +722,10 @@ def _check_rerun(mode: str) -> str:
 
 
 def run_concurrently(units: list[Unit], fn, pool) -> None:
-    """fn(unit) for every unit, each in a thread registered with the pool; re-raises the first
-    exception that fn let through (fn handles a unit's own failure)."""
-    errors: list[BaseException] = []
-
-    def work(u):
-        try:
-            with pool.worker():
-                fn(u)
-        except BaseException as err:  # noqa: BLE001
-            errors.append(err)
-
-    threads = [threading.Thread(target=work, args=(u,), name=u.uid, daemon=True) for u in units]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
-    if errors:
-        raise errors[0]
+    """fn(unit) for every unit, each in a thread registered with the pool (all counted before
+    the first batch runs); re-raises the first exception that fn let through (fn handles a
+    unit's own failure)."""
+    pool.map(fn, units, [u.uid for u in units])
 
 
 def run_sweep(cfg: SweepConfig, run: RunFolder, k: int, n: int, rerun_mode: str = "off",

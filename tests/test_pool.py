@@ -59,6 +59,19 @@ def test_concurrent_calls_are_one_batch_and_match_direct_evaluation(evaluators):
         assert all(v.shape == (F.shape[0],) for v in m.values())
 
 
+def test_map_from_a_worker_releases_it_and_batches_the_children(evaluators):
+    pool = EvaluationPool(evaluators, min_rows=8)
+    X = np.asarray(gait.sample(jax.random.PRNGKey(5), 6, mode="tripod"))
+    parts = [("E1", X[:2]), ("E2", X[2:4]), ("E1", X[4:])]
+    with pool.worker():  # e.g. a sweep unit whose seeds start in parallel
+        out = pool.map(lambda c: pool.evaluator(c[0])(c[1])[0], parts, ["u/0", "u/1", "u/2"])
+    assert pool.batches == 1 and pool.rows == 6  # the waiting parent did not hold the batch back
+    np.testing.assert_allclose(np.concatenate([out[0], out[2]]), evaluators["E1"](
+        np.concatenate([X[:2], X[4:], X[:4]]))[0][:4], atol=1e-5)
+    with pytest.raises(ZeroDivisionError):
+        pool.map(lambda c: 1 / 0, [1], ["bad"])
+
+
 def test_lone_caller_and_bad_input(evaluators):
     pool = EvaluationPool(evaluators, min_rows=8)
     X = np.asarray(gait.sample(jax.random.PRNGKey(4), 8, mode="tripod"))

@@ -85,11 +85,18 @@ class EvaluationPool:
         self.programs: set[tuple[int, int]] = set()  # (terrains, rows per terrain) run
 
     # ---- threads
-    @contextlib.contextmanager
-    def worker(self):
-        """Register the current thread: batches wait for it to call or to leave."""
+    def reserve(self, n: int) -> None:
+        """Count ``n`` workers before their threads start (each then enters
+        ``worker(reserved=True)``), so that no batch runs before all of them have called."""
         with self._cond:
-            self._active += 1
+            self._active += n
+
+    @contextlib.contextmanager
+    def worker(self, reserved: bool = False):
+        """Register the current thread: batches wait for it to call or to leave."""
+        if not reserved:
+            with self._cond:
+                self._active += 1
         self._local.registered = True
         try:
             yield self
@@ -98,6 +105,44 @@ class EvaluationPool:
             with self._cond:
                 self._active -= 1
                 self._cond.notify_all()
+
+    @contextlib.contextmanager
+    def released(self):
+        """A registered thread that waits on other workers (e.g. joins them) steps out of the
+        count meanwhile, so that batches do not wait for it."""
+        with self._cond:
+            self._active -= 1
+            self._cond.notify_all()
+        try:
+            yield self
+        finally:
+            with self._cond:
+                self._active += 1
+
+    def map(self, fn, items, names) -> list:
+        """``[fn(x) for x in items]``, each call in its own worker thread (named ``names[i]``,
+        which orders its rows in a batch); the calling thread is released meanwhile. Re-raises
+        the first exception."""
+        results, errors = [None] * len(items), []
+
+        def work(i, x):
+            try:
+                with self.worker(reserved=True):
+                    results[i] = fn(x)
+            except BaseException as err:  # noqa: BLE001 - re-raised in the caller
+                errors.append(err)
+
+        threads = [threading.Thread(target=work, args=(i, x), name=str(n), daemon=True)
+                   for i, (x, n) in enumerate(zip(items, names))]
+        with (self.released() if getattr(self._local, "registered", False) else contextlib.nullcontext()):
+            self.reserve(len(threads))
+            for t in threads:
+                t.start()
+            for t in threads:
+                t.join()
+        if errors:
+            raise errors[0]
+        return results
 
     def excess_s(self) -> float:
         """Seconds this thread waited for simulations beyond its charged share (cumulative)."""
