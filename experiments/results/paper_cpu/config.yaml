@@ -1,5 +1,5 @@
 name: paper_cpu
-description: 'Reduced Tr-GO protocol for a 2-core CPU: E0 -> E1, E2, E3, NSGA-II,
+description: 'Reduced Tr-GO protocol for a 2-core CPU: E0 -> E1, E2, E3, NSGA-II/RM-MEDA/MOPSO,
   Random/PlatData/Tr-GO, 5 seeds; population 50, 25 generations, POP_S 25, 2 s episodes,
   benchmark at generation 5.'
 seeds:
@@ -24,6 +24,8 @@ targets:
 - E3
 algorithms:
 - nsga2
+- rmmeda
+- mopso
 strategies:
 - random
 - platdata
