@@ -366,10 +366,12 @@ class Engine:
 
     # ---- pieces
     def evaluator(self, terrain: str):
+        """The terrain's evaluator; while a pool runs, the pooled one."""
+        return self.pool.evaluator(terrain) if self.pool is not None else self._own_evaluator(terrain)
+
+    def _own_evaluator(self, terrain: str):
         from trgo_jax import sim
 
-        if self.pool is not None:
-            return self.pool.evaluator(terrain)
         if terrain not in self._evaluators:
             self._evaluators[terrain] = sim.make_evaluator(terrain, backend=self.backend, **self.cfg.simulation)
         return self._evaluators[terrain]
@@ -378,8 +380,7 @@ class Engine:
         """Run units concurrently: their simulations are batched across units and terrains."""
         from trgo_jax.sim.pool import EvaluationPool
 
-        self.pool = None
-        evs = {t: self.evaluator(t) for t in terrains}
+        evs = {t: self._own_evaluator(t) for t in terrains}
         self.pool = EvaluationPool(evs, max_batch=max_batch)
 
     def _excess(self) -> float:
@@ -401,12 +402,7 @@ class Engine:
 
     def jittable(self) -> bool:
         """Batch the seeds of a cell and compile whole generations (the evaluator is pure JAX)."""
-        from trgo_jax import sim
-
-        t = self.cfg.source.terrain
-        if t not in self._evaluators:
-            self._evaluators[t] = sim.make_evaluator(t, backend=self.backend, **self.cfg.simulation)
-        return bool(getattr(self._evaluators[t], "jittable", False))
+        return bool(getattr(self._own_evaluator(self.cfg.source.terrain), "jittable", False))
 
     def sample(self, key, n: int) -> np.ndarray:
         from trgo_jax import gait

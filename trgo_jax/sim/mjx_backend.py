@@ -77,16 +77,16 @@ def make_run(terrain, episode_s, omega, penalty, solver, target_distance, timest
     d = robot.initial_data(m)
     p0 = jnp.asarray(d.sensordata[robot.SENSOR_POS], jnp.float32)
     mx = mjx.put_model(m, impl="jax")
-    # device_put once: committed arrays, so the second call does not recompile (MJX-NOTES.md).
-    d0 = jax.device_put(mjx.put_data(m, d, impl="jax"))
-    heights = jax.device_put(jnp.asarray(terrain.heights, jnp.float32))
+    d0 = mjx.put_data(m, d, impl="jax")
+    heights = jnp.asarray(terrain.heights, jnp.float32)
     static = dict(samples=samples, sub=sub, omega=float(omega), episode_s=float(episode_s),
                   penalty=float(penalty), half_size=float(terrain.half_size),
                   target_distance=None if target_distance is None else float(target_distance))
     mesh = _device_mesh()
     ndev = mesh.devices.size
     sharding = NamedSharding(mesh, P("pop"))
-    # the model and the initial state are replicated on every device; gaits are split over them
+    # the model and the initial state are replicated on every device, gaits are split over them;
+    # committed arrays, so the second call does not recompile (MJX-NOTES.md)
     mx, d0, heights, p0 = jax.device_put((mx, d0, heights, p0), NamedSharding(mesh, P()))
 
     def fn(X):
