@@ -5,7 +5,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 import scipy.linalg as sl
-from hypothesis import given, settings, strategies as st
+from hypothesis import example, given, settings, strategies as st
 
 from trgo_jax.transfer import TCA, mmd2, tca, tca_fit
 
@@ -72,9 +72,13 @@ def test_float64_from_float32_code_and_normalisation():
 
 @settings(max_examples=15, deadline=None)
 @given(shift=st.floats(0.5, 4.0), seed=st.integers(0, 10_000), angle=st.floats(0, 2 * np.pi))
+@example(shift=0.5, seed=565, angle=0.0)  # the case a fresh CI run found (ratio 0.91)
 def test_latent_mmd_smaller_than_raw_kernel_features(shift, seed, angle):
     """On shifted distributions, the share of the total scatter that separates the domains is
-    smaller in the latent space than in the raw kernel feature space (MMD^2 / total variance)."""
+    smaller in the latent space than in the raw kernel feature space (MMD^2 / total variance).
+    The ratio latent / raw is not bounded away from 1 at small shifts: a fresh hypothesis run found
+    0.91 (shift 0.5, seed 565, angle 0), and 300 draws at shift 0.5 gave up to 0.90, so a margin
+    like 0.9 is not a property of TCA; being smaller is."""
     Zs, _ = data(seed)
     Zt = np.random.default_rng(seed + 1).normal(size=(N_T, 2)) + 3.0
     Zt = Zt + shift * np.array([np.cos(angle), np.sin(angle)])
@@ -86,7 +90,7 @@ def test_latent_mmd_smaller_than_raw_kernel_features(shift, seed, angle):
     # RKHS features: MMD^2 = tr(KL), total variance = tr(KH) / (m + n)
     raw_ratio = np.trace(K @ L) / (np.trace(K @ H) / (M + N_T))
     assert np.trace(K @ L) > 0
-    assert latent_ratio < 0.9 * raw_ratio
+    assert latent_ratio < raw_ratio
 
 
 def test_latent_mmd_smaller_than_kernel_pca():
