@@ -76,8 +76,13 @@ def parse_variant(text: str) -> tuple[str, dict]:
             physics[k] = v
         elif k == "foot_radius":
             physics[k] = float(v)
+        elif k == "max_contacts":
+            physics[k] = int(v)
+        elif k == "unroll":
+            kw["unroll"] = int(v)
         else:
-            raise SystemExit(f"--variants: unknown key {k!r}; allowed: dt, joint_limits, cone, solver, foot_radius")
+            raise SystemExit(f"--variants: unknown key {k!r}; allowed: dt, joint_limits, cone, solver, foot_radius, "
+                             "max_contacts")
     if physics:
         kw["physics"] = physics
     return text, kw

@@ -117,19 +117,27 @@ CONES = ("pyramidal", "elliptic")
 
 def mjcf(half_size: float, grid: int, torso_z: float = 0.3, solver_iterations: int = 100,
          ls_iterations: int = 50, timestep: float = TIMESTEP, solver: str = "Newton",
-         cone: str = "pyramidal", joint_limits: bool = True, foot_radius: float = FOOT_RADIUS) -> str:
-    """The MJCF text of the hexapod on a ``grid x grid`` heightfield spanning ``[-half, half]^2``."""
+         cone: str = "pyramidal", joint_limits: bool = True, foot_radius: float = FOOT_RADIUS,
+         max_contacts: int | None = None) -> str:
+    """The MJCF text of the hexapod on a ``grid x grid`` heightfield spanning ``[-half, half]^2``.
+
+    ``max_contacts``: MJX's ``max_contact_points`` (the deepest contacts kept, of the 4 per foot
+    MJX's sphere-heightfield collision emits); C MuJoCo ignores it."""
     if solver not in SOLVERS:
         raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")
     if cone not in CONES:
         raise ValueError(f"cone must be one of {CONES}, got {cone!r}")
+    if max_contacts is not None and not (isinstance(max_contacts, int) and max_contacts >= 1):
+        raise ValueError(f"max_contacts must be a positive integer or None, got {max_contacts!r}")
+    custom = ("" if max_contacts is None else
+              f'\n  <custom><numeric name="max_contact_points" data="{max_contacts}"/></custom>')
     legs = "".join(_leg_xml(leg, foot_radius) for leg in range(1, gait.N_LEGS + 1))
     sx, sy, sz = (s / 2.0 for s in TORSO_SIZE)
     return f"""
 <mujoco model="trgo_hexapod">
   <compiler angle="degree" autolimits="true"/>
   <option timestep="{timestep}" integrator="implicitfast" cone="{cone}" solver="{solver}"
-          iterations="{solver_iterations}" ls_iterations="{ls_iterations}"/>
+          iterations="{solver_iterations}" ls_iterations="{ls_iterations}"/>{custom}
   <default>
     <joint damping="{DAMPING}" armature="{ARMATURE}" limited="{'true' if joint_limits else 'false'}"/>
   </default>
@@ -183,14 +191,16 @@ def standing_height(half_size: float, grid: int, foot_radius: float = FOOT_RADIU
 
 def build_model(terrain, solver_iterations: int = 100, ls_iterations: int = 50,
                 timestep: float = TIMESTEP, solver: str = "Newton", cone: str = "pyramidal",
-                joint_limits: bool = True, foot_radius: float = FOOT_RADIUS) -> mujoco.MjModel:
+                joint_limits: bool = True, foot_radius: float = FOOT_RADIUS,
+                max_contacts: int | None = None) -> mujoco.MjModel:
     """The hexapod on ``terrain`` (a :class:`trgo_jax.terrains.Terrain` or anything with
     ``heights (R, C)`` in metres and ``half_size``), as a compiled ``mujoco.MjModel``.
 
     The keyframe ``home`` holds the initial posture of Table II with the torso at the centre
     standing on z = 0; :func:`initial_qpos` lifts it above the terrain (:func:`start_ground`).
 
-    ``solver``, ``cone``, ``joint_limits``, ``foot_radius``: physics variants for speed studies (the servo's
+    ``solver``, ``cone``, ``joint_limits``, ``foot_radius``, ``max_contacts`` (MJX only): physics variants
+    for speed studies (the servo's
     ``ctrlrange`` keeps the targets in the joint range either way); defaults are the reference.
     """
     heights = np.asarray(terrain.heights, dtype=np.float64)
@@ -207,7 +217,7 @@ def build_model(terrain, solver_iterations: int = 100, ls_iterations: int = 50,
     m = mujoco.MjModel.from_xml_string(
         mjcf(half, grid, torso_z=z0, solver_iterations=solver_iterations, ls_iterations=ls_iterations,
              timestep=timestep, solver=solver, cone=cone, joint_limits=joint_limits,
-             foot_radius=foot_radius)
+             foot_radius=foot_radius, max_contacts=max_contacts)
     )
     # Normalised elevation, row r at y = -half + r * cell (MuJoCo's hfield layout).
     m.hfield_data[:] = ((heights + HFIELD_OFFSET) / HFIELD_Z).astype(np.float32).ravel()

@@ -121,6 +121,7 @@ def make_evaluator(
     chunk: int | None = None,
     timestep: float = robot.TIMESTEP,
     physics: dict | None = None,
+    unroll: int = 1,
 ) -> Evaluator:
     """An evaluator of gaits on ``terrain`` (a name, a path or a :class:`Terrain`).
 
@@ -130,7 +131,8 @@ def make_evaluator(
     ``nthread`` (native): threads of ``mujoco.rollout`` (default: all cores).
     ``chunk``: individuals per rollout call (bounds memory). ``timestep``: physics step (s); it
     must divide the 10 ms sampling period. ``physics``: extra :func:`trgo_jax.robot.build_model`
-    options (``solver``, ``cone``, ``joint_limits``) for speed and fidelity studies.
+    options (``solver``, ``cone``, ``joint_limits``, ``foot_radius``, ``max_contacts``) for speed and
+    fidelity studies. ``unroll`` (``mjx``): loop unrolling of the rollout, a speed study.
     """
     from trgo_jax import terrains
 
@@ -153,9 +155,10 @@ def make_evaluator(
     if not (timestep > 0 and abs(round(1.0 / (SAMPLE_HZ * timestep)) * timestep * SAMPLE_HZ - 1.0) < 1e-9):
         raise ValueError(f"timestep must be a positive divisor of {1 / SAMPLE_HZ} s, got {timestep}")
     physics = dict(physics or {})
-    unknown = set(physics) - {"solver", "cone", "joint_limits", "foot_radius"}
+    unknown = set(physics) - {"solver", "cone", "joint_limits", "foot_radius", "max_contacts"}
     if unknown:
-        raise ValueError(f"unknown physics options {sorted(unknown)}; allowed: solver, cone, joint_limits, foot_radius")
+        raise ValueError(f"unknown physics options {sorted(unknown)}; "
+                         "allowed: solver, cone, joint_limits, foot_radius, max_contacts")
     common = dict(terrain=terrain, timestep=float(timestep), physics=physics, episode_s=float(episode_s), omega=float(omega), penalty=float(penalty),
                   solver=solver, target_distance=target_distance)
     if backend == "native":
@@ -166,7 +169,9 @@ def make_evaluator(
     else:
         from trgo_jax.sim import mjx_backend
 
-        run, fn, traj, steps = mjx_backend.make_run(chunk=chunk, **common)
+        if not (isinstance(unroll, int) and unroll >= 1):
+            raise ValueError(f"unroll must be a positive integer, got {unroll!r}")
+        run, fn, traj, steps = mjx_backend.make_run(chunk=chunk, unroll=unroll, **common)
     common.pop("target_distance")
     common.pop("timestep")
     common.pop("physics")

@@ -29,11 +29,11 @@ def _device_mesh() -> Mesh:
 
 
 @functools.partial(jax.jit, static_argnames=("samples", "sub", "omega", "episode_s", "penalty",
-                                             "half_size", "target_distance"))
+                                             "half_size", "target_distance", "unroll"))
 def rollout_metrics(mx, d0, heights, p0, X, *, samples, sub, omega, episode_s, penalty, half_size,
-                    target_distance):
+                    target_distance, unroll=1):
     """Metrics of gaits ``X (N, 54)``: one compiled program for every terrain of the grid."""
-    sens = rollout_sensors(mx, d0, X, samples=samples, sub=sub, omega=omega)
+    sens = rollout_sensors(mx, d0, X, samples=samples, sub=sub, omega=omega, unroll=unroll)
     return jax.vmap(
         lambda s: objectives.evaluate_samples(
             s[:, robot.SENSOR_POS], s[:, robot.SENSOR_QUAT], s[:, robot.SENSOR_ACC], p0, heights,
@@ -42,13 +42,16 @@ def rollout_metrics(mx, d0, heights, p0, X, *, samples, sub, omega, episode_s, p
     )(sens)
 
 
-@functools.partial(jax.jit, static_argnames=("samples", "sub", "omega"))
-def rollout_sensors_jit(mx, d0, X, *, samples, sub, omega):
-    return rollout_sensors(mx, d0, X, samples=samples, sub=sub, omega=omega)
+@functools.partial(jax.jit, static_argnames=("samples", "sub", "omega", "unroll"))
+def rollout_sensors_jit(mx, d0, X, *, samples, sub, omega, unroll=1):
+    return rollout_sensors(mx, d0, X, samples=samples, sub=sub, omega=omega, unroll=unroll)
 
 
-def rollout_sensors(mx, d0, X, *, samples, sub, omega):
-    """Sensor samples ``(N, samples, N_SENSOR)`` at 100 Hz (traceable; vmapped over ``X``)."""
+def rollout_sensors(mx, d0, X, *, samples, sub, omega, unroll=1):
+    """Sensor samples ``(N, samples, N_SENSOR)`` at 100 Hz (traceable; vmapped over ``X``).
+
+    ``unroll`` > 1 (a speed study): the substeps of a sample are unrolled and the scan over
+    samples is unrolled ``unroll`` times; the physics is the same."""
     dt = mx.opt.timestep
 
     def one(u):
@@ -60,16 +63,16 @@ def rollout_sensors(mx, d0, X, *, samples, sub, omega):
                 d = d.replace(ctrl=gait.targets(amp, phase, offset, omega, t))
                 return mjx.step(mx, d)
 
-            d = jax.lax.fori_loop(0, sub, substep, d)
+            d = jax.lax.fori_loop(0, sub, substep, d, unroll=unroll > 1)
             return d, d.sensordata
 
-        _, sens = jax.lax.scan(sample, d0, jnp.arange(samples))
+        _, sens = jax.lax.scan(sample, d0, jnp.arange(samples), unroll=unroll)
         return sens
 
     return jax.vmap(one)(X)
 
 
-def make_run(terrain, episode_s, omega, penalty, solver, target_distance, timestep, physics, chunk=None):
+def make_run(terrain, episode_s, omega, penalty, solver, target_distance, timestep, physics, chunk=None, unroll=1):
     m = robot.build_model(terrain, solver_iterations=solver[0], ls_iterations=solver[1], timestep=timestep,
                           **physics)
     samples = int(round(episode_s * SAMPLE_HZ))
@@ -82,6 +85,8 @@ def make_run(terrain, episode_s, omega, penalty, solver, target_distance, timest
     static = dict(samples=samples, sub=sub, omega=float(omega), episode_s=float(episode_s),
                   penalty=float(penalty), half_size=float(terrain.half_size),
                   target_distance=None if target_distance is None else float(target_distance))
+    if unroll != 1:  # the default program stays the one compiled before this option existed
+        static["unroll"] = int(unroll)
     mesh = _device_mesh()
     ndev = mesh.devices.size
     sharding = NamedSharding(mesh, P("pop"))
@@ -110,7 +115,7 @@ def make_run(terrain, episode_s, omega, penalty, solver, target_distance, timest
     def trajectory(X: np.ndarray) -> np.ndarray:
         """Sensor samples ``(N, samples, N_SENSOR)`` at 100 Hz."""
         out = rollout_sensors_jit(mx, d0, jnp.asarray(X, jnp.float32), samples=samples, sub=sub,
-                                  omega=float(omega))
+                                  omega=float(omega), unroll=int(unroll))
         return np.asarray(out, np.float64)
 
     run.model = m
