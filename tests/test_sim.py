@@ -195,3 +195,23 @@ def test_unstable_simulations_are_falls_and_do_not_crash_the_batch():
     assert np.all(m["fell"][blew])
     assert np.all(F[blew] == objectives.DEFAULT_PENALTY)
     assert np.all(np.isfinite(F))
+
+
+def test_speed_study_options_keep_the_physics_or_cap_the_contacts(ranked, random_gaits):
+    """unroll only restructures the loops (same numbers); max_contacts caps MJX's contact rows
+    (24 = 6 feet x 4 heightfield points by default) and is validated."""
+    from mujoco import mjx
+
+    m = robot.build_model(terrains.load("E1"), 8, 16)
+    assert mjx.make_data(m, impl="jax")._impl.ncon == 24
+    capped = robot.build_model(terrains.load("E1"), 8, 16, max_contacts=12)
+    assert mjx.make_data(capped, impl="jax")._impl.ncon == 12
+    for bad in (0, 2.5, "12"):
+        with pytest.raises(ValueError, match="max_contacts"):
+            robot.build_model(terrains.load("E1"), max_contacts=bad)
+    with pytest.raises(ValueError, match="allowed: .*max_contacts"):
+        make_evaluator("E1", backend="mjx", physics={"contacts": 12})
+    with pytest.raises(ValueError, match="unroll"):
+        make_evaluator("E0", backend="mjx", episode_s=0.02, unroll=0)
+    F, _ = make_evaluator("E0", backend="mjx", episode_s=1.0, unroll=2)(random_gaits)
+    np.testing.assert_allclose(F, ranked["E0", "mjx"][0], rtol=1e-4)
