@@ -632,6 +632,7 @@ class Engine:
                     "algorithm": unit.algorithm, "strategy": unit.strategy, "seed": seed,
                     "init_evals": int(us.init_evals[i]), "init_wall_s": float(us.init_wall_s[i]),
                     "backend": str(getattr(ev, "backend", self.backend)),
+                    "solver": ":".join(str(v) for v in getattr(ev, "solver", ())),
                     "penalty": float(getattr(ev, "penalty", 100.0)), "code": self.code_version,
                     "hv_ref": list(self.cfg.hv_reference(terrain_name(unit.terrain)))}
             if unit.phase == "source":

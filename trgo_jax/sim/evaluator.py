@@ -20,10 +20,13 @@ SAMPLE_HZ = 100.0  # IMU sampling rate of the objectives (paper: 100 Hz)
 # On a GPU, MJX pays for every iteration of every world (vmapped while loops run to the slowest),
 # so its default is the cheapest setting whose objectives rank like the reference on every named
 # terrain: Spearman of f1 and f2 over 256 random 5 s gaits, C MuJoCo
-# (benchmarks/results/throughput-cpu-2core-solvers.md): 8:16 gives >= 0.9995 on E0, E1, E2;
-# 4:8 drops to 0.89 (f1) on the rocks of E2, 2:4 to 0.73.
+# (benchmarks/results/throughput-cpu-2core-solvers.md): 8 iterations give >= 0.9995 on E0, E1,
+# E2; 4:8 drops to 0.89 (f1) on the rocks of E2, 2:4 to 0.73. The line search is a scan of
+# exactly ls_iterations steps under vmap (its lax.cond becomes a select), so its cap is paid in
+# full: 8:8 gives bit-identical objectives to 8:16 on E1 and E2 (128 random 5 s gaits; 8:5 still
+# ranks them identically, 8:4 does not; benchmarks/results/fidelity-cpu-2core-mjx-settings.md).
 REFERENCE_SOLVER = (100, 50)
-MJX_GPU_SOLVER = (8, 16)
+MJX_GPU_SOLVER = (8, 8)
 
 
 def pick_backend(backend: str = "auto") -> str:
