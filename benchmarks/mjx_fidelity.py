@@ -2,9 +2,10 @@
 
 For N random gaits (5 s episodes) on one terrain: Spearman rank correlation of f1 and f2 of each
 ``mjx`` setting against C MuJoCo (``native``, 100:50) and against the first setting listed (the
-GPU default, 8:16 with every contact). A setting is ``ITER:LS`` with optional physics options,
-e.g. ``8:16,max_contacts=12``. Unlike ``benchmarks.throughput --fidelity`` (C MuJoCo, whose
-solver stops at convergence), this sees MJX's fixed iteration counts.
+GPU default before 8:8), and how many gaits' objectives are bit-identical to it. A setting is
+``ITER:LS`` with an optional ``benchmarks.throughput`` variant, e.g. ``8:16,max_contacts=12``.
+Unlike ``benchmarks.throughput --fidelity`` (C MuJoCo, whose solver stops at convergence), this
+sees MJX's fixed iteration counts.
 
     python -m benchmarks.mjx_fidelity E2 128 --settings "8:16;8:16,max_contacts=12;8:8;8:4"
 """
@@ -15,23 +16,20 @@ import argparse
 import time
 
 import jax
+import numpy as np
 from scipy.stats import spearmanr
 
 from benchmarks.machine import cpu_model
+from benchmarks.throughput import parse_variant
 from trgo_jax import gait
 from trgo_jax.sim.evaluator import make_evaluator
 
 
 def parse_setting(text: str) -> tuple[int, int, dict]:
-    head, *rest = text.strip().split(",")
+    """``"8:16,max_contacts=12"`` -> (8, 16, make_evaluator kwargs of the variant)."""
+    head, _, variant = text.strip().partition(",")
     it, ls = (int(v) for v in head.split(":"))
-    physics = {}
-    for part in rest:
-        k, _, v = part.partition("=")
-        if k.strip() != "max_contacts":
-            raise SystemExit(f"--settings: unknown option {k!r}; allowed: max_contacts")
-        physics["max_contacts"] = int(v)
-    return it, ls, physics
+    return it, ls, parse_variant(variant)[1]
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -43,17 +41,20 @@ def main(argv: list[str] | None = None) -> None:
     X = gait.sample(jax.random.PRNGKey(1), args.n)
     ref = make_evaluator(args.terrain, backend="native", episode_s=5.0)(X)[0]
     print(f"{cpu_model()}; terrain {args.terrain}, {args.n} random gaits, 5 s episodes")
-    print("| mjx setting | wall (s) | rho f1 / f2 vs native 100:50 | rho f1 / f2 vs the first setting |")
-    print("| --- | ---: | --- | --- |")
+    print("| mjx setting | wall (s) | rho f1 / f2 vs native 100:50 | rho f1 / f2 vs the first setting | "
+          "rows identical to the first |")
+    print("| --- | ---: | --- | --- | ---: |")
     first = None
     for text in args.settings.split(";"):
-        it, ls, physics = parse_setting(text)
+        it, ls, kw = parse_setting(text)
         t0 = time.perf_counter()
         F = make_evaluator(args.terrain, backend="mjx", episode_s=5.0, solver_iterations=it, ls_iterations=ls,
-                           physics=physics)(X)[0]
+                           **kw)(X)[0]
         first = F if first is None else first
         rho = lambda A: " / ".join(f"{spearmanr(A[:, k], F[:, k]).statistic:.3f}" for k in (0, 1))
-        print(f"| {text} | {time.perf_counter() - t0:.0f} | {rho(ref)} | {rho(first)} |", flush=True)
+        same = int(np.all(F == first, axis=1).sum())
+        print(f"| {text} | {time.perf_counter() - t0:.0f} | {rho(ref)} | {rho(first)} | {same} of {args.n} |",
+              flush=True)
 
 
 if __name__ == "__main__":

@@ -157,6 +157,8 @@ def make_evaluator(
         raise ValueError(f"solver iterations must be >= 1, got {solver}")
     if not (timestep > 0 and abs(round(1.0 / (SAMPLE_HZ * timestep)) * timestep * SAMPLE_HZ - 1.0) < 1e-9):
         raise ValueError(f"timestep must be a positive divisor of {1 / SAMPLE_HZ} s, got {timestep}")
+    if not (isinstance(unroll, int) and unroll >= 1) or (backend == "native" and unroll != 1):
+        raise ValueError(f"unroll (mjx only) must be a positive integer, got {unroll!r} for backend {backend!r}")
     physics = dict(physics or {})
     unknown = set(physics) - {"solver", "cone", "joint_limits", "foot_radius", "max_contacts"}
     if unknown:
@@ -172,8 +174,6 @@ def make_evaluator(
     else:
         from trgo_jax.sim import mjx_backend
 
-        if not (isinstance(unroll, int) and unroll >= 1):
-            raise ValueError(f"unroll must be a positive integer, got {unroll!r}")
         run, fn, traj, steps = mjx_backend.make_run(chunk=chunk, unroll=unroll, **common)
     common.pop("target_distance")
     common.pop("timestep")
