@@ -1,8 +1,9 @@
 """Sharded runs equal unsharded ones on 4 forced host devices (issue 8), and trgo_jax.parallel.
 
 The device count is fixed before JAX starts, so the checks run in subprocesses, started together
-(compiling dominates, and one process mostly keeps one core busy): one with 4 forced host
-devices holds every 4-device check, one with a single device evaluates the mjx reference.
+(compiling dominates, and one process mostly keeps one core busy): with 4 forced host devices,
+one runs the algorithm checks and, beside it, one the mjx check; then one with a single device
+evaluates the mjx reference.
 
 - populations of NSGA-II, MOPSO and RM-MEDA sharded along the population axis: bit-identical;
 - 4 seeds of NSGA-II vmapped, sharded along the seed axis, and seed x population on a 2 x 2
@@ -35,7 +36,7 @@ GAITS = "X = gait.sample(jax.random.PRNGKey(4), 8)"
 
 FOUR = textwrap.dedent("""
     import sys, jax, numpy as np
-    from trgo_jax import gait, parallel, problems, sim
+    from trgo_jax import parallel, problems
     from trgo_jax.moea import driver, mopso, nsga2, rmmeda
     assert len(jax.devices()) == 4, jax.devices()
     same = lambda a, b: all(np.array_equal(np.asarray(x), np.asarray(y))
@@ -59,7 +60,13 @@ FOUR = textwrap.dedent("""
     grid = parallel.mesh((2, 2), ("seed", "pop"))
     print("=", "seeds_x_pop", same(ref, runs(parallel.shard(keys, grid, "seed"),
                                         parallel.shard(XS, grid, "seed", "pop"))), flush=True)
+""")
 
+# the mjx part of the 4-device checks, in a process of its own so that it runs beside FOUR
+FOUR_MJX = textwrap.dedent("""
+    import sys, jax, numpy as np
+    from trgo_jax import gait, sim
+    assert len(jax.devices()) == 4, jax.devices()
     ev = sim.make_evaluator("E1", backend="mjx", episode_s=0.2)
     GAITS
     try:
@@ -102,10 +109,12 @@ def _finish(proc):
 def results(tmp_path_factory):
     root = tmp_path_factory.mktemp("sharding")
     kw = dict(stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    four = subprocess.Popen([sys.executable, "-c", FOUR, str(root / "four.npz")],
-                            env=_env(f"--xla_force_host_platform_device_count=4 {SCHEDULER}"), **kw)
+    four_env = _env(f"--xla_force_host_platform_device_count=4 {SCHEDULER}")
+    four = subprocess.Popen([sys.executable, "-c", FOUR], env=four_env, **kw)
+    four_mjx = subprocess.Popen([sys.executable, "-c", FOUR_MJX, str(root / "four.npz")], env=four_env, **kw)
+    four_mjx_out = _finish(four_mjx)  # one of the two cores goes on to the one-device reference
     one = subprocess.Popen([sys.executable, "-c", ONE, str(root / "one.npz")], env=_env(SCHEDULER), **kw)
-    out4 = _finish(four)
+    out4 = _finish(four) + four_mjx_out
     _finish(one)
     return out4, root
 
