@@ -31,7 +31,7 @@ def evaluators():
 
 
 def test_concurrent_calls_are_one_batch_and_match_direct_evaluation(evaluators):
-    pool = EvaluationPool(evaluators, min_rows=8)
+    pool = EvaluationPool(evaluators)  # 64-row programs, as the sweep test below compiles
     X = np.asarray(gait.sample(jax.random.PRNGKey(3), 16, mode="tripod"))
     calls = [("E1", X[:5]), ("E2", X[5:12]), ("E1", X[12:15])]
     results = [None] * len(calls)
@@ -47,8 +47,8 @@ def test_concurrent_calls_are_one_batch_and_match_direct_evaluation(evaluators):
         t.start()
     for t in threads:
         t.join(timeout=600)
-    assert pool.batches == 1 and pool.rows == 15 and pool.padded_rows == 2 * 8
-    # the same rows, padded to the same 8-row shape, simulated one terrain at a time
+    assert pool.batches == 1 and pool.rows == 15 and pool.padded_rows == 2 * 64
+    # the same rows simulated directly, one terrain at a time (8 rows a call)
     e1 = np.concatenate([X[:5], X[12:15]])
     direct = {"E1": evaluators["E1"](e1)[0], "E2": evaluators["E2"](np.concatenate([X[5:12], X[:1]]))[0]}
     np.testing.assert_allclose(results[0][0], direct["E1"][:5], atol=1e-5)
@@ -60,7 +60,7 @@ def test_concurrent_calls_are_one_batch_and_match_direct_evaluation(evaluators):
 
 
 def test_map_from_a_worker_releases_it_and_batches_the_children(evaluators):
-    pool = EvaluationPool(evaluators, min_rows=8)
+    pool = EvaluationPool(evaluators)  # 64-row programs, as the sweep test below compiles
     X = np.asarray(gait.sample(jax.random.PRNGKey(5), 6, mode="tripod"))
     parts = [("E1", X[:2]), ("E2", X[2:4]), ("E1", X[4:])]
     with pool.worker():  # e.g. a sweep unit whose seeds start in parallel
@@ -73,7 +73,7 @@ def test_map_from_a_worker_releases_it_and_batches_the_children(evaluators):
 
 
 def test_lone_caller_and_bad_input(evaluators):
-    pool = EvaluationPool(evaluators, min_rows=8)
+    pool = EvaluationPool(evaluators)  # 64-row programs, as the sweep test below compiles
     X = np.asarray(gait.sample(jax.random.PRNGKey(4), 8, mode="tripod"))
     F, _ = pool.evaluator("E2")(X)  # not registered as a worker: a batch of its own
     np.testing.assert_allclose(F, evaluators["E2"](X)[0], atol=1e-5)
