@@ -21,7 +21,7 @@ mkdir -p $run $carry/jaxcache
 export JAX_COMPILATION_CACHE_DIR=$PWD/$carry/jaxcache
 (cd $carry && tar cf - --exclude=./jaxcache .) | tar xf - -C $run
 echo "compilation cache: $(ls $carry/jaxcache | wc -l) entries, $(du -sm $carry/jaxcache | cut -f1) MB"
-timeout --signal=INT $secs python3 -m experiments.sweep --config $cfg --backend mjx --out $run --no-progress "$@" 2>&1 | grep -v warp | tee $OUT/sweep.log
+timeout --signal=INT -k 60 $secs python3 -m experiments.sweep --config $cfg --backend mjx --out $run --no-progress "$@" 2>&1 | grep -v warp | tee $OUT/sweep.log
 echo "sweep exit: ${PIPESTATUS[0]}"
 (cd $run && ls source cells checkpoints) > $OUT/files.txt 2>&1
 tar czf $OUT/state.tgz -C $run config.yaml source checkpoints

@@ -20,6 +20,9 @@ of the names, generation g uses fold_in(cell_key, g), never the order of executi
 --shard, resume and a single uninterrupted run give the same numbers. A unit checkpoints its
 full state (algorithm pytree, counters, per-generation metrics) every `checkpoint_every`
 generations, written to a temporary file and renamed (atomic); finished cells are skipped.
+Interrupting (SIGINT, e.g. Ctrl-C, or SIGTERM) stops gracefully: every running unit finishes its
+generation, checkpoints it and returns, and the sweep exits with status 130 without a report; the
+same command resumes with nothing lost. A second signal aborts at once (back to the last checkpoint).
 
 Costs: `evals` counts every simulated episode (initial population included: random samples,
 re-evaluating POP_S on the target, TCA target samples and the inner solver of Tr-GIGP), `wall_s`
@@ -35,6 +38,7 @@ import dataclasses
 import json
 import os
 import shutil
+import signal
 import sys
 import threading
 import time
@@ -154,6 +158,53 @@ def code_version() -> str:
     except (OSError, subprocess.SubprocessError):
         return "unknown"
     return head + ("+dirty" if dirty else "")
+
+
+# --------------------------------------------------------------------------- graceful stop
+
+_STOP = threading.Event()
+
+
+class Stopped(Exception):
+    """Raised by a unit that checkpointed and returned early because a stop was requested."""
+
+
+def request_stop() -> None:
+    """Ask every running unit to checkpoint after its current generation and return (what the
+    first SIGINT / SIGTERM does)."""
+    _STOP.set()
+
+
+def stop_requested() -> bool:
+    return _STOP.is_set()
+
+
+class graceful_stop:
+    """Context manager for the sweep's main thread: the first SIGINT or SIGTERM calls
+    :func:`request_stop`; a second one raises KeyboardInterrupt at once. Restores the handlers
+    and clears the request on exit. Outside the main thread (signals cannot be caught there) it
+    only clears the request."""
+
+    def __enter__(self):
+        _STOP.clear()
+        self._old = {}
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self._old[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def _handle(self, signum, frame):
+        if _STOP.is_set():
+            raise KeyboardInterrupt
+        request_stop()
+        say(f"{signal.Signals(signum).name}: stopping after the current generation of every running unit "
+            "(each checkpoints; the same command resumes); send it again to abort at once")
+
+    def __exit__(self, *exc):
+        for sig, handler in self._old.items():
+            signal.signal(sig, handler)
+        _STOP.clear()
+        return False
 
 
 def say(msg: str) -> None:
@@ -506,6 +557,8 @@ class Engine:
                 self._record(us.hist[i], 0, us.init_evals[i], us.init_wall_s[i], popF[i], valid[i],
                              us.pop_metrics[i], inits[i][2]["success"], ref)
             self._save_checkpoint(ck, unit, states, us)
+            if stop_requested():  # the initial population (Tr-GIGP's inner solver, say) is kept
+                raise Stopped(unit.uid)
         else:
             states, us = restored
             say(f"resumed {unit.uid} at generation {us.gen}")
@@ -549,8 +602,10 @@ class Engine:
                 self._log_sink(unit, states, alg, us)
             if self.progress is not None:
                 self.progress.update(1)
-            if g % cfg.checkpoint_every == 0 and g < G:
+            if g < G and (g % cfg.checkpoint_every == 0 or stop_requested()):
                 self._save_checkpoint(ck, unit, states, us)
+            if g < G and stop_requested():
+                raise Stopped(unit.uid)
         self._write_results(unit, states, pop, us)
         ck.unlink(missing_ok=True)
         if self.sink is not None:
@@ -725,10 +780,14 @@ def run_concurrently(units: list[Unit], fn, pool) -> None:
     pool.map(fn, units, [u.uid for u in units])
 
 
+STOPPED = "<stopped>"  # the key in run_sweep's result when a stop was requested
+
+
 def run_sweep(cfg: SweepConfig, run: RunFolder, k: int, n: int, rerun_mode: str = "off",
               progress: bool = True, concurrent: bool = True, max_batch: int = 65536) -> dict[str, str] | None:
     """Run shard k of n into `run`. Returns {unit id: error} of failed units (empty: all
-    done), or None when the evaluator options are invalid (nothing was simulated).
+    done; the key STOPPED when a stop was requested, see graceful_stop), or None when the
+    evaluator options are invalid (nothing was simulated).
 
     concurrent (jittable backends): run the units of a phase in threads whose simulations are
     batched together, at most `max_batch` gaits per program; otherwise one unit after another."""
@@ -747,6 +806,7 @@ def run_sweep(cfg: SweepConfig, run: RunFolder, k: int, n: int, rerun_mode: str 
     todo = [u for u in needed + mine if not run.done(u)]
     total = sum(cfg.source.generations if u.phase == "source" else cfg.generations for u in todo)
     failed: dict[str, str] = {}
+    stopped: list[str] = []
     if rerun_mode != "off":
         from trgo_jax.viz.rerun_sink import RerunSink
 
@@ -759,10 +819,14 @@ def run_sweep(cfg: SweepConfig, run: RunFolder, k: int, n: int, rerun_mode: str 
         if needs_source(u) and any(uid in failed for uid in src):
             failed[u.uid] = "its source run failed"
             return
+        if stop_requested():
+            return  # not started
         err_file = run.checkpoints / f"{u.uid}.error.txt"
         try:
             engine.run_unit(u)
             err_file.unlink(missing_ok=True)
+        except Stopped:
+            stopped.append(u.uid)
         except Exception as err:  # noqa: BLE001 - one broken cell must not stop a long sweep
             import traceback
 
@@ -780,7 +844,7 @@ def run_sweep(cfg: SweepConfig, run: RunFolder, k: int, n: int, rerun_mode: str 
             # source runs and the target units that do not need them (Random); phase 2: the rest.
             for phase in ("source", "target"):
                 units = [u for u in todo if needs_source(u) == (phase == "target")]
-                if not units:
+                if not units or stop_requested():
                     continue
                 engine.start_pool(sorted({u.terrain for u in units}, key=str), max_batch)
                 run_concurrently(units, run_one, engine.pool)
@@ -793,8 +857,12 @@ def run_sweep(cfg: SweepConfig, run: RunFolder, k: int, n: int, rerun_mode: str 
                 run_one(u)
     if engine.sink is not None:
         engine.sink.close()
-    say(f"{len(todo)} unit(s) run in {time.perf_counter() - t_start:.1f} s; "
-        f"{len(needed) + len(mine) - len(todo)} already finished; {len(failed)} failed")
+    finished = sum(run.done(u) for u in todo)
+    say(f"{finished} of {len(todo)} unit(s) finished in {time.perf_counter() - t_start:.1f} s; "
+        f"{len(needed) + len(mine) - len(todo)} were already finished; {len(failed)} failed")
+    if stop_requested():
+        unstarted = len(todo) - finished - len(stopped) - len(failed)
+        failed = {**failed, STOPPED: f"{len(stopped)} unit(s) checkpointed, {unstarted} not started"}
     return failed
 
 
@@ -828,10 +896,15 @@ def main(argv: list[str] | None = None) -> int:
 
     failed: dict[str, str] = {}
     if not args.report_only:
-        failed = run_sweep(cfg, run, k, n, rerun_mode, progress=not args.no_progress,
-                           concurrent=not args.sequential, max_batch=args.max_batch)
+        with graceful_stop():
+            failed = run_sweep(cfg, run, k, n, rerun_mode, progress=not args.no_progress,
+                               concurrent=not args.sequential, max_batch=args.max_batch)
         if failed is None:
             return 2
+        if STOPPED in failed:
+            print(f"stopped: {failed[STOPPED]}; run the same command to resume (no report written)",
+                  file=sys.stderr)
+            return 130
     path = report.write_all(run.root, cfg)
     print(f"report: {path}")
     return 1 if failed else 0
