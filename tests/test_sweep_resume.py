@@ -2,12 +2,16 @@
 
 Three runs of the same config: A is killed with SIGKILL once a target cell has finished and
 another has a checkpoint, then restarted; B runs as two shards (--shard 0/2, --shard 1/2) in
-parallel processes sharing one run folder. Every number except wall time must agree.
+parallel processes sharing one run folder. Every number except wall time must agree. A fourth,
+C, differs only in checkpointing never on its own: it gets SIGINT (a graceful stop) once its
+first unit has started, must leave a checkpoint of the generation it was in, and resume to A's
+numbers.
 The processes share a fresh JAX persistent compilation cache (compile once, not four times).
 """
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -30,6 +34,9 @@ CFG = {
 }
 
 
+CFG_C = dict(CFG, checkpoint_every=100)  # checkpoints come only from the initial population and the stop
+
+
 def _cmd(cfg_path, out, *extra):
     return [sys.executable, "-m", "experiments.sweep", "--config", str(cfg_path), "--out", str(out),
             "--no-progress", *extra]
@@ -48,31 +55,43 @@ def runs(tmp_path_factory):
     root = tmp_path_factory.mktemp("sweep")
     cfg_path = root / "tiny.yaml"
     cfg_path.write_text(yaml.safe_dump(CFG))
-    a, b = root / "A", root / "B"
+    cfg_c = root / "tiny_c.yaml"
+    cfg_c.write_text(yaml.safe_dump(CFG_C))
+    a, b, c = root / "A", root / "B", root / "C"
     kw = dict(cwd=REPO, env=_env(root / "jax-cache"), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    stopped = subprocess.Popen(_cmd(cfg_c, c), **kw)
     victim = subprocess.Popen(_cmd(cfg_path, a), **kw)
-    killed_with = None
+    killed_with, interrupted = None, False
     deadline = time.time() + 240
-    while time.time() < deadline and victim.poll() is None:
-        done = list((a / "cells").glob("*.npz"))
-        ckpts = [p for p in (a / "checkpoints").glob("E1__*.npz")]
-        if done and ckpts:
-            killed_with = {p.name: p.stat().st_mtime_ns for p in done}
-            victim.send_signal(signal.SIGKILL)
-            break
+    while time.time() < deadline and (victim.poll() is None or (stopped.poll() is None and not interrupted)):
+        if killed_with is None and victim.poll() is None:
+            done = list((a / "cells").glob("*.npz"))
+            ckpts = [p for p in (a / "checkpoints").glob("E1__*.npz")]
+            if done and ckpts:
+                killed_with = {p.name: p.stat().st_mtime_ns for p in done}
+                victim.send_signal(signal.SIGKILL)
+        if not interrupted and stopped.poll() is None and (c / "checkpoints" / "source__nsga2__s0.npz").exists():
+            stopped.send_signal(signal.SIGINT)  # C's first checkpoint: its initial population
+            interrupted = True
         time.sleep(0.02)
     victim.wait()
+    stopped_out = stopped.communicate(timeout=240)
+    stopped_ckpts = sorted(p.name for p in (c / "checkpoints").glob("*.npz"))
     assert killed_with is not None, f"the run ended before it could be killed: {victim.communicate()[1][-2000:]}"
     # shard 1 also streams to a Rerun file: the sink must not change any number
     rrd = root / "B1.rrd"
     shards = [subprocess.Popen(_cmd(cfg_path, b, "--shard", "0/2"), **kw),
               subprocess.Popen(_cmd(cfg_path, b, "--shard", "1/2", "--rerun", f"save:{rrd}"), **kw)]
+    resumed_c = subprocess.Popen(_cmd(cfg_c, c), **kw)
     resumed = subprocess.run(_cmd(cfg_path, a), timeout=240, **kw)
+    resumed_c_out = resumed_c.communicate(timeout=240)
     outs = [p.communicate(timeout=240) for p in shards]
     assert all(p.returncode == 0 for p in shards), [o[1][-2000:] for o in outs]
     assert resumed.returncode == 0, resumed.stderr[-3000:]
-    return {"A": a, "B": b, "killed_with": killed_with, "resumed_stderr": resumed.stderr,
-            "victim_rc": victim.returncode, "rrd": rrd}
+    assert resumed_c.returncode == 0, resumed_c_out[1][-3000:]
+    return {"A": a, "B": b, "C": c, "killed_with": killed_with, "resumed_stderr": resumed.stderr,
+            "victim_rc": victim.returncode, "rrd": rrd, "stopped_rc": stopped.returncode,
+            "stopped_stderr": stopped_out[1], "stopped_ckpts": stopped_ckpts, "resumed_c_stderr": resumed_c_out[1]}
 
 
 def _cell(folder, name):
@@ -109,6 +128,24 @@ def test_resumed_and_sharded_runs_agree_exactly(runs):
     # the strategies really differ (keys are per cell): different initial populations
     X = [_cell(runs["A"], n)["X"] for n in CELLS]
     assert not np.array_equal(X[0], X[1]) and not np.array_equal(X[0], X[2])
+
+
+def test_interrupted_run_stops_gracefully_and_resumes_to_the_same_numbers(runs):
+    assert runs["stopped_rc"] == 130, runs["stopped_stderr"][-3000:]
+    err = runs["stopped_stderr"]
+    assert "SIGINT: stopping after the current generation" in err and "run the same command to resume" in err
+    # the source unit stopped in generation 1 (its step compiles after the generation-0
+    # checkpoint, when the signal is sent) and checkpointed it: with checkpoint_every=100 only the
+    # stop writes a checkpoint past generation 0; the target units did not start
+    assert runs["stopped_ckpts"] == ["source__nsga2__s0.npz"], runs["stopped_ckpts"]
+    assert "3 not started" in err
+    assert re.search(r"resumed source__nsga2__s0 at generation [01]\b", runs["resumed_c_stderr"])
+    assert "3 of 3 target cells finished" in (runs["C"] / "report.md").read_text()
+    for name in CELLS:
+        ca, cc = _cell(runs["A"], name), _cell(runs["C"], name)
+        for k in ca:
+            if k not in ("hist_wall_s", "info"):
+                assert np.array_equal(ca[k], cc[k]), (name, k)
 
 
 def test_rerun_recording_of_a_shard(runs):
