@@ -858,8 +858,8 @@ def run_sweep(cfg: SweepConfig, run: RunFolder, k: int, n: int, rerun_mode: str 
     if engine.sink is not None:
         engine.sink.close()
     finished = sum(run.done(u) for u in todo)
-    say(f"{finished} of {len(todo)} unit(s) finished in {time.perf_counter() - t_start:.1f} s; "
-        f"{len(needed) + len(mine) - len(todo)} were already finished; {len(failed)} failed")
+    say(f"{finished} of {len(todo)} unit(s) finished in {time.perf_counter() - t_start:.1f} s "
+        f"({len(needed) + len(mine) - len(todo)} done before, {len(failed)} failed)")
     if stop_requested():
         unstarted = len(todo) - finished - len(stopped) - len(failed)
         failed = {**failed, STOPPED: f"{len(stopped)} unit(s) checkpointed, {unstarted} not started"}
