@@ -2,18 +2,18 @@
 # (config.yaml, source/, checkpoints/, and jaxcache/, XLA's compiled programs from the last
 # call: name runs/<name>_carry in the call's `carry`), runs the sweep for at most SECONDS, then
 # packs into $OUT:
-#   state.tgz          config, source runs and checkpoints: unpack into runs/<name>_carry for the
-#                      next call (finished cells are not needed there)
-#   jaxcache.tgz       the persistent compilation cache (when under 14 MB: it travels in the
-#                      64 MiB carry beside the wheels), unpack into runs/<name>_carry too; it saves
+#   state.tgz          config, source runs, checkpoints and finished_elsewhere.txt (the ids of
+#                      every target cell finished so far, this call's included): unpack into
+#                      runs/<name>_carry for the next call. The cells themselves stay here (at
+#                      about 200 kB each, the study's 135 would not fit the carry beside the wheels).
+#   jaxcache.tgz       the persistent compilation cache (when it fits the 64 MiB carry beside the
+#                      wheels, the tracked files and the state), unpack into runs/<name>_carry too; it saves
 #                      the next call most of its compile time (the same shapes on the same GPU kind)
-#   cells.tgz.part-*   the finished cells (result files), split under the 16 MiB limit
+#   cells.tgz.part-*   the cells finished in this call (result files), split under the 16 MiB limit
 #   sweep.log, files.txt
 # Usage on the device machine (from the repo root):
 #   source benchmarks/device_env.sh && TRGO_CODE_VERSION=<commit> bash experiments/gpu_chunk.sh SECONDS CONFIG [sweep args]
-# Here, after the call (F = the reply's files_at):
-#   tar xzf F/state.tgz -C runs/<name>_carry && tar xzf F/jaxcache.tgz -C runs/<name>_carry
-#   cat F/cells.tgz.part-* | tar xz -C runs/<name>_cells
+# Here, after the call (F = the reply's files_at): bash experiments/gpu_unpack.sh F <name>
 secs=$1; cfg=$2; shift 2
 run=/tmp/run_$cfg
 carry=runs/${cfg}_carry
@@ -24,8 +24,13 @@ echo "compilation cache: $(ls $carry/jaxcache | wc -l) entries, $(du -sm $carry/
 timeout --signal=INT -k 60 $secs python3 -m experiments.sweep --config $cfg --backend mjx --out $run --no-progress "$@" 2>&1 | grep -v warp | tee $OUT/sweep.log
 echo "sweep exit: ${PIPESTATUS[0]}"
 (cd $run && ls source cells checkpoints) > $OUT/files.txt 2>&1
-tar czf $OUT/state.tgz -C $run config.yaml source checkpoints
+(cd $run && { cat finished_elsewhere.txt 2>/dev/null || true; ls cells | sed -n 's/\.npz$//p'; } | sort -u \
+  > finished.tmp && mv finished.tmp finished_elsewhere.txt)
+echo "target cells finished so far: $(wc -l < $run/finished_elsewhere.txt)"
+tar czf $OUT/state.tgz -C $run config.yaml source checkpoints finished_elsewhere.txt
 tar czf $OUT/jaxcache.tgz -C $carry jaxcache
-if [ $(stat -c %s $OUT/jaxcache.tgz) -gt 14000000 ]; then echo "compilation cache too large to carry: dropped"; rm $OUT/jaxcache.tgz; fi
+# the next call carries the wheels, the tracked files (~7 MB), the state and this cache in 64 MiB
+room=$(( 64 * 1048576 - $(du -sb .whl | cut -f1) - 10 * 1048576 - $(stat -c %s $OUT/state.tgz) ))
+if [ $(stat -c %s $OUT/jaxcache.tgz) -gt $room ]; then echo "compilation cache too large to carry (room: $room bytes): dropped"; rm $OUT/jaxcache.tgz; fi
 tar czf - -C $run cells | split -b 15m -d - $OUT/cells.tgz.part-
 ls -la $OUT

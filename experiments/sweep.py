@@ -244,7 +244,12 @@ class RunFolder:
                          per-generation history (hist_*, hist_F: (G + 1, N, 2) objectives)
     checkpoints/UID.npz    the latest checkpoint of an unfinished unit
     summary.csv, report.md, plots/*.png
+    finished_elsewhere.txt optional: target cell ids, one a line, finished and kept in another
+                         folder; they count as finished here (a long study that moves between
+                         machines which cannot carry every result: experiments/gpu_chunk.sh)
     """
+
+    ELSEWHERE = "finished_elsewhere.txt"
 
     def __init__(self, root: Path):
         self.root = Path(root)
@@ -252,6 +257,10 @@ class RunFolder:
         self.cells = self.root / "cells"
         self.checkpoints = self.root / "checkpoints"
         self.plots = self.root / "plots"
+
+    def finished_elsewhere(self) -> set[str]:
+        path = self.root / self.ELSEWHERE
+        return set(path.read_text().split()) if path.exists() else set()
 
     def create(self) -> None:
         for d in (self.root, self.source, self.cells, self.checkpoints, self.plots):
@@ -264,7 +273,10 @@ class RunFolder:
         return self.checkpoints / f"{unit.uid}.npz"
 
     def done(self, unit: Unit) -> bool:
-        return all(self.result_path(unit.phase, c).exists() for c in unit.cell_ids())
+        """Every cell of the unit has its result file (or, for target cells, is listed in
+        finished_elsewhere.txt; source runs are always needed here, by the targets)."""
+        elsewhere = self.finished_elsewhere() if unit.phase != "source" else set()
+        return all(c in elsewhere or self.result_path(unit.phase, c).exists() for c in unit.cell_ids())
 
 
 def check_writable(root: Path) -> None:
@@ -295,7 +307,7 @@ def prepare_run_folder(run: RunFolder, cfg: SweepConfig, fresh: bool) -> None:
         for d in (run.source, run.cells, run.checkpoints, run.plots):
             if d.exists():
                 shutil.rmtree(d)
-        for f in ("summary.csv", "report.md"):
+        for f in ("summary.csv", "report.md", RunFolder.ELSEWHERE):
             (run.root / f).unlink(missing_ok=True)
     elif path.exists():
         old = yaml.safe_load(path.read_text())

@@ -148,6 +148,28 @@ def test_interrupted_run_stops_gracefully_and_resumes_to_the_same_numbers(runs):
                 assert np.array_equal(ca[k], cc[k]), (name, k)
 
 
+def test_cells_finished_elsewhere_are_skipped(runs, tmp_path):
+    """A folder with the config, the source runs and finished_elsewhere.txt (how
+    experiments/gpu_chunk.sh moves a study between machines) computes only the unlisted cell."""
+    import shutil
+
+    d = tmp_path / "D"
+    (d / "source").mkdir(parents=True)
+    shutil.copy(runs["A"] / "config.yaml", d / "config.yaml")
+    for f in (runs["A"] / "source").iterdir():
+        shutil.copy(f, d / "source" / f.name)
+    (d / "finished_elsewhere.txt").write_text("\n".join(CELLS[:2]) + "\n")
+    out = subprocess.run(_cmd(d / "config.yaml", d), cwd=REPO, env=_env(runs["A"].parent / "jax-cache"),
+                         capture_output=True, text=True, timeout=240)
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert "1 of 1 unit(s) finished" in out.stderr and "3 done before" in out.stderr  # + the source
+    assert sorted(p.name for p in (d / "cells").glob("*.npz")) == [f"{CELLS[2]}.npz"]
+    ca, cd = _cell(runs["A"], CELLS[2]), _cell(d, CELLS[2])
+    for k in ca:
+        if k not in ("hist_wall_s", "info"):
+            assert np.array_equal(ca[k], cd[k]), k
+
+
 def test_rerun_recording_of_a_shard(runs):
     assert runs["rrd"].stat().st_size > 10_000  # fronts, curves and the terrain mesh of its cells
 

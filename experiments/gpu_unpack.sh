@@ -1,0 +1,20 @@
+# Here, after a device call of experiments/gpu_chunk.sh (or benchmarks/gpu_call2.sh): unpack what
+# it returned so that the next call resumes, and gather the finished cells for the report.
+# Usage: bash experiments/gpu_unpack.sh FILES_AT CONFIG     (FILES_AT: the reply's files_at)
+#   runs/CONFIG_carry   config, source runs, checkpoints and XLA's cache: carry it in the next call
+#   runs/CONFIG         every finished cell so far beside the config and sources: the folder
+#                       `python -m experiments.sweep --config CONFIG --out runs/CONFIG --report-only`
+#                       reports on (then commit report.md, summary.csv and plots/ under experiments/results/)
+#   runs/CONFIG_bench   bench.tgz's throughput reports, when the call returned one
+set -euo pipefail
+F=$1; cfg=$2
+carry=runs/${cfg}_carry; full=runs/$cfg
+[ -f "$F/state.tgz" ] || { echo "no state.tgz in $F: the sweep did not get to pack its state" >&2; exit 1; }
+mkdir -p "$carry" "$full"
+rm -rf "$carry/checkpoints"  # units finished since the last call have dropped theirs
+tar xzf "$F/state.tgz" -C "$carry"
+if [ -f "$F/jaxcache.tgz" ]; then tar xzf "$F/jaxcache.tgz" -C "$carry"; fi
+if ls "$F"/cells.tgz.part-* >/dev/null 2>&1; then cat "$F"/cells.tgz.part-* | tar xz -C "$full"; fi
+cp "$carry/config.yaml" "$full/" && mkdir -p "$full/source" && cp -r "$carry/source/." "$full/source/"
+if [ -f "$F/bench.tgz" ]; then mkdir -p "runs/${cfg}_bench" && tar xzf "$F/bench.tgz" -C "runs/${cfg}_bench"; fi
+echo "$carry: $(ls "$carry/checkpoints" 2>/dev/null | grep -c "\.npz$") checkpoints, $(ls "$carry/source" | grep -c "\.npz$") source runs; $full: $(ls "$full/cells" 2>/dev/null | grep -c "\.npz$") finished cells"
