@@ -872,7 +872,7 @@ def run_sweep(cfg: SweepConfig, run: RunFolder, k: int, n: int, rerun_mode: str 
     finished = sum(run.done(u) for u in todo)
     say(f"{finished} of {len(todo)} unit(s) finished in {time.perf_counter() - t_start:.1f} s "
         f"({len(needed) + len(mine) - len(todo)} done before, {len(failed)} failed)")
-    if stop_requested():
+    if stop_requested() and finished + len(failed) < len(todo):  # something is left to resume
         unstarted = len(todo) - finished - len(stopped) - len(failed)
         failed = {**failed, STOPPED: f"{len(stopped)} unit(s) checkpointed, {unstarted} not started"}
     return failed
