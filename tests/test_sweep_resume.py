@@ -158,13 +158,13 @@ def test_cells_finished_elsewhere_are_skipped(runs, tmp_path):
     shutil.copy(runs["A"] / "config.yaml", d / "config.yaml")
     for f in (runs["A"] / "source").iterdir():
         shutil.copy(f, d / "source" / f.name)
-    (d / "finished_elsewhere.txt").write_text("\n".join(CELLS[:2]) + "\n")
+    (d / "finished_elsewhere.txt").write_text(f"{CELLS[0]}\n{CELLS[2]}\n")  # PlatData is left: no TCA to compile
     out = subprocess.run(_cmd(d / "config.yaml", d), cwd=REPO, env=_env(runs["A"].parent / "jax-cache"),
                          capture_output=True, text=True, timeout=240)
     assert out.returncode == 0, out.stderr[-3000:]
     assert "1 of 1 unit(s) finished" in out.stderr and "3 done before" in out.stderr  # + the source
-    assert sorted(p.name for p in (d / "cells").glob("*.npz")) == [f"{CELLS[2]}.npz"]
-    ca, cd = _cell(runs["A"], CELLS[2]), _cell(d, CELLS[2])
+    assert sorted(p.name for p in (d / "cells").glob("*.npz")) == [f"{CELLS[1]}.npz"]
+    ca, cd = _cell(runs["A"], CELLS[1]), _cell(d, CELLS[1])
     for k in ca:
         if k not in ("hist_wall_s", "info"):
             assert np.array_equal(ca[k], cd[k]), k
