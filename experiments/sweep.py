@@ -614,9 +614,10 @@ class Engine:
                 self._log_sink(unit, states, alg, us)
             if self.progress is not None:
                 self.progress.update(1)
-            if g < G and (g % cfg.checkpoint_every == 0 or stop_requested()):
+            stop = g < G and stop_requested()  # read once: a signal between two reads would skip the save
+            if stop or (g < G and g % cfg.checkpoint_every == 0):
                 self._save_checkpoint(ck, unit, states, us)
-            if g < G and stop_requested():
+            if stop:
                 raise Stopped(unit.uid)
         self._write_results(unit, states, pop, us)
         ck.unlink(missing_ok=True)

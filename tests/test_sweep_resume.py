@@ -12,6 +12,7 @@ The processes share a fresh JAX persistent compilation cache (compile once, not 
 import json
 import os
 import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -151,8 +152,6 @@ def test_interrupted_run_stops_gracefully_and_resumes_to_the_same_numbers(runs):
 def test_cells_finished_elsewhere_are_skipped(runs, tmp_path):
     """A folder with the config, the source runs and finished_elsewhere.txt (how
     experiments/gpu_chunk.sh moves a study between machines) computes only the unlisted cell."""
-    import shutil
-
     d = tmp_path / "D"
     (d / "source").mkdir(parents=True)
     shutil.copy(runs["A"] / "config.yaml", d / "config.yaml")
