@@ -13,6 +13,9 @@
 #   sweep.log, files.txt
 # Usage on the device machine (from the repo root):
 #   source benchmarks/device_env.sh && TRGO_CODE_VERSION=<commit> bash experiments/gpu_chunk.sh SECONDS CONFIG [sweep args]
+# TRGO_STOP_GRACE (default 60): seconds between the SIGINT and the hard kill. A unit computing its
+# initial population (Tr-GIGP's inner solver: minutes when many Tr-GO cells start together) only
+# stops after it, so a call that may stop there needs SECONDS + grace to cover it.
 # Here, after the call (F = the reply's files_at): bash experiments/gpu_unpack.sh F <name>
 secs=$1; cfg=$2; shift 2
 run=/tmp/run_$cfg
@@ -21,7 +24,7 @@ mkdir -p $run $carry/jaxcache
 export JAX_COMPILATION_CACHE_DIR=$PWD/$carry/jaxcache
 (cd $carry && tar cf - --exclude=./jaxcache .) | tar xf - -C $run
 echo "compilation cache: $(ls $carry/jaxcache | wc -l) entries, $(du -sm $carry/jaxcache | cut -f1) MB"
-timeout --signal=INT -k 60 $secs python3 -m experiments.sweep --config $cfg --backend mjx --out $run --no-progress "$@" 2>&1 | grep -v warp | tee $OUT/sweep.log
+timeout --signal=INT -k ${TRGO_STOP_GRACE:-60} $secs python3 -m experiments.sweep --config $cfg --backend mjx --out $run --no-progress "$@" 2>&1 | grep -v warp | tee $OUT/sweep.log
 echo "sweep exit: ${PIPESTATUS[0]}"
 (cd $run && ls source cells checkpoints) > $OUT/files.txt 2>&1
 (cd $run && { cat finished_elsewhere.txt 2>/dev/null || true; ls cells | sed -n 's/\.npz$//p'; } | sort -u \

@@ -3,7 +3,7 @@
 # Usage: bash experiments/gpu_unpack.sh FILES_AT CONFIG     (FILES_AT: the reply's files_at)
 #   runs/CONFIG_carry   config, source runs, checkpoints and XLA's cache: carry it in the next call
 #   runs/CONFIG         every finished cell so far beside the config and sources: the folder
-#                       `python -m experiments.sweep --config CONFIG --out runs/CONFIG --report-only`
+#                       `python -m experiments.sweep --out runs/CONFIG --report-only` (its own config)
 #                       reports on (then commit report.md, summary.csv and plots/ under experiments/results/)
 #   runs/CONFIG_bench   bench.tgz's throughput reports, when the call returned one
 set -euo pipefail

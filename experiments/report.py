@@ -259,6 +259,15 @@ def _machine() -> str:
     return f"{cpu}, {os.cpu_count()} logical cores; JAX devices: {dev}; Python {platform.python_version()}"
 
 
+def _computed_on(results: list[dict]) -> str:
+    """The machines the results name (each with its count of cells and source runs)."""
+    counts: dict[str, int] = {}
+    for r in results:
+        m = r.get("machine", "not recorded")
+        counts[m] = counts.get(m, 0) + 1
+    return "; ".join(f"{m} ({n})" for m, n in sorted(counts.items())) or "nothing yet"
+
+
 def _order(names, preferred):
     return [n for n in preferred if n in names] + sorted(n for n in names if n not in preferred)
 
@@ -276,7 +285,8 @@ def write_report(root: Path, cfg, cells: list[dict], sources: list[dict], rows: 
     lines += [
         f"- written {_dt.datetime.now(_dt.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')} from the files in "
         f"`{root.name}/` ({len(cells)} of {expected} target cells finished, {len(sources)} source runs)",
-        f"- machine: {_machine()}; simulation backend: {', '.join(backends)}",
+        f"- computed on: {_computed_on(cells + sources)}; simulation backend: {', '.join(backends)}",
+        f"- report written on: {_machine()}",
         f"- code: {', '.join(codes)}" + (" (**mixed: cells were computed by different code versions**)"
                                          if len(codes) > 1 else ""),
         f"- source: {cfg.source.terrain}, population {cfg.source.pop_size}, {cfg.source.generations} generations, "

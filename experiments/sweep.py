@@ -198,13 +198,23 @@ class graceful_stop:
             raise KeyboardInterrupt
         request_stop()
         say(f"{signal.Signals(signum).name}: stopping after the current generation of every running unit "
-            "(each checkpoints; the same command resumes); send it again to abort at once")
+            "(each checkpoints; the same command resumes; a unit still computing its initial population, "
+            "Tr-GIGP's say, finishes that first); send it again to abort at once")
 
     def __exit__(self, *exc):
         for sig, handler in self._old.items():
             signal.signal(sig, handler)
         _STOP.clear()
         return False
+
+
+def machine_name() -> str:
+    """Where cells are computed: the CPU (native physics runs there) and JAX's accelerator, if any."""
+    from benchmarks.machine import cpu_model
+
+    name = f"{cpu_model()} ({os.cpu_count()} cores)"
+    devs = [d for d in jax.devices() if d.platform != "cpu"]
+    return name + (f", {devs[0].device_kind} x{len(devs)}" if devs else "")
 
 
 def say(msg: str) -> None:
@@ -250,6 +260,7 @@ class RunFolder:
     """
 
     ELSEWHERE = "finished_elsewhere.txt"
+    CONFIG = "config.yaml"
 
     def __init__(self, root: Path):
         self.root = Path(root)
@@ -302,7 +313,7 @@ def prepare_run_folder(run: RunFolder, cfg: SweepConfig, fresh: bool) -> None:
     """
     check_writable(run.root)
     resolved = cfg.to_dict()
-    path = run.root / "config.yaml"
+    path = run.root / RunFolder.CONFIG
     if fresh:
         for d in (run.source, run.cells, run.checkpoints, run.plots):
             if d.exists():
@@ -426,6 +437,7 @@ class Engine:
         self._lock = threading.Lock()
         self.pool = None  # an EvaluationPool when units run concurrently (mjx)
         self.code_version = code_version()
+        self.machine = machine_name()
 
     # ---- pieces
     def evaluator(self, terrain: str):
@@ -550,6 +562,7 @@ class Engine:
                           for s in unit.seeds])
 
         ck = run.checkpoint_path(unit)
+        t_unit = time.perf_counter()
         restored = self._load_checkpoint(ck, unit, alg, N) if ck.exists() else None
         if restored is None:
             init_keys = [jax.random.fold_in(k, stable_hash("init")) for k in keys]
@@ -569,6 +582,9 @@ class Engine:
                 self._record(us.hist[i], 0, us.init_evals[i], us.init_wall_s[i], popF[i], valid[i],
                              us.pop_metrics[i], inits[i][2]["success"], ref)
             self._save_checkpoint(ck, unit, states, us)
+            if max(us.init_evals) > N:  # a transfer strategy's: worth a line in long logs
+                say(f"{unit.uid}: initial population ready, {sum(us.init_evals):,} simulations "
+                    f"({time.perf_counter() - t_unit:.0f} s)")
             if stop_requested():  # the initial population (Tr-GIGP's inner solver, say) is kept
                 raise Stopped(unit.uid)
         else:
@@ -702,6 +718,7 @@ class Engine:
                     "backend": str(getattr(ev, "backend", self.backend)),
                     "solver": ":".join(str(v) for v in getattr(ev, "solver", ())),
                     "penalty": float(getattr(ev, "penalty", 100.0)), "code": self.code_version,
+                    "machine": self.machine,
                     "hv_ref": list(self.cfg.hv_reference(terrain_name(unit.terrain)))}
             if unit.phase == "source":
                 k = min(self.cfg.source.pop_s, int(v.sum()))
@@ -764,7 +781,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="skip finished cells, resume unfinished ones from their checkpoint (default)")
     g.add_argument("--fresh", dest="fresh", action="store_true",
                    help="discard earlier results in the run folder and start over")
-    p.add_argument("--report-only", action="store_true", help="only rebuild summary, plots and report")
+    p.add_argument("--report-only", action="store_true",
+                   help="only rebuild summary, plots and report (of --out's own config unless --config is given)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--sequential", action="store_true",
                    help="mjx: run units one after another, each generation one compiled program "
@@ -887,7 +905,11 @@ def main(argv: list[str] | None = None) -> int:
     # each with its local GPUs; without --shard, task i of n runs shard i/n
     distributed = parallel.initialize_distributed()
     try:
-        cfg = config_mod.load(args.config)
+        stored = Path(args.out) / RunFolder.CONFIG if args.out else None
+        if args.report_only and args.config is None and stored is not None and stored.exists():
+            cfg = config_mod.load(str(stored))  # report on the folder as it was run
+        else:
+            cfg = config_mod.load(args.config)
         if args.backend is not None:
             cfg = dataclasses.replace(cfg, backend=args.backend)
         k, n = parse_shard(args.shard)

@@ -211,3 +211,23 @@ def test_report_summary_and_plots(runs):
     for p in ("E1__nsga2__fronts.png", "E1__nsga2__curves.png"):
         assert (a / "plots" / p).stat().st_size > 5000
     assert yaml.safe_load((a / "config.yaml").read_text())["generations"] == G
+    from benchmarks.machine import cpu_model
+
+    # the machine each result names (3 cells and 1 source run, all computed here)
+    assert f"- computed on: {cpu_model()} ({os.cpu_count()} cores) (4);" in text
+
+
+def test_report_only_uses_the_folders_own_config(runs, tmp_path):
+    """--report-only --out F (no --config) reports on F as it was run; the default config would
+    be refused (another config's folder)."""
+    f = tmp_path / "copy"
+    shutil.copytree(runs["A"], f)
+    (f / "report.md").unlink()
+    env = _env(tmp_path / "cache")
+    out = subprocess.run([sys.executable, "-m", "experiments.sweep", "--out", str(f), "--report-only"],
+                         cwd=REPO, env=env, capture_output=True, text=True, timeout=240)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert "3 of 3 target cells finished" in (f / "report.md").read_text()
+    refused = subprocess.run([sys.executable, "-m", "experiments.sweep", "--config", "demo", "--out", str(f),
+                              "--report-only"], cwd=REPO, env=env, capture_output=True, text=True, timeout=240)
+    assert refused.returncode == 2 and "holds results of another config" in refused.stderr
