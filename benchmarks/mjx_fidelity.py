@@ -8,6 +8,10 @@ Unlike ``benchmarks.throughput --fidelity`` (C MuJoCo, whose solver stops at con
 sees MJX's fixed iteration counts.
 
     python -m benchmarks.mjx_fidelity E2 128 --settings "8:16;8:16,max_contacts=12;8:8;8:4"
+    python -m benchmarks.mjx_fidelity E2 2048 --settings "8:8;100:50,impl=warp" --repeat-check
+
+``--repeat-check`` evaluates each setting a second time and counts the rows that come out
+bit-identical (a reproducible seed needs deterministic physics: on a GPU, atomics may not be).
 """
 
 from __future__ import annotations
@@ -37,24 +41,29 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("terrain")
     p.add_argument("n", type=int)
     p.add_argument("--settings", default="8:16;8:16,max_contacts=12;8:16,max_contacts=8")
+    p.add_argument("--repeat-check", action="store_true", help="evaluate twice, count identical rows")
     args = p.parse_args(argv)
     X = gait.sample(jax.random.PRNGKey(1), args.n)
     ref = make_evaluator(args.terrain, backend="native", episode_s=5.0)(X)[0]
-    print(f"{cpu_model()}; terrain {args.terrain}, {args.n} random gaits, 5 s episodes")
+    dev = ", ".join(sorted({d.device_kind for d in jax.devices()}))
+    print(f"{cpu_model()} ({dev}); terrain {args.terrain}, {args.n} random gaits, 5 s episodes")
+    extra = " rows identical on a second evaluation |" if args.repeat_check else ""
     print("| mjx setting | wall (s) | rho f1 / f2 vs native 100:50 | rho f1 / f2 vs the first setting | "
-          "rows identical to the first |")
-    print("| --- | ---: | --- | --- | ---: |")
+          "rows identical to the first |" + extra)
+    print("| --- | ---: | --- | --- | ---: |" + (" ---: |" if extra else ""))
     first = None
     for text in args.settings.split(";"):
         it, ls, kw = parse_setting(text)
         t0 = time.perf_counter()
-        F = make_evaluator(args.terrain, backend="mjx", episode_s=5.0, solver_iterations=it, ls_iterations=ls,
-                           **kw)(X)[0]
+        ev = make_evaluator(args.terrain, backend="mjx", episode_s=5.0, solver_iterations=it, ls_iterations=ls,
+                            **kw)
+        F = ev(X)[0]
+        wall = time.perf_counter() - t0
+        again = f" {int(np.all(ev(X)[0] == F, axis=1).sum())} of {args.n} |" if args.repeat_check else ""
         first = F if first is None else first
         rho = lambda A: " / ".join(f"{spearmanr(A[:, k], F[:, k]).statistic:.3f}" for k in (0, 1))
         same = int(np.all(F == first, axis=1).sum())
-        print(f"| {text} | {time.perf_counter() - t0:.0f} | {rho(ref)} | {rho(first)} | {same} of {args.n} |",
-              flush=True)
+        print(f"| {text} | {wall:.0f} | {rho(ref)} | {rho(first)} | {same} of {args.n} |{again}", flush=True)
 
 
 if __name__ == "__main__":

@@ -80,9 +80,11 @@ def parse_variant(text: str) -> tuple[str, dict]:
             physics[k] = int(v)
         elif k == "unroll":
             kw["unroll"] = int(v)
+        elif k == "impl":
+            kw["impl"] = v
         else:
             raise SystemExit(f"--variants: unknown key {k!r}; allowed: dt, joint_limits, cone, solver, foot_radius, "
-                             "max_contacts")
+                             "max_contacts, unroll, impl")
     if physics:
         kw["physics"] = physics
     return text, kw

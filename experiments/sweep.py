@@ -717,6 +717,7 @@ class Engine:
                     "init_evals": int(us.init_evals[i]), "init_wall_s": float(us.init_wall_s[i]),
                     "backend": str(getattr(ev, "backend", self.backend)),
                     "solver": ":".join(str(v) for v in getattr(ev, "solver", ())),
+                    "impl": str(getattr(ev, "impl", "jax")),
                     "penalty": float(getattr(ev, "penalty", 100.0)), "code": self.code_version,
                     "machine": self.machine,
                     "hv_ref": list(self.cfg.hv_reference(terrain_name(unit.terrain)))}

@@ -213,3 +213,35 @@ def test_speed_study_options_cap_the_contacts_and_are_validated():
         make_evaluator("E1", backend="mjx", physics={"contacts": 12})
     with pytest.raises(ValueError, match="unroll"):
         make_evaluator("E0", backend="mjx", episode_s=0.02, unroll=0)
+
+
+def test_impl_option_is_validated():
+    """impl picks MJX's implementation: jax or warp (mjx only; warp needs warp-lang)."""
+    import importlib.util
+
+    with pytest.raises(ValueError, match="impl .*'jax' or 'warp'"):
+        make_evaluator("E0", backend="native", impl="warp")
+    with pytest.raises(ValueError, match="impl .*'jax' or 'warp'"):
+        make_evaluator("E0", backend="mjx", impl="cuda")
+    if importlib.util.find_spec("warp") is None:
+        with pytest.raises(ValueError, match="warp-lang"):
+            make_evaluator("E0", backend="mjx", episode_s=0.02, impl="warp")
+    assert make_evaluator("E0", backend="native", episode_s=0.02).impl == "jax"
+
+
+def test_warp_impl_walks_like_the_jax_one():
+    """MuJoCo Warp (the optional warp extra) on the CPU: the same gaits rank alike on E1, and
+    the pool runs its terrains one after another with the direct call's numbers."""
+    pytest.importorskip("warp")
+    from trgo_jax.sim.pool import EvaluationPool
+
+    X = np.asarray(gait.sample(jax.random.PRNGKey(1), 8, mode="tripod"))
+    ev = make_evaluator("E1", backend="mjx", episode_s=0.5, impl="warp")
+    assert ev.impl == "warp" and ev.solver == (100, 50)
+    F, m = ev(X)
+    Fn, _ = make_evaluator("E1", backend="native", episode_s=0.5)(X)
+    assert F.shape == (8, 2) and np.all(np.isfinite(F))
+    assert spearmanr(F[:, 1], Fn[:, 1]).statistic > 0.8  # St of 0.5 s walks
+    pool = EvaluationPool({"E1": ev}, min_rows=8)
+    Fp, _ = pool.map(lambda _: pool.evaluator("E1")(X), [0], ["a"])[0]
+    np.testing.assert_array_equal(Fp, F)

@@ -72,6 +72,7 @@ class Evaluator:
     n_evals: int = 0
     sim_seconds: float = 0.0
     steps_per_episode: int = 0
+    impl: str = "jax"  # mjx: MJX's implementation ("jax" or "warp")
 
     @property
     def jittable(self) -> bool:
@@ -125,6 +126,7 @@ def make_evaluator(
     timestep: float = robot.TIMESTEP,
     physics: dict | None = None,
     unroll: int = 1,
+    impl: str = "jax",
 ) -> Evaluator:
     """An evaluator of gaits on ``terrain`` (a name, a path or a :class:`Terrain`).
 
@@ -136,6 +138,9 @@ def make_evaluator(
     must divide the 10 ms sampling period. ``physics``: extra :func:`trgo_jax.robot.build_model`
     options (``solver``, ``cone``, ``joint_limits``, ``foot_radius``, ``max_contacts``) for speed and
     fidelity studies. ``unroll`` (``mjx``): loop unrolling of the rollout, a speed study.
+    ``impl`` (``mjx``): MJX's implementation, ``"jax"`` (default) or ``"warp"`` (MuJoCo Warp through
+    MJX: NVIDIA GPUs or the CPU; needs ``warp-lang``, the ``warp`` extra). Warp's solver stops
+    each world at convergence, like C MuJoCo, so its default iterations are MuJoCo's (100, 50).
     """
     from trgo_jax import terrains
 
@@ -148,7 +153,9 @@ def make_evaluator(
         raise ValueError(f"omega must be a positive frequency in rad/s, got {omega}")
     if not (penalty > 0 and math.isfinite(penalty)):
         raise ValueError(f"penalty must be a positive finite number, got {penalty}")
-    if backend == "mjx" and jax.default_backend() != "cpu":
+    if impl not in ("jax", "warp") or (backend == "native" and impl != "jax"):
+        raise ValueError(f"impl (mjx only) must be 'jax' or 'warp', got {impl!r} for backend {backend!r}")
+    if backend == "mjx" and impl == "jax" and jax.default_backend() != "cpu":
         default = MJX_GPU_SOLVER
     else:
         default = REFERENCE_SOLVER
@@ -174,12 +181,12 @@ def make_evaluator(
     else:
         from trgo_jax.sim import mjx_backend
 
-        run, fn, traj, steps = mjx_backend.make_run(chunk=chunk, unroll=unroll, **common)
+        run, fn, traj, steps = mjx_backend.make_run(chunk=chunk, unroll=unroll, impl=impl, **common)
     common.pop("target_distance")
     common.pop("timestep")
     common.pop("physics")
     return Evaluator(backend=backend, _run=run, fn=fn, _trajectory=traj, steps_per_episode=steps,
-                     model=run.model, **common)
+                     model=run.model, impl=impl, **common)
 
 
 def samples_to_metrics(terrain, episode_s, penalty, target_distance):

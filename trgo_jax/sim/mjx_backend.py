@@ -1,4 +1,4 @@
-"""``mjx`` backend: MuJoCo MJX (``impl='jax'``), ``jit(vmap(scan(step)))`` over the population.
+"""``mjx`` backend: MuJoCo MJX (``impl='jax'``, or MuJoCo Warp with ``impl='warp'``), ``jit(vmap(scan(step)))`` over the population.
 
 The sinusoidal controller runs inside the scan, so the whole evaluation is one pure function of
 ``X`` (``Evaluator.fn``) that composes with an algorithm's ask/tell into one compiled generation.
@@ -72,13 +72,30 @@ def rollout_sensors(mx, d0, X, *, samples, sub, omega, unroll=1):
     return jax.vmap(one)(X)
 
 
-def make_run(terrain, episode_s, omega, penalty, solver, target_distance, timestep, physics, chunk=None, unroll=1):
+# MuJoCo Warp's buffers are sized per batch: contacts over all worlds and constraint rows per world.
+# A world has at most 6 feet x 4 heightfield contacts (robot.build_model); twice that is kept free.
+WARP_CONTACTS_PER_WORLD = 48
+WARP_NJMAX = 4 * WARP_CONTACTS_PER_WORLD + 64  # pyramidal rows of every contact + joint limits
+
+
+def _check_warp() -> None:
+    import importlib.util
+
+    if importlib.util.find_spec("warp") is None:
+        raise ValueError("impl='warp' needs warp-lang (pip install -e '.[warp]'); allowed without it: impl='jax'")
+
+
+def make_run(terrain, episode_s, omega, penalty, solver, target_distance, timestep, physics, chunk=None, unroll=1,
+             impl="jax"):
     m = robot.build_model(terrain, solver_iterations=solver[0], ls_iterations=solver[1], timestep=timestep,
                           **physics)
     samples = int(round(episode_s * SAMPLE_HZ))
     sub = int(round(1.0 / (SAMPLE_HZ * m.opt.timestep)))
     d = robot.initial_data(m)
     p0 = jnp.asarray(d.sensordata[robot.SENSOR_POS], jnp.float32)
+    if impl == "warp":
+        _check_warp()
+        return _make_run_warp(m, d, p0, terrain, episode_s, omega, penalty, target_distance, samples, sub, unroll)
     mx = mjx.put_model(m, impl="jax")
     d0 = mjx.put_data(m, d, impl="jax")
     heights = jnp.asarray(terrain.heights, jnp.float32)
@@ -124,6 +141,45 @@ def make_run(terrain, episode_s, omega, penalty, solver, target_distance, timest
     return run, fn, trajectory, samples * sub
 
 
+def _make_run_warp(m, d, p0, terrain, episode_s, omega, penalty, target_distance, samples, sub, unroll):
+    """make_run for ``impl='warp'``: the same rollout and objectives on MuJoCo Warp's physics.
+
+    Warp sizes its contact buffer over all worlds, so the initial state is made per batch size
+    (``WARP_CONTACTS_PER_WORLD`` contacts a world). One device: Warp runs on the default one."""
+    mx = mjx.put_model(m, impl="warp")
+    heights = jnp.asarray(terrain.heights, jnp.float32)
+    static = dict(samples=samples, sub=sub, omega=float(omega), episode_s=float(episode_s),
+                  penalty=float(penalty), half_size=float(terrain.half_size),
+                  target_distance=None if target_distance is None else float(target_distance))
+    if unroll != 1:
+        static["unroll"] = int(unroll)
+    states: dict[int, Any] = {}
+
+    def d0_for(n: int):
+        if n not in states:
+            states[n] = mjx.put_data(m, d, impl="warp", naconmax=n * WARP_CONTACTS_PER_WORLD, njmax=WARP_NJMAX)
+        return states[n]
+
+    def fn(X):
+        X = jnp.asarray(X, jnp.float32)
+        return rollout_metrics(mx, d0_for(X.shape[0]), heights, p0, X, **static)
+
+    def run(X: np.ndarray):
+        return jax.tree.map(np.asarray, fn(np.asarray(X, np.float32)))
+
+    def trajectory(X: np.ndarray) -> np.ndarray:
+        X = jnp.asarray(X, jnp.float32)
+        out = rollout_sensors_jit(mx, d0_for(X.shape[0]), X, samples=samples, sub=sub, omega=float(omega),
+                                  unroll=int(unroll))
+        return np.asarray(out, np.float64)
+
+    run.model = m
+    run.mx = mx
+    run.impl = "warp"
+    run.parts = (mx, d0_for, heights, p0, static)
+    return run, fn, trajectory, samples * sub
+
+
 def stack_terrains(runs) -> "StackedTerrains":
     """One pure function for several terrains of one grid: ``(X (T, R, 54), idx (T,)) -> Metrics
     (T, R)``, block ``t`` simulated on terrain ``runs[idx[t]]``.
@@ -133,6 +189,10 @@ def stack_terrains(runs) -> "StackedTerrains":
     shared, and gaits of different terrains run in one program. The gait axis ``R`` is sharded
     over all local devices (``R`` must be a multiple of their count).
     """
+    if any(getattr(r, "impl", "jax") == "warp" for r in runs):
+        if not all(getattr(r, "impl", "jax") == "warp" for r in runs):
+            raise ValueError("stack_terrains: the terrains' models differ in impl (jax and warp)")
+        return WarpTerrains(runs)
     mx0, _, _, _, static0 = runs[0].parts
     leaves0, tree0 = jax.tree_util.tree_flatten_with_path(mx0)
     for r in runs[1:]:
@@ -191,3 +251,44 @@ class StackedTerrains:
     def __call__(self, X, idx):
         X, idx = jnp.asarray(X, jnp.float32), jnp.asarray(idx, jnp.int32)
         return self.compiled(X, idx)[0](*self.args, X, idx)
+
+
+class WarpTerrains:
+    """:func:`stack_terrains` for ``impl='warp'``: MuJoCo Warp cannot batch ``hfield_data`` over
+    worlds, so each block runs as its own program, one terrain after another (the model is an
+    argument: one compiled program serves every terrain of the grid)."""
+
+    n_devices = 1
+    args = ()  # the pool calls compiled(...)[0](*args, X, idx)
+
+    def __init__(self, runs):
+        self.runs = runs
+        self._exe: dict[int, Any] = {}
+
+    def compiled(self, X, idx):
+        """(callable, seconds spent compiling now: 0 if compiled before)."""
+        import time
+
+        rows = int(X.shape[1])
+        spent = 0.0
+        if rows not in self._exe:
+            t0 = time.perf_counter()
+            mx, d0_for, heights, p0, static = self.runs[0].parts
+            self._exe[rows] = rollout_metrics.lower(mx, d0_for(rows), heights, p0,
+                                                    jax.ShapeDtypeStruct((rows, X.shape[2]), jnp.float32),
+                                                    **static).compile()
+            spent = time.perf_counter() - t0
+        exe = self._exe[rows]
+
+        def call(X, idx):
+            outs = []
+            for t, i in enumerate(np.asarray(idx)):
+                mx, d0_for, heights, p0, _ = self.runs[int(i)].parts
+                outs.append(exe(mx, d0_for(rows), heights, p0, jnp.asarray(X[t], jnp.float32)))
+            return jax.tree.map(lambda *a: jnp.stack(a), *outs)
+
+        return call, spent
+
+    def __call__(self, X, idx):
+        X = jnp.asarray(X, jnp.float32)
+        return self.compiled(X, idx)[0](X, idx)

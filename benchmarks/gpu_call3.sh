@@ -1,0 +1,20 @@
+# GPU call 3: MuJoCo Warp through MJX (impl=warp) beside MJX-JAX (the default), on the same card.
+# Needs warp-lang on the machine: the two calls before this one carry .warpA and .warpB
+# (benchmarks/warp_pack.sh), and this call begins with benchmarks/warp_install.sh.
+# - throughput, E1 and E2, batch 16384, 1 s episodes: JAX 8:8 (the study's setting) against Warp
+#   at MuJoCo's 100:50 (Warp stops each world's solver at convergence, like C MuJoCo) and 8:8;
+# - fidelity and determinism, E2 (rocks), 2048 random gaits, 5 s episodes: rank correlation
+#   against C MuJoCo on the host's cores, and whether a second evaluation is bit-identical.
+# Outputs: $OUT/bench.tgz, then the rest of the call goes to the paper study (gpu_chunk.sh).
+# Usage on the device machine:
+#   source benchmarks/device_env.sh && bash benchmarks/warp_install.sh && bash benchmarks/gpu_call3.sh VERSION SECONDS [chunk args]
+mkdir -p /tmp/bench
+version=$1; total=$2; shift 2
+python3 -m benchmarks.throughput --backends mjx --mjx-batches 16384 --terrains E1,E2 --solvers 8:8 --repeat 2 \
+  --no-reference --out /tmp/bench/tp_jax 2>&1 | tail -4
+python3 -m benchmarks.throughput --backends mjx --mjx-batches 16384 --terrains E1,E2 --solvers 100:50,8:8 --repeat 2 \
+  --variants impl=warp --no-reference --out /tmp/bench/tp_warp 2>&1 | grep -v "^Module\|^Warp" | tail -8
+python3 -m benchmarks.mjx_fidelity E2 2048 --settings "8:8;100:50,impl=warp;8:8,impl=warp" --repeat-check \
+  2>&1 | grep -v "^Module\|^Warp" | tee /tmp/bench/fidelity_warp_E2.md
+tar czf $OUT/bench.tgz -C /tmp bench  # one file: a call returns at most 8
+[ $((total - SECONDS)) -gt 120 ] && TRGO_CODE_VERSION=$version bash experiments/gpu_chunk.sh $((total - SECONDS)) paper "$@"
