@@ -14,6 +14,13 @@ mkdir -p "$carry" "$full"
 rm -rf "$carry/checkpoints"  # units finished since the last call have dropped theirs
 tar xzf "$F/state.tgz" -C "$carry"
 if [ -f "$F/jaxcache.tgz" ]; then tar xzf "$F/jaxcache.tgz" -C "$carry"; fi
+# the next call carries .whl, the tracked files and $carry, unpacked, in 64 MiB: the cache goes first
+tracked=$(git ls-files -z | xargs -0 du -cb | tail -1 | cut -f1)
+carried=$(( $(du -sb .whl 2>/dev/null | cut -f1 || echo 0) + $(du -sb "$carry" | cut -f1) + tracked ))
+if [ "$carried" -gt $((64 * 1048576)) ] && [ -d "$carry/jaxcache" ]; then
+  rm -rf "$carry/jaxcache"
+  echo "$carry/jaxcache dropped: .whl, the tracked files and $carry came to $carried bytes, over the 64 MiB a call carries"
+fi
 if ls "$F"/cells.tgz.part-* >/dev/null 2>&1; then cat "$F"/cells.tgz.part-* | tar xz -C "$full"; fi
 cp "$carry/config.yaml" "$full/" && mkdir -p "$full/source" && cp -r "$carry/source/." "$full/source/"
 if [ -f "$F/bench.tgz" ]; then mkdir -p "runs/${cfg}_bench" && tar xzf "$F/bench.tgz" -C "runs/${cfg}_bench"; fi
