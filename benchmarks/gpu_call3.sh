@@ -10,11 +10,11 @@
 #   source benchmarks/device_env.sh && bash benchmarks/warp_install.sh && bash benchmarks/gpu_call3.sh VERSION SECONDS [chunk args]
 mkdir -p /tmp/bench
 version=$1; total=$2; shift 2
+pack() { tar czf $OUT/bench.tgz -C /tmp bench; }  # after every step: a hung step still returns the rest
 python3 -m benchmarks.throughput --backends mjx --mjx-batches 16384 --terrains E1,E2 --solvers 8:8 --repeat 2 \
-  --no-reference --out /tmp/bench/tp_jax 2>&1 | tail -4
-python3 -m benchmarks.throughput --backends mjx --mjx-batches 16384 --terrains E1,E2 --solvers 100:50,8:8 --repeat 2 \
-  --variants impl=warp --no-reference --out /tmp/bench/tp_warp 2>&1 | grep -v "^Module\|^Warp" | tail -8
-python3 -m benchmarks.mjx_fidelity E2 2048 --settings "8:8;100:50,impl=warp;8:8,impl=warp" --repeat-check \
-  2>&1 | grep -v "^Module\|^Warp" | tee /tmp/bench/fidelity_warp_E2.md
-tar czf $OUT/bench.tgz -C /tmp bench  # one file: a call returns at most 8
+  --no-reference --out /tmp/bench/tp_jax 2>&1 | tail -4; pack
+timeout 300 python3 -m benchmarks.throughput --backends mjx --mjx-batches 16384 --terrains E1,E2 --solvers 100:50,8:8 \
+  --repeat 2 --variants impl=warp --no-reference --out /tmp/bench/tp_warp 2>&1 | grep -v "^Module\|^Warp" | tail -8; pack
+timeout 200 python3 -m benchmarks.mjx_fidelity E2 2048 --settings "8:8;100:50,impl=warp;8:8,impl=warp" --repeat-check \
+  2>&1 | grep -v "^Module\|^Warp" | tee /tmp/bench/fidelity_warp_E2.md; pack
 [ $((total - SECONDS)) -gt 120 ] && TRGO_CODE_VERSION=$version bash experiments/gpu_chunk.sh $((total - SECONDS)) paper "$@"
