@@ -280,7 +280,8 @@ def write_report(root: Path, cfg, cells: list[dict], sources: list[dict], rows: 
     lines = [f"# Sweep report: {cfg.name}", ""]
     if cfg.description:
         lines += [cfg.description.strip(), ""]
-    backends = sorted({c.get("backend", "?") for c in cells + sources})
+    backends = sorted({c.get("backend", "?") + ("" if c.get("impl", "jax") == "jax" else f" ({c['impl']})")
+                       for c in cells + sources})
     codes = sorted({c.get("code", "unknown") for c in cells + sources})
     lines += [
         f"- written {_dt.datetime.now(_dt.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')} from the files in "
