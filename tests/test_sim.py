@@ -229,7 +229,7 @@ def test_impl_option_is_validated():
     assert make_evaluator("E0", backend="native", episode_s=0.02).impl == "jax"
 
 
-def test_warp_impl_walks_like_the_jax_one():
+def test_warp_impl_ranks_like_c_mujoco_and_pools():
     """MuJoCo Warp (the optional warp extra) on the CPU: the same gaits rank alike on E1, and
     the pool runs its terrains one after another with the direct call's numbers."""
     pytest.importorskip("warp")

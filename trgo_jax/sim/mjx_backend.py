@@ -93,17 +93,17 @@ def make_run(terrain, episode_s, omega, penalty, solver, target_distance, timest
     sub = int(round(1.0 / (SAMPLE_HZ * m.opt.timestep)))
     d = robot.initial_data(m)
     p0 = jnp.asarray(d.sensordata[robot.SENSOR_POS], jnp.float32)
-    if impl == "warp":
-        _check_warp()
-        return _make_run_warp(m, d, p0, terrain, episode_s, omega, penalty, target_distance, samples, sub, unroll)
-    mx = mjx.put_model(m, impl="jax")
-    d0 = mjx.put_data(m, d, impl="jax")
     heights = jnp.asarray(terrain.heights, jnp.float32)
     static = dict(samples=samples, sub=sub, omega=float(omega), episode_s=float(episode_s),
                   penalty=float(penalty), half_size=float(terrain.half_size),
                   target_distance=None if target_distance is None else float(target_distance))
     if unroll != 1:  # the default program stays the one compiled before this option existed
         static["unroll"] = int(unroll)
+    if impl == "warp":
+        _check_warp()
+        return _make_run_warp(m, d, p0, heights, static, chunk)
+    mx = mjx.put_model(m, impl="jax")
+    d0 = mjx.put_data(m, d, impl="jax")
     mesh = _device_mesh()
     ndev = mesh.devices.size
     sharding = NamedSharding(mesh, P("pop"))
@@ -141,18 +141,12 @@ def make_run(terrain, episode_s, omega, penalty, solver, target_distance, timest
     return run, fn, trajectory, samples * sub
 
 
-def _make_run_warp(m, d, p0, terrain, episode_s, omega, penalty, target_distance, samples, sub, unroll):
+def _make_run_warp(m, d, p0, heights, static, chunk):
     """make_run for ``impl='warp'``: the same rollout and objectives on MuJoCo Warp's physics.
 
     Warp sizes its contact buffer over all worlds, so the initial state is made per batch size
     (``WARP_CONTACTS_PER_WORLD`` contacts a world). One device: Warp runs on the default one."""
     mx = mjx.put_model(m, impl="warp")
-    heights = jnp.asarray(terrain.heights, jnp.float32)
-    static = dict(samples=samples, sub=sub, omega=float(omega), episode_s=float(episode_s),
-                  penalty=float(penalty), half_size=float(terrain.half_size),
-                  target_distance=None if target_distance is None else float(target_distance))
-    if unroll != 1:
-        static["unroll"] = int(unroll)
     states: dict[int, Any] = {}
 
     def d0_for(n: int):
@@ -165,19 +159,22 @@ def _make_run_warp(m, d, p0, terrain, episode_s, omega, penalty, target_distance
         return rollout_metrics(mx, d0_for(X.shape[0]), heights, p0, X, **static)
 
     def run(X: np.ndarray):
-        return jax.tree.map(np.asarray, fn(np.asarray(X, np.float32)))
+        step = chunk or X.shape[0]
+        parts = [jax.tree.map(np.asarray, fn(np.asarray(X[i:i + step], np.float32)))
+                 for i in range(0, X.shape[0], step)]
+        return jax.tree.map(lambda *a: np.concatenate(a), *parts)
 
     def trajectory(X: np.ndarray) -> np.ndarray:
         X = jnp.asarray(X, jnp.float32)
-        out = rollout_sensors_jit(mx, d0_for(X.shape[0]), X, samples=samples, sub=sub, omega=float(omega),
-                                  unroll=int(unroll))
+        out = rollout_sensors_jit(mx, d0_for(X.shape[0]), X, samples=static["samples"], sub=static["sub"],
+                                  omega=static["omega"], unroll=static.get("unroll", 1))
         return np.asarray(out, np.float64)
 
     run.model = m
     run.mx = mx
     run.impl = "warp"
     run.parts = (mx, d0_for, heights, p0, static)
-    return run, fn, trajectory, samples * sub
+    return run, fn, trajectory, static["samples"] * static["sub"]
 
 
 def stack_terrains(runs) -> "StackedTerrains":
@@ -189,15 +186,16 @@ def stack_terrains(runs) -> "StackedTerrains":
     shared, and gaits of different terrains run in one program. The gait axis ``R`` is sharded
     over all local devices (``R`` must be a multiple of their count).
     """
-    if any(getattr(r, "impl", "jax") == "warp" for r in runs):
-        if not all(getattr(r, "impl", "jax") == "warp" for r in runs):
-            raise ValueError("stack_terrains: the terrains' models differ in impl (jax and warp)")
+    impls = {getattr(r, "impl", "jax") for r in runs}
+    if len(impls) > 1 or any(r.parts[4] != runs[0].parts[4] for r in runs):
+        raise ValueError("stack_terrains: the terrains' models differ in impl or episode settings")
+    if impls == {"warp"}:
         return WarpTerrains(runs)
     mx0, _, _, _, static0 = runs[0].parts
     leaves0, tree0 = jax.tree_util.tree_flatten_with_path(mx0)
     for r in runs[1:]:
         leaves, tree = jax.tree_util.tree_flatten_with_path(r.parts[0])
-        if tree != tree0 or r.parts[4] != static0:
+        if tree != tree0:
             raise ValueError("stack_terrains: the terrains' models differ in structure or episode settings")
         for (path, a), (_, b) in zip(leaves0, leaves):
             if jax.tree_util.keystr(path) != ".hfield_data" and not (
