@@ -10,13 +10,18 @@ sees MJX's fixed iteration counts.
     python -m benchmarks.mjx_fidelity E2 128 --settings "8:16;8:16,max_contacts=12;8:8;8:4"
     python -m benchmarks.mjx_fidelity E2 2048 --settings "8:8;100:50,impl=warp" --repeat-check
 
-``--repeat-check`` evaluates each setting a second time and counts the rows that come out
-bit-identical (a reproducible seed needs deterministic physics: on a GPU, atomics may not be).
+``--repeat-check`` evaluates each setting a second time and reports how the two evaluations agree:
+rows bit-identical, rank correlation, and the median and largest relative change of f1 / f2 (a
+reproducible seed needs deterministic physics: on a GPU, atomics may not be). XLA's deterministic
+GPU kernels are one environment variable away, so compare in two processes:
+
+    XLA_FLAGS=--xla_gpu_deterministic_ops=true python -m benchmarks.mjx_fidelity E2 2048 --settings 8:8 --repeat-check
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 import jax
@@ -47,10 +52,13 @@ def main(argv: list[str] | None = None) -> None:
     ref = make_evaluator(args.terrain, backend="native", episode_s=5.0)(X)[0]
     dev = ", ".join(sorted({d.device_kind for d in jax.devices()}))
     print(f"{cpu_model()} ({dev}); terrain {args.terrain}, {args.n} random gaits, 5 s episodes")
-    extra = " rows identical on a second evaluation |" if args.repeat_check else ""
+    if os.environ.get("XLA_FLAGS"):
+        print(f"XLA_FLAGS={os.environ['XLA_FLAGS']}")
+    extra = (" second evaluation: rows identical | rho f1 / f2 | relative change of f1 / f2, median | largest |"
+             if args.repeat_check else "")
     print("| mjx setting | wall (s) | rho f1 / f2 vs native 100:50 | rho f1 / f2 vs the first setting | "
           "rows identical to the first |" + extra)
-    print("| --- | ---: | --- | --- | ---: |" + (" ---: |" if extra else ""))
+    print("| --- | ---: | --- | --- | ---: |" + (" ---: | --- | --- | --- |" if extra else ""))
     first = None
     for text in args.settings.split(";"):
         it, ls, kw = parse_setting(text)
@@ -59,11 +67,19 @@ def main(argv: list[str] | None = None) -> None:
                             **kw)
         F = ev(X)[0]
         wall = time.perf_counter() - t0
-        again = f" {int(np.all(ev(X)[0] == F, axis=1).sum())} of {args.n} |" if args.repeat_check else ""
-        first = F if first is None else first
         rho = lambda A: " / ".join(f"{spearmanr(A[:, k], F[:, k]).statistic:.3f}" for k in (0, 1))
+        again = repeat_columns(F, ev(X)[0], rho) if args.repeat_check else ""
+        first = F if first is None else first
         same = int(np.all(F == first, axis=1).sum())
         print(f"| {text} | {wall:.0f} | {rho(ref)} | {rho(first)} | {same} of {args.n} |{again}", flush=True)
+
+
+def repeat_columns(F: np.ndarray, G: np.ndarray, rho) -> str:
+    """Table cells comparing a second evaluation ``G`` of the same gaits with the first ``F``."""
+    rel = np.abs(G - F) / np.maximum(np.abs(F), 1e-12)
+    cell = lambda q: " / ".join(f"{q(rel[:, k]):.1e}" for k in (0, 1))
+    same = int(np.all(G == F, axis=1).sum())
+    return f" {same} of {len(F)} | {rho(G)} | {cell(np.median)} | {cell(np.max)} |"
 
 
 if __name__ == "__main__":

@@ -33,10 +33,11 @@ echo "target cells finished so far: $(wc -l < $run/finished_elsewhere.txt)"
 tar czf $OUT/state.tgz -C $run config.yaml source checkpoints finished_elsewhere.txt
 tar czf $OUT/jaxcache.tgz -C $carry jaxcache
 # the next call carries the wheels, the tracked files (~10 MB), the state and this cache in 64 MiB,
-# all unpacked (the carry counts the files as they lie, not the archives)
-state_b=$(du -sb $run/config.yaml $run/source $run/checkpoints $run/finished_elsewhere.txt | awk '{s+=$1} END {print s}')
-room=$(( 64 * 1048576 - $(du -sb .whl | cut -f1) - 12 * 1048576 - state_b ))
-cache_b=$(du -sb $carry/jaxcache | cut -f1)
+# all unpacked (the carry counts the files as they lie on disk, in blocks: a carry of 61.6 MiB of
+# bytes but 66.8 MiB of blocks was refused)
+state_b=$(du -s -B1 $run/config.yaml $run/source $run/checkpoints $run/finished_elsewhere.txt | awk '{s+=$1} END {print s}')
+room=$(( 64 * 1048576 - $(du -s -B1 .whl | cut -f1) - 12 * 1048576 - state_b ))
+cache_b=$(du -s -B1 $carry/jaxcache | cut -f1)
 if [ $cache_b -gt $room ]; then echo "compilation cache ($cache_b bytes) too large to carry (room: $room bytes): dropped"; rm $OUT/jaxcache.tgz; fi
 tar czf - -C $run cells | split -b 15m -d - $OUT/cells.tgz.part-
 ls -la $OUT

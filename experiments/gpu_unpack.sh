@@ -14,9 +14,10 @@ mkdir -p "$carry" "$full"
 rm -rf "$carry/checkpoints"  # units finished since the last call have dropped theirs
 tar xzf "$F/state.tgz" -C "$carry"
 if [ -f "$F/jaxcache.tgz" ]; then tar xzf "$F/jaxcache.tgz" -C "$carry"; fi
-# the next call carries .whl, the tracked files and $carry, unpacked, in 64 MiB: the cache goes first
-tracked=$(git ls-files -z | xargs -0 du -cb | tail -1 | cut -f1)
-carried=$(( $(du -sb .whl 2>/dev/null | cut -f1 || echo 0) + $(du -sb "$carry" | cut -f1) + tracked ))
+# the next call carries .whl, the tracked files and $carry, unpacked, in 64 MiB counted in disk blocks
+# (61.6 MiB of bytes, 66.8 MiB of blocks was refused): the cache goes first
+tracked=$(git ls-files -z | xargs -0 du -c -B1 | tail -1 | cut -f1)
+carried=$(( $(du -s -B1 .whl 2>/dev/null | cut -f1 || echo 0) + $(du -s -B1 "$carry" | cut -f1) + tracked ))
 if [ "$carried" -gt $((64 * 1048576)) ] && [ -d "$carry/jaxcache" ]; then
   rm -rf "$carry/jaxcache"
   echo "$carry/jaxcache dropped: .whl, the tracked files and $carry came to $carried bytes, over the 64 MiB a call carries"
