@@ -1,3 +1,4 @@
+import jax
 import mujoco
 import numpy as np
 import pytest
@@ -94,3 +95,45 @@ def test_initial_posture_stands_on_flat_ground(model):
     assert abs(d.qpos[0]) < 1e-3 and abs(d.qpos[1]) < 1e-3
     assert 0.1 < d.qpos[2] < 0.14
     assert d.ncon >= 6
+
+
+def _walk(m, q0, u, steps=100):
+    """C MuJoCo rollout of gait ``u`` from ``q0``: final qpos."""
+    amp, phase, offset = (np.asarray(a) for a in gait.decode(u))
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    d.qpos[:] = q0
+    mujoco.mj_forward(m, d)
+    for i in range(steps):
+        d.ctrl[:] = np.asarray(gait.targets(amp, phase, offset, 2 * np.pi, i * m.opt.timestep))
+        mujoco.mj_step(m, d)
+    return d.qpos.copy()
+
+
+def test_multi_terrain_model_walks_each_slot_like_its_own_model():
+    """A model with room for several terrains (MuJoCo Warp's pool) holds each slot's terrain; with
+    a slot's geom positions (terrain_slots) the robot walks exactly as on that terrain's own model,
+    and the parked heightfields sit out of reach below."""
+    ts = [terrains.load(n) for n in ("E1", "E2", "E0")]
+    own = [robot.build_model(t) for t in ts]
+    m = robot.build_model(ts[0], terrains=3)
+    assert (m.nhfield, m.ngeom) == (3, own[0].ngeom + 2) and robot.build_model(ts[0]).nhfield == 1
+    for k, mk in enumerate(own):
+        robot.set_slot_heights(m, k, mk.hfield_data)
+    np.testing.assert_array_equal(robot.model_heights(m), robot.model_heights(own[0]))
+    slots = robot.terrain_slots(m)
+    hf = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, n) for n in ("terrain", "terrain_1", "terrain_2")]
+    assert slots.shape == (3, m.ngeom, 3)
+    for k in range(3):
+        z = slots[k, hf, 2]
+        assert z[k] == -robot.HFIELD_OFFSET and np.all(np.delete(z, k) == -robot.HFIELD_OFFSET - robot.PARK_DEPTH)
+    u = np.asarray(gait.sample(jax.random.PRNGKey(3), 1, mode="tripod"))[0]
+    for k, mk in enumerate(own):
+        m.geom_pos[:] = slots[k]
+        np.testing.assert_array_equal(_walk(m, robot.initial_qpos(mk), u), _walk(mk, robot.initial_qpos(mk), u))
+    m.geom_pos[:] = slots[0]  # E2's start on E1's slot: another walk, so the comparison can fail
+    assert not np.array_equal(_walk(m, robot.initial_qpos(own[1]), u), _walk(own[1], robot.initial_qpos(own[1]), u))
+    with pytest.raises(ValueError, match="slot must be in"):
+        robot.set_slot_heights(m, 3, own[0].hfield_data)
+    with pytest.raises(ValueError, match="terrains must be a positive integer"):
+        robot.build_model(ts[0], terrains=0)

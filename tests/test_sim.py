@@ -231,7 +231,7 @@ def test_impl_option_is_validated():
 
 def test_warp_impl_ranks_like_c_mujoco_and_pools():
     """MuJoCo Warp (the optional warp extra) on the CPU: the same gaits rank alike on E1, and
-    the pool runs its terrains one after another with the direct call's numbers."""
+    the pool runs two terrains in one program with the direct calls' numbers."""
     pytest.importorskip("warp")
     from trgo_jax.sim.pool import EvaluationPool
 
@@ -242,6 +242,13 @@ def test_warp_impl_ranks_like_c_mujoco_and_pools():
     Fn, _ = make_evaluator("E1", backend="native", episode_s=0.5)(X)
     assert F.shape == (8, 2) and np.all(np.isfinite(F))
     assert spearmanr(F[:, 1], Fn[:, 1]).statistic > 0.8  # St of 0.5 s walks
-    pool = EvaluationPool({"E1": ev}, min_rows=8)
-    Fp, _ = pool.map(lambda _: pool.evaluator("E1")(X), [0], ["a"])[0]
+    # the pool runs both terrains in one program (one model, each world moves its terrain's
+    # heightfield into place): the direct calls' numbers, bit for bit, on the CPU
+    ev2 = make_evaluator("E2", backend="mjx", episode_s=0.5, impl="warp")
+    F2, _ = ev2(X)
+    assert not np.array_equal(F2, F)  # the terrains matter, so a pool that mixed them up would fail
+    pool = EvaluationPool({"E1": ev, "E2": ev2}, min_rows=8)
+    (Fp, _), (Fp2, _) = pool.map(lambda n: pool.evaluator(n)(X), ["E1", "E2"], ["a", "b"])
+    assert pool.programs == {(2, 8)}
     np.testing.assert_array_equal(Fp, F)
+    np.testing.assert_array_equal(Fp2, F2)

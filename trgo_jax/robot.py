@@ -58,6 +58,10 @@ HFIELD_Z = 1.6  # m, elevation range of the heightfield
 HFIELD_OFFSET = 0.6  # m, how far below z = 0 the heightfield's zero lies
 HFIELD_BASE = 0.1  # m, thickness of the heightfield's base box
 
+# How far below its place a heightfield of a multi-terrain model waits (m): beyond the reach of a
+# robot on the terrain in place (and of the simulators' bounding volumes).
+PARK_DEPTH = 100.0
+
 # Tilt beyond which the torso counts as flipped (objectives.py uses it).
 FALL_TILT_DEG = 60.0
 
@@ -118,21 +122,34 @@ CONES = ("pyramidal", "elliptic")
 def mjcf(half_size: float, grid: int, torso_z: float = 0.3, solver_iterations: int = 100,
          ls_iterations: int = 50, timestep: float = TIMESTEP, solver: str = "Newton",
          cone: str = "pyramidal", joint_limits: bool = True, foot_radius: float = FOOT_RADIUS,
-         max_contacts: int | None = None) -> str:
+         max_contacts: int | None = None, terrains: int = 1) -> str:
     """The MJCF text of the hexapod on a ``grid x grid`` heightfield spanning ``[-half, half]^2``.
 
     ``max_contacts``: MJX's ``max_contact_points`` (the deepest contacts kept, of the 4 per foot
-    MJX's sphere-heightfield collision emits); C MuJoCo ignores it."""
+    MJX's sphere-heightfield collision emits); C MuJoCo ignores it.
+
+    ``terrains`` > 1: the same number of heightfields of this grid (geoms ``terrain``,
+    ``terrain_1``, ...), the first in place and the others parked ``PARK_DEPTH`` below it, out of
+    reach: a batched simulator that can vary ``geom_pos`` per world but not ``hfield_data``
+    (MuJoCo Warp) moves one of them into place per world (:func:`terrain_slots`)."""
     if solver not in SOLVERS:
         raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")
     if cone not in CONES:
         raise ValueError(f"cone must be one of {CONES}, got {cone!r}")
     if max_contacts is not None and not (isinstance(max_contacts, int) and max_contacts >= 1):
         raise ValueError(f"max_contacts must be a positive integer or None, got {max_contacts!r}")
+    if not (isinstance(terrains, int) and terrains >= 1):
+        raise ValueError(f"terrains must be a positive integer, got {terrains!r}")
     custom = ("" if max_contacts is None else
               f'\n  <custom><numeric name="max_contact_points" data="{max_contacts}"/></custom>')
     legs = "".join(_leg_xml(leg, foot_radius) for leg in range(1, gait.N_LEGS + 1))
     sx, sy, sz = (s / 2.0 for s in TORSO_SIZE)
+    hfield = f'nrow="{grid}" ncol="{grid}" size="{half_size} {half_size} {HFIELD_Z} {HFIELD_BASE}"'
+    ground = f'contype="0" conaffinity="1" condim="3" friction="{FRICTION} 0.005 0.0001" rgba="0.45 0.6 0.35 1"'
+    parked = range(1, terrains)
+    more_assets = "".join(f'\n    <hfield name="terrain_{k}" {hfield}/>' for k in parked)
+    more_geoms = "".join(f'\n    <geom name="terrain_{k}" type="hfield" hfield="terrain_{k}" '
+                         f'pos="0 0 {-HFIELD_OFFSET - PARK_DEPTH}" {ground}/>' for k in parked)
     return f"""
 <mujoco model="trgo_hexapod">
   <compiler angle="degree" autolimits="true"/>
@@ -142,12 +159,12 @@ def mjcf(half_size: float, grid: int, torso_z: float = 0.3, solver_iterations: i
     <joint damping="{DAMPING}" armature="{ARMATURE}" limited="{'true' if joint_limits else 'false'}"/>
   </default>
   <asset>
-    <hfield name="terrain" nrow="{grid}" ncol="{grid}" size="{half_size} {half_size} {HFIELD_Z} {HFIELD_BASE}"/>
+    <hfield name="terrain" {hfield}/>{more_assets}
   </asset>
   <worldbody>
     <light pos="0 0 4" dir="0 0 -1" directional="true"/>
     <geom name="terrain" type="hfield" hfield="terrain" pos="0 0 {-HFIELD_OFFSET}"
-          contype="0" conaffinity="1" condim="3" friction="{FRICTION} 0.005 0.0001" rgba="0.45 0.6 0.35 1"/>
+          {ground}/>{more_geoms}
     <body name="torso" pos="0 0 {torso_z}">
       <freejoint name="root"/>
       <geom name="torso_geom" type="box" size="{sx} {sy} {sz}" mass="{TORSO_MASS}"
@@ -192,7 +209,7 @@ def standing_height(half_size: float, grid: int, foot_radius: float = FOOT_RADIU
 def build_model(terrain, solver_iterations: int = 100, ls_iterations: int = 50,
                 timestep: float = TIMESTEP, solver: str = "Newton", cone: str = "pyramidal",
                 joint_limits: bool = True, foot_radius: float = FOOT_RADIUS,
-                max_contacts: int | None = None) -> mujoco.MjModel:
+                max_contacts: int | None = None, terrains: int = 1) -> mujoco.MjModel:
     """The hexapod on ``terrain`` (a :class:`trgo_jax.terrains.Terrain` or anything with
     ``heights (R, C)`` in metres and ``half_size``), as a compiled ``mujoco.MjModel``.
 
@@ -202,6 +219,9 @@ def build_model(terrain, solver_iterations: int = 100, ls_iterations: int = 50,
     ``solver``, ``cone``, ``joint_limits``, ``foot_radius``, ``max_contacts`` (MJX only): physics variants
     for speed studies (the servo's
     ``ctrlrange`` keeps the targets in the joint range either way); defaults are the reference.
+
+    ``terrains`` > 1: room for that many terrains of this grid, ``terrain`` in the first slot
+    (:func:`mjcf`; fill the others with :func:`set_slot_heights`).
     """
     heights = np.asarray(terrain.heights, dtype=np.float64)
     if heights.ndim != 2 or heights.shape[0] != heights.shape[1]:
@@ -217,11 +237,37 @@ def build_model(terrain, solver_iterations: int = 100, ls_iterations: int = 50,
     m = mujoco.MjModel.from_xml_string(
         mjcf(half, grid, torso_z=z0, solver_iterations=solver_iterations, ls_iterations=ls_iterations,
              timestep=timestep, solver=solver, cone=cone, joint_limits=joint_limits,
-             foot_radius=foot_radius, max_contacts=max_contacts)
+             foot_radius=foot_radius, max_contacts=max_contacts, terrains=terrains)
     )
     # Normalised elevation, row r at y = -half + r * cell (MuJoCo's hfield layout).
-    m.hfield_data[:] = ((heights + HFIELD_OFFSET) / HFIELD_Z).astype(np.float32).ravel()
+    n = grid * grid
+    m.hfield_data[:n] = ((heights + HFIELD_OFFSET) / HFIELD_Z).astype(np.float32).ravel()
+    for k in range(1, terrains):  # until filled, every slot holds the first terrain
+        m.hfield_data[k * n:(k + 1) * n] = m.hfield_data[:n]
     return m
+
+
+def set_slot_heights(m: mujoco.MjModel, slot: int, hfield_data: np.ndarray) -> None:
+    """Put a terrain (the ``hfield_data`` of a one-terrain model of the same grid) into ``slot``
+    of a multi-terrain model."""
+    n = int(m.hfield_nrow[0] * m.hfield_ncol[0])
+    if not 0 <= slot < m.nhfield or np.size(hfield_data) != n:
+        raise ValueError(f"slot must be in [0, {m.nhfield}) and the data of {n} points, "
+                         f"got slot {slot} and {np.size(hfield_data)} points")
+    m.hfield_data[slot * n:(slot + 1) * n] = np.ravel(hfield_data)
+
+
+def terrain_slots(m: mujoco.MjModel) -> np.ndarray:
+    """``geom_pos`` of a multi-terrain model (:func:`mjcf`) with each slot's terrain in place:
+    ``(nhfield, ngeom, 3)``, row ``k`` has heightfield ``k`` at the terrain's place and every other
+    heightfield parked below it."""
+    geoms = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "terrain" if k == 0 else f"terrain_{k}")
+             for k in range(m.nhfield)]
+    pos = np.repeat(np.asarray(m.geom_pos)[None], m.nhfield, axis=0)
+    for k in range(m.nhfield):
+        for j, g in enumerate(geoms):
+            pos[k, g] = (0.0, 0.0, -HFIELD_OFFSET - (0.0 if j == k else PARK_DEPTH))
+    return pos
 
 
 START_FOOTPRINT = (0.6, 0.6)  # m, half-extents around the centre that the feet may cover
@@ -241,9 +287,10 @@ def start_ground(heights: np.ndarray, half: float) -> float:
 
 
 def model_heights(m: mujoco.MjModel) -> np.ndarray:
-    """The terrain heights (m, world z) held in a model built by :func:`build_model`."""
+    """The terrain heights (m, world z) held in a model built by :func:`build_model` (its first
+    slot, for a multi-terrain model)."""
     nrow, ncol = int(m.hfield_nrow[0]), int(m.hfield_ncol[0])
-    return m.hfield_data.reshape(nrow, ncol).astype(np.float64) * HFIELD_Z - HFIELD_OFFSET
+    return m.hfield_data[:nrow * ncol].reshape(nrow, ncol).astype(np.float64) * HFIELD_Z - HFIELD_OFFSET
 
 
 def initial_qpos(m: mujoco.MjModel) -> np.ndarray:

@@ -101,7 +101,8 @@ def make_run(terrain, episode_s, omega, penalty, solver, target_distance, timest
         static["unroll"] = int(unroll)
     if impl == "warp":
         _check_warp()
-        return _make_run_warp(m, d, p0, heights, static, chunk)
+        build = dict(solver_iterations=solver[0], ls_iterations=solver[1], timestep=timestep, **physics)
+        return _make_run_warp(m, d, p0, heights, static, chunk, (terrain, build))
     mx = mjx.put_model(m, impl="jax")
     d0 = mjx.put_data(m, d, impl="jax")
     mesh = _device_mesh()
@@ -141,7 +142,7 @@ def make_run(terrain, episode_s, omega, penalty, solver, target_distance, timest
     return run, fn, trajectory, samples * sub
 
 
-def _make_run_warp(m, d, p0, heights, static, chunk):
+def _make_run_warp(m, d, p0, heights, static, chunk, build):
     """make_run for ``impl='warp'``: the same rollout and objectives on MuJoCo Warp's physics.
 
     Warp sizes its contact buffer over all worlds, so the initial state is made per batch size
@@ -173,6 +174,7 @@ def _make_run_warp(m, d, p0, heights, static, chunk):
     run.model = m
     run.mx = mx
     run.impl = "warp"
+    run.build = build  # (terrain, build_model kwargs): WarpTerrains builds its multi-terrain model from them
     run.parts = (mx, d0_for, heights, p0, static)
     return run, fn, trajectory, static["samples"] * static["sub"]
 
@@ -252,41 +254,76 @@ class StackedTerrains:
 
 
 class WarpTerrains:
-    """:func:`stack_terrains` for ``impl='warp'``: MuJoCo Warp cannot batch ``hfield_data`` over
-    worlds, so each block runs as its own program, one terrain after another (the model is an
-    argument: one compiled program serves every terrain of the grid)."""
+    """:func:`stack_terrains` for ``impl='warp'``. MuJoCo Warp cannot vary ``hfield_data`` over
+    worlds, but it can vary ``geom_pos``: one model holds every terrain of the pool as its own
+    heightfield (:func:`trgo_jax.robot.mjcf` with ``terrains``), and each world moves its terrain's
+    heightfield into place and parks the others far below (:func:`trgo_jax.robot.terrain_slots`).
+    So gaits of different terrains run in one program, as in the JAX pool: ``(X (T, R, 54),
+    idx (T,)) -> Metrics (T, R)``, and the model and terrains are arguments of the program."""
 
     n_devices = 1
-    args = ()  # the pool calls compiled(...)[0](*args, X, idx)
+    args = ()  # the pool calls compiled(X, idx)[0](*args, X, idx): the state is sized per batch
 
     def __init__(self, runs):
-        self.runs = runs
-        self._exe: dict[int, Any] = {}
+        (terrain, build), builds = runs[0].build, [r.build[1] for r in runs]
+        models = [r.model for r in runs]
+        if any(b != build for b in builds) or any(
+                (mm.hfield_nrow[0], mm.hfield_ncol[0]) != (models[0].hfield_nrow[0], models[0].hfield_ncol[0])
+                or not np.array_equal(mm.hfield_size, models[0].hfield_size) for mm in models):
+            raise ValueError("stack_terrains: the terrains' models differ in grid, placement or physics")
+        m = robot.build_model(terrain, terrains=len(runs), **build)
+        for k, mm in enumerate(models):
+            robot.set_slot_heights(m, k, mm.hfield_data)
+        self.model = m
+        self.mx = mjx.put_model(m, impl="warp")
+        self.d = robot.initial_data(m)
+        pos = robot.terrain_slots(m)
+        xpos = np.repeat(self.d.geom_xpos[None], len(runs), axis=0)  # world geoms: geom_xpos = geom_pos
+        static = np.asarray(m.geom_bodyid) == 0
+        xpos[:, static] = pos[:, static]
+        self.slots = (jnp.asarray(pos, jnp.float32), jnp.asarray(xpos, jnp.float32),
+                      jnp.asarray(np.stack([robot.initial_qpos(mm) for mm in models]), jnp.float32),
+                      jnp.stack([r.parts[2] for r in runs]), jnp.stack([r.parts[3] for r in runs]))
+        self.static = tuple(sorted(runs[0].parts[4].items()))
+        self._states: dict[int, Any] = {}
+        self._exe: dict[tuple, Any] = {}
+
+    def _d0(self, worlds: int):
+        if worlds not in self._states:
+            self._states[worlds] = mjx.put_data(self.model, self.d, impl="warp",
+                                                naconmax=worlds * WARP_CONTACTS_PER_WORLD, njmax=WARP_NJMAX)
+        return self._states[worlds]
 
     def compiled(self, X, idx):
-        """(callable, seconds spent compiling now: 0 if compiled before)."""
+        """(callable ``(X, idx) -> Metrics``, seconds spent compiling now: 0 if compiled before)."""
         import time
 
-        rows = int(X.shape[1])
+        shape = (tuple(X.shape), tuple(np.shape(idx)))
+        d0 = self._d0(int(X.shape[0] * X.shape[1]))
         spent = 0.0
-        if rows not in self._exe:
+        if shape not in self._exe:
             t0 = time.perf_counter()
-            mx, d0_for, heights, p0, static = self.runs[0].parts
-            self._exe[rows] = rollout_metrics.lower(mx, d0_for(rows), heights, p0,
-                                                    jax.ShapeDtypeStruct((rows, X.shape[2]), jnp.float32),
-                                                    **static).compile()
+            self._exe[shape] = _warp_terrains_rollout.lower(
+                self.mx, d0, *self.slots, jax.ShapeDtypeStruct(X.shape, jnp.float32),
+                jax.ShapeDtypeStruct(np.shape(idx), jnp.int32), static=self.static).compile()
             spent = time.perf_counter() - t0
-        exe = self._exe[rows]
-
-        def call(X, idx):
-            outs = []
-            for t, i in enumerate(np.asarray(idx)):
-                mx, d0_for, heights, p0, _ = self.runs[int(i)].parts
-                outs.append(exe(mx, d0_for(rows), heights, p0, jnp.asarray(X[t], jnp.float32)))
-            return jax.tree.map(lambda *a: jnp.stack(a), *outs)
-
-        return call, spent
+        exe = self._exe[shape]
+        return (lambda X, idx: exe(self.mx, d0, *self.slots, jnp.asarray(X, jnp.float32),
+                                   jnp.asarray(idx, jnp.int32))), spent
 
     def __call__(self, X, idx):
         X = jnp.asarray(X, jnp.float32)
         return self.compiled(X, idx)[0](X, idx)
+
+
+@functools.partial(jax.jit, static_argnames=("static",))
+def _warp_terrains_rollout(mx, d0, geom_pos, geom_xpos, qpos, heights, p0, X, idx, static):
+    """:class:`WarpTerrains`' program: block ``t`` of ``X`` on terrain slot ``idx[t]``."""
+    take = lambda a: jnp.take(a, idx, axis=0)
+
+    def one(gp, gx, q, h, p, x):
+        # MuJoCo Warp places the world body's (static) geoms once, in put_data, and keeps their
+        # geom_xpos; geom_pos is set too, for an implementation that would place them every step
+        return rollout_metrics(mx.replace(geom_pos=gp), d0.replace(qpos=q, geom_xpos=gx), h, p, x, **dict(static))
+
+    return jax.vmap(one)(take(geom_pos), take(geom_xpos), take(qpos), take(heights), take(p0), X)
