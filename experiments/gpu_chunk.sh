@@ -1,13 +1,14 @@
 # One device call of a long GPU study. Resumes the run state carried in runs/<name>_carry
-# (config.yaml, source/, checkpoints/, and jaxcache/, XLA's compiled programs from the last
-# call: name runs/<name>_carry in the call's `carry`), runs the sweep for at most SECONDS, then
-# packs into $OUT:
+# (state.tgz and jaxcache.tgz, XLA's compiled programs, from the last call, as
+# experiments/gpu_unpack.sh leaves them; at the start, a folder with config.yaml and perhaps
+# source/: name runs/<name>_carry in the call's `carry`), runs the sweep for at most SECONDS,
+# then packs into $OUT:
 #   state.tgz          config, source runs, checkpoints and finished_elsewhere.txt (the ids of
-#                      every target cell finished so far, this call's included): unpack into
-#                      runs/<name>_carry for the next call. The cells themselves stay here (at
+#                      every target cell finished so far, this call's included): the next call
+#                      carries it as it is (packed: half the size). The cells themselves stay here (at
 #                      about 200 kB each, the study's 135 would not fit the carry beside the wheels).
 #   jaxcache.tgz       the persistent compilation cache (when it fits the 64 MiB carry beside the
-#                      wheels, the tracked files and the state), unpack into runs/<name>_carry too; it saves
+#                      wheels, the tracked files and the state), carried packed too; it saves
 #                      the next call most of its compile time (the same shapes on the same GPU kind)
 #   cells.tgz.part-*   the cells finished in this call (result files), split under the 16 MiB limit
 #   sweep.log, files.txt
@@ -22,9 +23,12 @@ run=/tmp/run_$cfg
 carry=runs/${cfg}_carry
 mkdir -p $run $carry/jaxcache
 export JAX_COMPILATION_CACHE_DIR=$PWD/$carry/jaxcache
-(cd $carry && tar cf - --exclude=./jaxcache .) | tar xf - -C $run
+# the carry holds the archives of the last call (gpu_unpack.sh), or a folder to start from
+if [ -f $carry/state.tgz ]; then tar xzf $carry/state.tgz -C $run
+else (cd $carry && tar cf - --exclude=./jaxcache --exclude=./jaxcache.tgz .) | tar xf - -C $run; fi
+if [ -f $carry/jaxcache.tgz ]; then tar xzf $carry/jaxcache.tgz -C $carry; fi
 echo "compilation cache: $(ls $carry/jaxcache | wc -l) entries, $(du -sm $carry/jaxcache | cut -f1) MB"
-timeout --signal=INT -k ${TRGO_STOP_GRACE:-60} $secs python3 -m experiments.sweep --config $cfg --backend mjx --out $run --no-progress "$@" 2>&1 | grep -v warp | tee $OUT/sweep.log
+timeout --signal=INT -k ${TRGO_STOP_GRACE:-60} $secs python3 -m experiments.sweep --config $cfg --backend mjx --out $run --no-progress "$@" 2>&1 | grep -v "^Module \|^Warp \|^   \|^Failed to import" | tee $OUT/sweep.log
 echo "sweep exit: ${PIPESTATUS[0]}"
 (cd $run && ls source cells checkpoints) > $OUT/files.txt 2>&1
 (cd $run && { cat finished_elsewhere.txt 2>/dev/null || true; ls cells | sed -n 's/\.npz$//p'; } | sort -u \
@@ -32,12 +36,11 @@ echo "sweep exit: ${PIPESTATUS[0]}"
 echo "target cells finished so far: $(wc -l < $run/finished_elsewhere.txt)"
 tar czf $OUT/state.tgz -C $run config.yaml source checkpoints finished_elsewhere.txt
 tar czf $OUT/jaxcache.tgz -C $carry jaxcache
-# the next call carries the wheels, the tracked files (~10 MB), the state and this cache in 64 MiB,
-# all unpacked (the carry counts the files as they lie on disk, in blocks: a carry of 61.6 MiB of
-# bytes but 66.8 MiB of blocks was refused)
-state_b=$(du -s -B1 $run/config.yaml $run/source $run/checkpoints $run/finished_elsewhere.txt | awk '{s+=$1} END {print s}')
-room=$(( 64 * 1048576 - $(du -s -B1 .whl | cut -f1) - 12 * 1048576 - state_b ))
-cache_b=$(du -s -B1 $carry/jaxcache | cut -f1)
+# the next call carries the wheels, the tracked files (~11 MB), and these two archives in 64 MiB
+# (the carry counts the files as they lie on disk, in blocks: a carry of 61.6 MiB of bytes but
+# 66.8 MiB of blocks was refused)
+room=$(( 64 * 1048576 - $(du -s -B1 .whl | cut -f1) - 12 * 1048576 - $(du -B1 $OUT/state.tgz | cut -f1) ))
+cache_b=$(du -B1 $OUT/jaxcache.tgz | cut -f1)
 if [ $cache_b -gt $room ]; then echo "compilation cache ($cache_b bytes) too large to carry (room: $room bytes): dropped"; rm $OUT/jaxcache.tgz; fi
 tar czf - -C $run cells | split -b 15m -d - $OUT/cells.tgz.part-
 ls -la $OUT

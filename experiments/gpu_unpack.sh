@@ -1,7 +1,8 @@
-# Here, after a device call of experiments/gpu_chunk.sh (or benchmarks/gpu_call2.sh): unpack what
+# Here, after a device call of experiments/gpu_chunk.sh (or benchmarks/gpu_call*.sh): keep what
 # it returned so that the next call resumes, and gather the finished cells for the report.
 # Usage: bash experiments/gpu_unpack.sh FILES_AT CONFIG     (FILES_AT: the reply's files_at)
-#   runs/CONFIG_carry   config, source runs, checkpoints and XLA's cache: carry it in the next call
+#   runs/CONFIG_carry   state.tgz (config, source runs, checkpoints, finished_elsewhere.txt) and
+#                       jaxcache.tgz (XLA's cache), packed: carry it in the next call
 #   runs/CONFIG         every finished cell so far beside the config and sources: the folder
 #                       `python -m experiments.sweep --out runs/CONFIG --report-only` (its own config)
 #                       reports on (then commit report.md, summary.csv and plots/ under experiments/results/)
@@ -10,19 +11,22 @@ set -euo pipefail
 F=$1; cfg=$2
 carry=runs/${cfg}_carry; full=runs/$cfg
 [ -f "$F/state.tgz" ] || { echo "no state.tgz in $F: the sweep did not get to pack its state" >&2; exit 1; }
-mkdir -p "$carry" "$full"
-rm -rf "$carry/checkpoints"  # units finished since the last call have dropped theirs
-tar xzf "$F/state.tgz" -C "$carry"
-if [ -f "$F/jaxcache.tgz" ]; then tar xzf "$F/jaxcache.tgz" -C "$carry"; fi
-# the next call carries .whl, the tracked files and $carry, unpacked, in 64 MiB counted in disk blocks
+mkdir -p "$full"
+rm -rf "$carry" && mkdir -p "$carry"  # units finished since the last call have dropped their checkpoints
+cp "$F/state.tgz" "$carry/" && chmod u+w "$carry/state.tgz"
+if [ -f "$F/jaxcache.tgz" ]; then cp "$F/jaxcache.tgz" "$carry/" && chmod u+w "$carry/jaxcache.tgz"; fi
+# the next call carries .whl, the tracked files and $carry in 64 MiB, counted in disk blocks
 # (61.6 MiB of bytes, 66.8 MiB of blocks was refused): the cache goes first
 tracked=$(git ls-files -z | xargs -0 du -c -B1 | tail -1 | cut -f1)
 carried=$(( $(du -s -B1 .whl 2>/dev/null | cut -f1 || echo 0) + $(du -s -B1 "$carry" | cut -f1) + tracked ))
-if [ "$carried" -gt $((64 * 1048576)) ] && [ -d "$carry/jaxcache" ]; then
-  rm -rf "$carry/jaxcache"
-  echo "$carry/jaxcache dropped: .whl, the tracked files and $carry came to $carried bytes, over the 64 MiB a call carries"
+if [ "$carried" -gt $((64 * 1048576)) ] && [ -f "$carry/jaxcache.tgz" ]; then
+  rm "$carry/jaxcache.tgz"
+  echo "$carry/jaxcache.tgz dropped: .whl, the tracked files and $carry came to $carried bytes, over the 64 MiB a call carries"
+  carried=$(( carried - $(du -B1 "$F/jaxcache.tgz" | cut -f1) ))
 fi
+[ "$carried" -le $((64 * 1048576)) ] || echo "warning: .whl, the tracked files and $carry come to $carried bytes, over the 64 MiB a call carries" >&2
 if ls "$F"/cells.tgz.part-* >/dev/null 2>&1; then cat "$F"/cells.tgz.part-* | tar xz -C "$full"; fi
-cp "$carry/config.yaml" "$full/" && mkdir -p "$full/source" && cp -r "$carry/source/." "$full/source/"
+tar xzf "$F/state.tgz" -C "$full" config.yaml source
 if [ -f "$F/bench.tgz" ]; then mkdir -p "runs/${cfg}_bench" && tar xzf "$F/bench.tgz" -C "runs/${cfg}_bench"; fi
-echo "$carry: $(ls "$carry/checkpoints" 2>/dev/null | grep -c "\.npz$") checkpoints, $(ls "$carry/source" | grep -c "\.npz$") source runs; $full: $(ls "$full/cells" 2>/dev/null | grep -c "\.npz$") finished cells"
+echo "$carry: $(tar tzf "$carry/state.tgz" | grep -c "^checkpoints/.*\.npz$" || true) checkpoints," \
+  "$(tar tzf "$carry/state.tgz" | grep -c "^source/.*\.npz$" || true) source runs; $full: $(ls "$full/cells" 2>/dev/null | grep -c "\.npz$") finished cells"
