@@ -2,7 +2,11 @@
 # that brought .warpA and .warpB (benchmarks/warp_pack.sh): put warp-lang into /tmp/site.
 # A call's carried paths do not stay in the repo for the next call, so each of those two calls
 # copies its part to /tmp/wp (which stays while the machine is warm): see benchmarks/results/gpu/README.md.
+# On a machine kept warm since an earlier install, warp is still in /tmp/site: nothing to do.
 set -euo pipefail
+if python3 -c "import warp" 2>/dev/null; then
+  python3 -c "import warp as wp; wp.init(); print('warp', wp.__version__, wp.get_cuda_devices(), '(installed before)')"; exit 0
+fi
 A=.warpA; B=.warpB
 [ -f $A/warp.so.xz.part-00 ] || A=/tmp/wp/.warpA
 [ -f $B/warp_pkg.tgz ] || B=/tmp/wp/.warpB
