@@ -1,9 +1,10 @@
 # GPU call 4: is the GPU study reproducible, and how fast is MuJoCo Warp's pool over a study's terrains?
 # - determinism, E2, 1024 random gaits, 5 s episodes, MJX-JAX 8:8: each evaluated twice, with
 #   XLA's default kernels and with --xla_gpu_deterministic_ops=true (rows bit-identical, rank
-#   correlation and relative change between the two evaluations), and the throughput of both;
+#   correlation and relative change between the two evaluations), and the throughput of both
+#   (E2, batch 16384, in this call);
 # - the pooled program (benchmarks.pool_throughput) over the nine failure.yaml terrains x 3000 rows
-#   (one generation of its 15 units, 1 s episodes): MJX-JAX 8:8 against Warp (one model holding the
+#   (one generation of its 27 target units, 1 s episodes): MJX-JAX 8:8 against Warp (one model holding the
 #   nine terrains);
 # then the rest of the call goes to the paper study (gpu_chunk.sh). Outputs: $OUT/bench.tgz, packed
 # after every step.
@@ -16,6 +17,8 @@ quiet() { grep -v "^Module\|^Warp\|^   \|Failed to import"; }
 timeout 90 python3 -m benchmarks.mjx_fidelity E2 1024 --settings "8:8" --repeat-check 2>&1 | quiet | tee /tmp/bench/repeat_default.md; pack
 XLA_FLAGS=--xla_gpu_deterministic_ops=true timeout 120 python3 -m benchmarks.mjx_fidelity E2 1024 --settings "8:8" \
   --repeat-check 2>&1 | quiet | tee /tmp/bench/repeat_deterministic.md; pack
+timeout 60 python3 -m benchmarks.throughput --backends mjx --mjx-batches 16384 --terrains E2 --solvers 8:8 --repeat 1 \
+  --no-reference --out /tmp/bench/tp_default 2>&1 | quiet | tail -3; pack
 XLA_FLAGS=--xla_gpu_deterministic_ops=true timeout 100 python3 -m benchmarks.throughput --backends mjx --mjx-batches 16384 \
   --terrains E2 --solvers 8:8 --repeat 1 --no-reference --out /tmp/bench/tp_deterministic 2>&1 | quiet | tail -3; pack
 timeout 240 python3 -m benchmarks.pool_throughput --terrains failure --rows 3000 --impls warp,jax --out /tmp/bench/pool_failure \
