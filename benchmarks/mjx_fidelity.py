@@ -46,7 +46,7 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("terrain")
     p.add_argument("n", type=int)
     p.add_argument("--settings", default="8:16;8:16,max_contacts=12;8:16,max_contacts=8")
-    p.add_argument("--repeat-check", action="store_true", help="evaluate twice, count identical rows")
+    p.add_argument("--repeat-check", action="store_true", help="evaluate each setting twice and compare")
     args = p.parse_args(argv)
     X = gait.sample(jax.random.PRNGKey(1), args.n)
     ref = make_evaluator(args.terrain, backend="native", episode_s=5.0)(X)[0]

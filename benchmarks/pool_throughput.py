@@ -33,10 +33,10 @@ PRESETS = {
 }
 
 
-def time_pool(names: list[str], rows: int, impl: str, episode_s: float, repeat: int, solver=None) -> dict:
-    """Steps/s of one pooled program over ``names`` x ``rows`` gaits (one ``EvaluationPool`` batch)."""
-    kw = {} if solver is None else dict(solver_iterations=solver[0], ls_iterations=solver[1])
-    evs = [make_evaluator(n, backend="mjx", episode_s=episode_s, impl=impl, **kw) for n in names]
+def time_pool(names: list[str], rows: int, impl: str, episode_s: float, repeat: int) -> dict:
+    """Steps/s of one pooled program over ``names`` x ``rows`` gaits (one ``EvaluationPool`` batch),
+    at each implementation's default solver."""
+    evs = [make_evaluator(n, backend="mjx", episode_s=episode_s, impl=impl) for n in names]
     fn = mjx_backend.stack_terrains([ev._run for ev in evs])
     X = np.asarray(gait.sample(jax.random.PRNGKey(0), rows * len(names), mode="tripod"), np.float32)
     X, idx = jax.numpy.asarray(X.reshape(len(names), rows, -1)), jax.numpy.arange(len(names), dtype=jax.numpy.int32)
@@ -93,7 +93,7 @@ def main(argv: list[str] | None = None) -> dict:
             except Exception as e:  # out of memory, a missing warp: record and go on
                 r = {"impl": impl, "terrains": len(names), "rows": rows, "error": f"{type(e).__name__}: {e}"[:300]}
             result["rows"].append(r)
-            print({k: v for k, v in r.items()}, flush=True)
+            print(r, flush=True)
     if args.out:
         out = Path(args.out)
         out.parent.mkdir(parents=True, exist_ok=True)
