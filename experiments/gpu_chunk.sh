@@ -21,13 +21,15 @@
 secs=$1; cfg=$2; shift 2
 run=/tmp/run_$cfg
 carry=runs/${cfg}_carry
-mkdir -p $run $carry/jaxcache
-export JAX_COMPILATION_CACHE_DIR=$PWD/$carry/jaxcache
+# the cache lives in /tmp, which stays while the machine is warm (a carried path is replaced)
+cache=/tmp/jc_$cfg
+mkdir -p $run $cache/jaxcache
+export JAX_COMPILATION_CACHE_DIR=$cache/jaxcache
 # the carry holds the archives of the last call (gpu_unpack.sh), or a folder to start from
 if [ -f $carry/state.tgz ]; then tar xzf $carry/state.tgz -C $run
 else (cd $carry && tar cf - --exclude=./jaxcache --exclude=./jaxcache.tgz .) | tar xf - -C $run; fi
-if [ -f $carry/jaxcache.tgz ]; then tar xzf $carry/jaxcache.tgz -C $carry; fi
-echo "compilation cache: $(ls $carry/jaxcache | wc -l) entries, $(du -sm $carry/jaxcache | cut -f1) MB"
+if [ -f $carry/jaxcache.tgz ]; then tar xzf $carry/jaxcache.tgz -C $cache; fi
+echo "compilation cache: $(ls $cache/jaxcache | wc -l) entries, $(du -sm $cache/jaxcache | cut -f1) MB"
 timeout --signal=INT -k ${TRGO_STOP_GRACE:-60} $secs python3 -m experiments.sweep --config $cfg --backend mjx --out $run --no-progress "$@" 2>&1 | grep -v "^Module \|^Warp \|^   \|^Failed to import" | tee $OUT/sweep.log
 echo "sweep exit: ${PIPESTATUS[0]}"
 (cd $run && ls source cells checkpoints) > $OUT/files.txt 2>&1
@@ -35,7 +37,7 @@ echo "sweep exit: ${PIPESTATUS[0]}"
   > finished.tmp && mv finished.tmp finished_elsewhere.txt)
 echo "target cells finished so far: $(wc -l < $run/finished_elsewhere.txt)"
 tar czf $OUT/state.tgz -C $run config.yaml source checkpoints finished_elsewhere.txt
-tar czf $OUT/jaxcache.tgz -C $carry jaxcache
+tar czf $OUT/jaxcache.tgz -C $cache jaxcache
 # the next call carries the wheels, the tracked files (~11 MB), and these two archives in 64 MiB
 # (the carry counts the files as they lie on disk, in blocks: a carry of 61.6 MiB of bytes but
 # 66.8 MiB of blocks was refused)
