@@ -1,7 +1,8 @@
-# On the device machine, after benchmarks/device_env.sh, in the call that follows the two calls
-# that brought .warpA and .warpB (benchmarks/warp_pack.sh): put warp-lang into /tmp/site.
-# A call's carried paths do not stay in the repo for the next call, so each of those two calls
-# copies its part to /tmp/wp (which stays while the machine is warm): see benchmarks/results/gpu/README.md.
+# On the device machine, after benchmarks/device_env.sh: put warp-lang into /tmp/site from the
+# two parts benchmarks/warp_pack.sh made. A call's carried paths do not stay in the repo for the
+# next call, so .warpA comes in a call of its own that copies it to /tmp/wp (which stays while the
+# machine is warm), and .warpB with the wheels in the call right after, which runs this; each part
+# is looked for in the repo, then in /tmp/wp (benchmarks/results/gpu/README.md).
 # On a machine kept warm since an earlier install, warp is still in /tmp/site: nothing to do.
 set -euo pipefail
 if python3 -c "import warp" 2>/dev/null; then
@@ -11,7 +12,7 @@ A=.warpA; B=.warpB
 [ -f $A/warp.so.xz.part-00 ] || A=/tmp/wp/.warpA
 [ -f $B/warp_pkg.tgz ] || B=/tmp/wp/.warpB
 [ -f $A/warp.so.xz.part-00 ] && [ -f $B/warp_pkg.tgz ] || {
-  echo "warp parts missing (.warpA and .warpB, from the two calls before, in /tmp/wp): the machine was not kept warm" >&2; exit 1; }
+  echo "warp parts missing (.warpA from the call before, in /tmp/wp, and .warpB, carried in this call or copied to /tmp/wp): the machine was not kept warm?" >&2; exit 1; }
 tar xzf $B/warp_pkg.tgz -C /tmp/site
 cat $A/warp.so.xz.part-* $B/warp.so.xz.part-* | xz -d > /tmp/site/warp/bin/warp.so
 [ "$(sha256sum /tmp/site/warp/bin/warp.so | cut -d' ' -f1)" = "$(cat $B/warp.so.sha256)" ] || {
