@@ -1,5 +1,6 @@
 """experiments.sweep / experiments.config: validation before compute, grid expansion, sharding, keys."""
 
+import os
 import time
 from pathlib import Path
 
@@ -11,6 +12,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from experiments import config, sweep
+
+REPO = Path(__file__).resolve().parents[1]
 
 BASE = {
     "name": "bad", "seeds": [0], "simulation": {"episode_s": 0.5},
@@ -168,3 +171,18 @@ def test_atomic_savez_leaves_no_temporary(tmp_path):
     sweep.atomic_savez(p, x=np.arange(4))
     assert np.array_equal(np.load(p)["x"], np.arange(4))
     assert [q.name for q in Path(tmp_path).iterdir()] == ["a.npz"]
+
+
+def test_the_sweep_sets_xlas_cpu_flag_before_jax_starts():
+    """The XLA-CPU scheduler flag (MJX-NOTES.md: a vmapped mjx.step can hang) only counts if it is
+    in XLA_FLAGS when JAX starts its backend, which the sweep's engine does before it imports
+    trgo_jax: importing the sweep module must set it."""
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k != "XLA_FLAGS"}
+    code = "import os, experiments.sweep; print(os.environ.get('XLA_FLAGS', ''))"
+    out = subprocess.run([sys.executable, "-c", code], cwd=REPO, env=env, capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert "--xla_cpu_enable_concurrency_optimized_scheduler=false" in out.stdout
