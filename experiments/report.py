@@ -113,9 +113,11 @@ def rank_sum(a, b) -> float:
 def table3(cells: list[dict], benchmark_generation: int) -> list[dict]:
     """Rows of the Table III analogue, one per (terrain, algorithm, strategy, objective).
 
-    Each row holds per-seed lists `gens`, `evals`, `wall_s`, `speedup_evals`, `speedup_wall`
-    (seeds that have a Tr-GO cell only), the benchmark values and the rank-sum p-value against
-    Tr-GO's evaluations.
+    Each row holds per-seed lists `gens`, `evals`, `wall_s`, `speedup_evals`, `speedup_wall`,
+    `speedup_gens` (generations alone: what the initial population costs is not counted; seeds
+    that have a Tr-GO cell only), the benchmark values and the rank-sum p-values against Tr-GO's
+    evaluations (`p_value`) and generations (`p_value_gens`). Tr-GO reaches its own benchmark
+    by the benchmark generation at the latest, by construction, as in the paper's Table III.
     """
     rows = []
     for (terrain, alg), by_strategy in sorted(_groups(cells).items()):
@@ -139,16 +141,21 @@ def table3(cells: list[dict], benchmark_generation: int) -> list[dict]:
                 per[strategy] = r
             for strategy, r in per.items():
                 base = per.get("trgo")
-                sp_e, sp_w = [], []
+                sp_e, sp_w, sp_g = [], [], []
                 if base is not None:
-                    bmap = dict(zip(base["seeds"], zip(base["evals"], base["wall_s"])))
-                    for seed, ev, wall in zip(r["seeds"], r["evals"], r["wall_s"]):
-                        be, bw = bmap[seed]
+                    bmap = dict(zip(base["seeds"], zip(base["evals"], base["wall_s"], base["gens"])))
+                    for seed, ev, wall, gen in zip(r["seeds"], r["evals"], r["wall_s"], r["gens"]):
+                        be, bw, bg = bmap[seed]
                         sp_e.append(ev / be if be > 0 else math.inf)
                         sp_w.append(wall / bw if bw > 0 else math.inf)
-                p = rank_sum(base["evals"], r["evals"]) if base is not None and strategy != "trgo" else math.nan
+                        # Tr-GO's initial population may meet the benchmark already (generation 0)
+                        sp_g.append(gen / bg if bg > 0 else (1.0 if gen == 0 else math.inf))
+                vs = base is not None and strategy != "trgo"
+                p = rank_sum(base["evals"], r["evals"]) if vs else math.nan
+                p_g = rank_sum(base["gens"], r["gens"]) if vs else math.nan
                 rows.append(dict(terrain=terrain, algorithm=alg, strategy=strategy, objective=obj,
-                                 speedup_evals=sp_e, speedup_wall=sp_w, p_value=p, **r))
+                                 speedup_evals=sp_e, speedup_wall=sp_w, speedup_gens=sp_g, p_value=p,
+                                 p_value_gens=p_g, **r))
     return rows
 
 
@@ -259,11 +266,21 @@ def _machine() -> str:
     return f"{cpu}, {os.cpu_count()} logical cores; JAX devices: {dev}; Python {platform.python_version()}"
 
 
+def provenance(result: dict, field: str) -> list[str]:
+    """The `field` ("machine" or "code") of every part of a result: one per segment of
+    generations (a unit resumed on another machine or by other code has several), else the
+    result's own; "not recorded" where a part did not record it."""
+    segments = result.get("segments")
+    values = [seg.get(field) for seg in segments] if segments else [result.get(field)]
+    return sorted({v if v else "not recorded" for v in values})
+
+
 def _computed_on(results: list[dict]) -> str:
-    """The machines the results name (each with its count of cells and source runs)."""
+    """The machines the results name, each with its count of cells and source runs; a result
+    whose generations ran on several machines counts under all of them, joined by ' + '."""
     counts: dict[str, int] = {}
     for r in results:
-        m = r.get("machine", "not recorded")
+        m = " + ".join(provenance(r, "machine"))
         counts[m] = counts.get(m, 0) + 1
     return "; ".join(f"{m} ({n})" for m, n in sorted(counts.items())) or "nothing yet"
 
@@ -282,7 +299,7 @@ def write_report(root: Path, cfg, cells: list[dict], sources: list[dict], rows: 
         lines += [cfg.description.strip(), ""]
     backends = sorted({c.get("backend", "?") + ("" if c.get("impl", "jax") == "jax" else f" ({c['impl']})")
                        for c in cells + sources})
-    codes = sorted({c.get("code", "unknown") for c in cells + sources})
+    codes = sorted({v for c in cells + sources for v in provenance(c, "code")})
     lines += [
         f"- written {_dt.datetime.now(_dt.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')} from the files in "
         f"`{root.name}/` ({len(cells)} of {expected} target cells finished, {len(sources)} source runs)",
@@ -353,13 +370,16 @@ def write_report(root: Path, cfg, cells: list[dict], sources: list[dict], rows: 
                 f"{ALG_LABEL.get(a, a)} {STRATEGY_LABEL.get(s, s)}" for a, s in cols if s != "trgo"]
             sp_body = []
             for obj, _, sym in OBJECTIVES:
-                for measure, label in (("speedup_evals", "evaluations ratio"), ("speedup_wall", "wall-time ratio")):
+                for measure, label in (("speedup_evals", "evaluations ratio"), ("speedup_wall", "wall-time ratio"),
+                                       ("speedup_gens", "generations ratio (initial population not charged)")):
                     sp_body.append([f"{obj} ({sym})", label] + [
                         _mid(index[(a, s, obj)][measure], "x") if (a, s, obj) in index else "n/a"
                         for a, s in cols if s != "trgo"])
-                sp_body.append([f"{obj} ({sym})", "rank-sum p (evaluations vs Tr-GO)"] + [
-                    _num(index[(a, s, obj)]["p_value"], "g") if (a, s, obj) in index else "n/a"
-                    for a, s in cols if s != "trgo"])
+                for measure, label in (("p_value", "rank-sum p (evaluations vs Tr-GO)"),
+                                       ("p_value_gens", "rank-sum p (generations vs Tr-GO)")):
+                    sp_body.append([f"{obj} ({sym})", label] + [
+                        _num(index[(a, s, obj)][measure], "g") if (a, s, obj) in index else "n/a"
+                        for a, s in cols if s != "trgo"])
             if len(sp_header) > 2:
                 lines += ["Speed-up = the strategy's cost / Tr-GO's cost for the same seed (> 1: Tr-GO is "
                           "faster). Rank-sum: two-sided Mann-Whitney U over seeds, n/a with fewer than 2 seeds.", "",

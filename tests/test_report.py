@@ -81,6 +81,38 @@ def test_table3_per_seed_benchmark_and_speedup():
     rs = by[("random", "stability")]
     assert rs["gens"] == [5.0] * 3 and rs["evals"] == [35.0] * 3  # first mean <= 1.0 is 0.9 at gen 5
     assert rs["speedup_evals"] == [pytest.approx(35 / 40)] * 3
+    # in generations alone (Tr-GO's 30 up-front evaluations not charged) Random needs 6 / 2 and
+    # 5 / 2 as many; PlatData never gets there
+    assert r["speedup_gens"] == [3.0] * 3 and rs["speedup_gens"] == [2.5] * 3
+    assert p["speedup_gens"] == [math.inf] * 3 and t["speedup_gens"] == [1.0] * 3
+    assert r["p_value_gens"] == pytest.approx(0.1, rel=1e-6)  # 6 > 2 in every seed
+
+
+def test_generations_ratio_when_trgo_starts_at_the_benchmark():
+    # Tr-GO's initial population already beats its generation-2 mean (it rises, then falls
+    # back): its first reach is generation 0, so a strategy that needs generations is
+    # infinitely slower in generations, and one that also starts there is even
+    trgo = [5, 7, 6, 6, 6]
+    cells = [_cell("trgo", 0, trgo, trgo, evals0=30), _cell("random", 0, [9, 8, 6, 5, 5], [9, 8, 6, 5, 5]),
+             _cell("platdata", 0, [4, 4, 4, 4, 4], [4, 4, 4, 4, 4])]
+    by = {(r["strategy"], r["objective"]): r for r in report.table3(cells, benchmark_generation=2)}
+    assert by[("trgo", "velocity")]["gens"] == [0.0]
+    assert by[("random", "velocity")]["speedup_gens"] == [math.inf]
+    assert by[("platdata", "velocity")]["speedup_gens"] == [1.0]
+    assert by[("random", "velocity")]["speedup_evals"] == [pytest.approx(20 / 30)]  # 10 + 2 * 5 vs 30
+
+
+def test_computed_on_and_code_count_every_segment():
+    one = {"machine": "A", "code": "c1"}
+    moved = {"machine": "B", "code": "c2", "segments": [
+        {"from": -1, "to": 40, "code": None, "machine": None},
+        {"from": 40, "to": 70, "code": "c1", "machine": "A"},
+        {"from": 70, "to": 100, "code": "c2", "machine": "B"}]}
+    assert report.provenance(one, "machine") == ["A"]
+    assert report.provenance(moved, "machine") == ["A", "B", "not recorded"]
+    assert report.provenance(moved, "code") == ["c1", "c2", "not recorded"]
+    assert report.provenance({}, "code") == ["not recorded"]
+    assert report._computed_on([one, moved, one]) == "A (2); A + B + not recorded (1)"
 
 
 def test_summary_csv_and_report(tmp_path):
@@ -108,4 +140,5 @@ def test_summary_csv_and_report(tmp_path):
     assert "Table III analogue" in text and "NSGA-II Tr-GO" in text
     assert "40 [40, 40]" in text  # evaluations to the velocity benchmark, both strategies
     assert "1.00× [1.00×, 1.00×]" in text  # random / Tr-GO evaluations
+    assert "generations ratio (initial population not charged) | 3.00× [3.00×, 3.00×]" in text  # 6 / 2
     assert "plots/E1__nsga2__curves.png" in text
