@@ -43,7 +43,7 @@ import sys
 import threading
 import time
 import zlib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -421,6 +421,15 @@ class UnitState:
     pop_metrics: list[dict]     # per seed: METRIC_KEYS -> (N,) aligned with population rows
     init_evals: list[int]
     init_wall_s: list[float]
+    # provenance: which code on which machine computed generations (from, to]; the initial
+    # population is generation 0, so the first segment starts at -1. A checkpoint written before
+    # segments were recorded resumes with one segment whose code and machine are None
+    segments: list[dict] = field(default_factory=list)
+
+
+def _nonempty(segments: list[dict]) -> list[dict]:
+    """The segments that computed something (a resume that stops at once computes nothing)."""
+    return [s for s in segments if s["to"] > s["from"]]
 
 
 class Engine:
@@ -575,7 +584,7 @@ class Engine:
             Fi = jnp.asarray(np.stack([x[1] for x in inits]), jnp.float32)
             states = jax.jit(jax.vmap(alg.init))(keys, Xi, Fi)
             us = UnitState(0, [{k: [] for k in HISTORY_KEYS} for _ in unit.seeds], [],
-                           [x[3] for x in inits], [x[4] for x in inits])
+                           [x[3] for x in inits], [x[4] for x in inits], [self._segment(-1, 0)])
             popX, popF, valid = (np.asarray(a) for a in jax.vmap(population_view(alg))(states))
             for i in range(S):
                 us.pop_metrics.append(lookup_rows(popX[i], np.asarray(Xi[i]), inits[i][2]))
@@ -589,6 +598,7 @@ class Engine:
                 raise Stopped(unit.uid)
         else:
             states, us = restored
+            us.segments.append(self._segment(us.gen, us.gen))
             say(f"resumed {unit.uid} at generation {us.gen}")
         if self.sink is not None:
             self._log_sink(unit, states, alg, us, terrain=True)
@@ -626,6 +636,7 @@ class Engine:
                 self._record(h, g, h["evals"][-1] + n_new, h["wall_s"][-1] + wall, popF[i], valid[i],
                              us.pop_metrics[i], m_new["success"], ref)
             us.gen = g
+            us.segments[-1]["to"] = g
             if self.sink is not None:
                 self._log_sink(unit, states, alg, us)
             if self.progress is not None:
@@ -663,6 +674,9 @@ class Engine:
         # float32: the objectives come from float32 populations, so nothing is lost
         h["F"].append(np.where(valid[:, None], F_all, np.nan).astype(np.float32))
 
+    def _segment(self, start: int, end: int) -> dict:
+        return {"from": start, "to": end, "code": self.code_version, "machine": self.machine}
+
     # ---- checkpoints
     def _save_checkpoint(self, path: Path, unit: Unit, states, us: UnitState) -> None:
         leaves = jax.tree_util.tree_leaves(states)
@@ -674,7 +688,7 @@ class Engine:
         arrays["init_evals"] = np.array(us.init_evals)
         arrays["init_wall_s"] = np.array(us.init_wall_s)
         arrays["meta"] = np.array(json.dumps({"version": CKPT_VERSION, "uid": unit.uid, "gen": us.gen,
-                                              "n_leaves": len(leaves)}))
+                                              "n_leaves": len(leaves), "segments": _nonempty(us.segments)}))
         atomic_savez(path, **arrays)
 
     def _load_checkpoint(self, path: Path, unit: Unit, alg, N: int):
@@ -697,7 +711,8 @@ class Engine:
                 hist=[{k: list(z[f"hist_{k}"][i]) if k == "F" else z[f"hist_{k}"][i].tolist() for k in HISTORY_KEYS}
                       for i in range(S)],
                 pop_metrics=[{k: z[f"pop_{k}"][i] for k in METRIC_KEYS} for i in range(S)],
-                init_evals=z["init_evals"].tolist(), init_wall_s=z["init_wall_s"].tolist())
+                init_evals=z["init_evals"].tolist(), init_wall_s=z["init_wall_s"].tolist(),
+                segments=meta.get("segments") or [{"from": -1, "to": int(meta["gen"]), "code": None, "machine": None}])
         return jax.tree_util.tree_unflatten(treedef, leaves), us
 
     # ---- results
@@ -719,7 +734,7 @@ class Engine:
                     "solver": ":".join(str(v) for v in getattr(ev, "solver", ())),
                     "impl": str(getattr(ev, "impl", "jax")),
                     "penalty": float(getattr(ev, "penalty", 100.0)), "code": self.code_version,
-                    "machine": self.machine,
+                    "machine": self.machine, "segments": _nonempty(us.segments),
                     "hv_ref": list(self.cfg.hv_reference(terrain_name(unit.terrain)))}
             if unit.phase == "source":
                 k = min(self.cfg.source.pop_s, int(v.sum()))

@@ -35,6 +35,7 @@ CFG = {
 }
 
 
+RESUMED_CODE = "resumed-by-test"
 CFG_C = dict(CFG, checkpoint_every=100)  # checkpoints come only from the initial population and the stop
 
 
@@ -49,6 +50,15 @@ def _env(cache):
     env["JAX_COMPILATION_CACHE_DIR"] = str(cache)
     env["JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS"] = "0"
     return env
+
+
+def _drop_segments(path):
+    with np.load(path) as z:
+        arrays = {k: z[k] for k in z.files}
+    meta = json.loads(str(arrays["meta"]))
+    assert meta.pop("segments")[0]["from"] == -1
+    arrays["meta"] = np.array(json.dumps(meta))
+    np.savez(path, **arrays)
 
 
 @pytest.fixture(scope="module")
@@ -78,12 +88,14 @@ def runs(tmp_path_factory):
     victim.wait()
     stopped_out = stopped.communicate(timeout=240)
     stopped_ckpts = sorted(p.name for p in (c / "checkpoints").glob("*.npz"))
+    _drop_segments(c / "checkpoints" / "source__nsga2__s0.npz")  # as checkpoints written before them
     assert killed_with is not None, f"the run ended before it could be killed: {victim.communicate()[1][-2000:]}"
     # shard 1 also streams to a Rerun file: the sink must not change any number
     rrd = root / "B1.rrd"
     shards = [subprocess.Popen(_cmd(cfg_path, b, "--shard", "0/2"), **kw),
               subprocess.Popen(_cmd(cfg_path, b, "--shard", "1/2", "--rerun", f"save:{rrd}"), **kw)]
-    resumed_c = subprocess.Popen(_cmd(cfg_c, c), **kw)
+    # C resumes as other code would: its results must say which generations each version computed
+    resumed_c = subprocess.Popen(_cmd(cfg_c, c), **dict(kw, env=dict(kw["env"], TRGO_CODE_VERSION=RESUMED_CODE)))
     resumed = subprocess.run(_cmd(cfg_path, a), timeout=240, **kw)
     resumed_c_out = resumed_c.communicate(timeout=240)
     outs = [p.communicate(timeout=240) for p in shards]
@@ -147,6 +159,35 @@ def test_interrupted_run_stops_gracefully_and_resumes_to_the_same_numbers(runs):
         for k in ca:
             if k not in ("hist_wall_s", "info"):
                 assert np.array_equal(ca[k], cc[k]), (name, k)
+
+
+def _segments(path):
+    return json.loads(path.read_text())["segments"]
+
+
+def _check_contiguous(segments, last):
+    assert segments[0]["from"] == -1 and segments[-1]["to"] == last  # generation 0 .. last
+    assert all(a["to"] == b["from"] for a, b in zip(segments, segments[1:]))
+    assert all(s["to"] > s["from"] and s["machine"] for s in segments)
+
+
+def test_results_record_which_code_computed_which_generations(runs):
+    # C's source unit stopped in generation 0 or 1, its checkpoint lost its segments (as one
+    # written before they were recorded), and it resumed under another code version
+    first, second = _segments(runs["C"] / "source" / "nsga2__s0.json")
+    assert first["from"] == -1 and first["to"] in (0, 1) and first["code"] is None and first["machine"] is None
+    assert (second["from"], second["to"], second["code"]) == (first["to"], 2, RESUMED_CODE) and second["machine"]
+    for name in CELLS:  # its targets started after the resume; B's shards never stopped
+        assert [(s["from"], s["to"], s["code"]) for s in _segments(runs["C"] / "cells" / f"{name}.json")] == [
+            (-1, G, RESUMED_CODE)]
+        (only,) = _segments(runs["B"] / "cells" / f"{name}.json")
+        _check_contiguous([only], G)
+    # A's resumed unit: one part before the kill (up to its checkpoint), one after
+    parts = [_segments(runs["A"] / "cells" / f"{name}.json") for name in CELLS]
+    for seg in parts:
+        _check_contiguous(seg, G)
+    assert any(len(seg) == 2 for seg in parts), parts
+    assert "(**mixed: cells were computed by different code versions**)" in (runs["C"] / "report.md").read_text()
 
 
 def test_cells_finished_elsewhere_are_skipped(runs, tmp_path):
