@@ -38,11 +38,13 @@ echo "sweep exit: ${PIPESTATUS[0]}"
 echo "target cells finished so far: $(wc -l < $run/finished_elsewhere.txt)"
 tar czf $OUT/state.tgz -C $run config.yaml source checkpoints finished_elsewhere.txt
 tar czf $OUT/jaxcache.tgz -C $cache jaxcache
-# the next call carries the wheels, the tracked files (~11 MB), and these two archives in 64 MiB
+# the next call carries the wheels, the tracked files (12 MB, counted as 13), and these two archives in 64 MiB
 # (the carry counts the files as they lie on disk, in blocks: a carry of 61.6 MiB of bytes but
 # 66.8 MiB of blocks was refused); a Warp study's next call on a fresh machine carries .warpB too
 warpb=0; grep -q "impl: warp" $run/config.yaml && warpb=$(( 27 * 1048576 ))
-room=$(( 64 * 1048576 - $(du -s -B1 .whl | cut -f1) - 12 * 1048576 - warpb - $(du -B1 $OUT/state.tgz | cut -f1) ))
+# (a call on a warm machine may come without .whl; the next one may need it again: count 20 MiB)
+whl=$(( 20 * 1048576 )); [ -d .whl ] && whl=$(du -s -B1 .whl | cut -f1)
+room=$(( 64 * 1048576 - whl - 13 * 1048576 - warpb - $(du -B1 $OUT/state.tgz | cut -f1) ))
 cache_b=$(du -B1 $OUT/jaxcache.tgz | cut -f1)
 if [ $cache_b -gt $room ]; then echo "compilation cache ($cache_b bytes) too large to carry (room: $room bytes): dropped"; rm $OUT/jaxcache.tgz; fi
 tar czf - -C $run cells | split -b 15m -d - $OUT/cells.tgz.part-
