@@ -18,11 +18,13 @@ if [ -f "$F/jaxcache.tgz" ]; then cp "$F/jaxcache.tgz" "$carry/" && chmod u+w "$
 # the next call carries .whl, the tracked files and $carry in 64 MiB, counted in disk blocks
 # (61.6 MiB of bytes, 66.8 MiB of blocks was refused): the cache goes first
 tracked=$(git ls-files -z | xargs -0 du -c -B1 | tail -1 | cut -f1)
-carried=$(( $(du -s -B1 .whl 2>/dev/null | cut -f1 || echo 0) + $(du -s -B1 "$carry" | cut -f1) + tracked ))
+# (a missing folder counts as its usual size: `du ... | cut` prints nothing then, which $(( )) refuses)
+size_of() { local b; b=$(du -s -B1 "$1" 2>/dev/null | cut -f1); echo "${b:-$2}"; }
+carried=$(( $(size_of .whl $((20 * 1048576))) + $(size_of "$carry" 0) + tracked ))
 # a Warp study's call on a fresh machine carries .warpB beside them (benchmarks/results/gpu/README.md)
 cfgtext=$(tar xzf "$carry/state.tgz" -O config.yaml)
 if [[ $cfgtext == *"impl: warp"* ]]; then
-  carried=$(( carried + $(du -s -B1 .warpB 2>/dev/null | cut -f1 || echo $((27 * 1048576))) )); fi
+  carried=$(( carried + $(size_of .warpB $((27 * 1048576))) )); fi
 if [ "$carried" -gt $((64 * 1048576)) ] && [ -f "$carry/jaxcache.tgz" ]; then
   rm "$carry/jaxcache.tgz"
   echo "$carry/jaxcache.tgz dropped: .whl, the tracked files and $carry came to $carried bytes, over the 64 MiB a call carries"

@@ -88,8 +88,9 @@ def runs(tmp_path_factory):
     victim.wait()
     stopped_out = stopped.communicate(timeout=240)
     stopped_ckpts = sorted(p.name for p in (c / "checkpoints").glob("*.npz"))
-    _drop_segments(c / "checkpoints" / "source__nsga2__s0.npz")  # as checkpoints written before them
     assert killed_with is not None, f"the run ended before it could be killed: {victim.communicate()[1][-2000:]}"
+    assert "source__nsga2__s0.npz" in stopped_ckpts, stopped_out[1][-2000:]
+    _drop_segments(c / "checkpoints" / "source__nsga2__s0.npz")  # as checkpoints written before them
     # shard 1 also streams to a Rerun file: the sink must not change any number
     rrd = root / "B1.rrd"
     shards = [subprocess.Popen(_cmd(cfg_path, b, "--shard", "0/2"), **kw),
