@@ -898,7 +898,8 @@ def run_sweep(cfg: SweepConfig, run: RunFolder, k: int, n: int, rerun_mode: str 
                 p, engine.pool = engine.pool, None
                 say(f"{phase} pool: {p.batches} batches, {p.rows} gaits ({p.padded_rows - p.rows} padding), "
                     f"{p.sim_seconds:.1f} s simulating, {len(p.programs)} program shapes, compiled in "
-                    f"{p.compile_seconds:.1f} s")
+                    f"{p.compile_seconds:.1f} s; steady {p.steady_steps_per_s() / 1e6:.2f}M steps/s "
+                    f"(first runs of each shape, {p.first_run_seconds:.1f} s, left out)")
         else:
             for u in todo:
                 run_one(u)

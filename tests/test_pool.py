@@ -79,6 +79,12 @@ def test_lone_caller_and_bad_input(evaluators):
     np.testing.assert_allclose(F, evaluators["E2"](X)[0], atol=1e-5)
     # alone, it waited for its own share plus the (uncharged) compilation of the program
     assert pool.excess_s() == pytest.approx(pool.compile_seconds, abs=1.0)
+    # the first run of a shape is kept apart (Warp compiles its kernels there): no steady rate yet
+    assert pool.first_run_rows == pool.padded_rows == 64 and pool.steady_steps_per_s() == 0.0
+    assert 0.0 < pool.first_run_seconds <= pool.sim_seconds
+    F2, _ = pool.evaluator("E2")(X)  # the same program again: a steady batch
+    np.testing.assert_array_equal(F2, F)
+    assert pool.first_run_rows == 64 and pool.padded_rows == 128 and pool.steady_steps_per_s() > 0.0
     with pytest.raises(KeyError, match="not in this pool"):
         pool.evaluator("E3")
     with pytest.raises(ValueError, match="unit box"):

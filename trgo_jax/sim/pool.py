@@ -82,6 +82,10 @@ class EvaluationPool:
         self.padded_rows = 0      # gaits simulated including padding
         self.sim_seconds = 0.0
         self.compile_seconds = 0.0
+        # the first run of each program shape, inside sim_seconds: MuJoCo Warp compiles its CUDA
+        # kernels at its first launch, which the ahead-of-time compile does not see
+        self.first_run_seconds = 0.0
+        self.first_run_rows = 0
         self.programs: set[tuple[int, int]] = set()  # (terrains, rows per terrain) run
 
     # ---- threads
@@ -143,6 +147,13 @@ class EvaluationPool:
         if errors:
             raise errors[0]
         return results
+
+    def steady_steps_per_s(self) -> float:
+        """Physics steps per second over the batches after each program shape's first run
+        (padding rows included: they are simulated too); 0 until a shape has run twice."""
+        rows, secs = self.padded_rows - self.first_run_rows, self.sim_seconds - self.first_run_seconds
+        steps = max(ev.steps_per_episode for ev in self._evs.values())
+        return rows * steps / secs if rows > 0 and secs > 0 else 0.0
 
     def excess_s(self) -> float:
         """Seconds this thread waited for simulations beyond its charged share (cumulative)."""
@@ -208,9 +219,14 @@ class EvaluationPool:
             exe, tc = self._fn.compiled(Xb, idx)  # compile time is kept out of every caller's share
             self.compile_seconds += tc
             t0 += tc
-            self.programs.add((len(terrains), chunk))
+            shape = (len(terrains), chunk)
+            first, t1 = shape not in self.programs, time.perf_counter()
+            self.programs.add(shape)
             m = exe(*self._fn.args, Xb, idx)
             m = jax.tree.map(np.asarray, m)
+            if first:
+                self.first_run_seconds += time.perf_counter() - t1
+                self.first_run_rows += len(terrains) * chunk
             for i, t in enumerate(terrains):
                 n_t = max(0, min(chunk, X_t[t].shape[0] - lo))
                 out[t].append(jax.tree.map(lambda a: a[i, :n_t], m))
