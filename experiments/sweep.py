@@ -896,10 +896,13 @@ def run_sweep(cfg: SweepConfig, run: RunFolder, k: int, n: int, rerun_mode: str 
                 engine.start_pool(sorted({u.terrain for u in units}, key=str), max_batch)
                 run_concurrently(units, run_one, engine.pool)
                 p, engine.pool = engine.pool, None
+                rate = p.steady_steps_per_s()
+                steady = (f"steady {rate:,.0f} steps/s" if rate > 0 else
+                          "no steady rate (every shape ran once)")
                 say(f"{phase} pool: {p.batches} batches, {p.rows} gaits ({p.padded_rows - p.rows} padding), "
                     f"{p.sim_seconds:.1f} s simulating, {len(p.programs)} program shapes, compiled in "
-                    f"{p.compile_seconds:.1f} s; steady {p.steady_steps_per_s() / 1e6:.2f}M steps/s "
-                    f"(first runs of each shape, {p.first_run_seconds:.1f} s, left out)")
+                    f"{p.compile_seconds:.1f} s; {steady} (first runs of each shape, {p.first_run_seconds:.1f} s, "
+                    f"left out)")
         else:
             for u in todo:
                 run_one(u)
