@@ -25,6 +25,11 @@ carry=runs/${cfg}_carry
 cache=/tmp/jc_$cfg
 mkdir -p $run $cache/jaxcache
 export JAX_COMPILATION_CACHE_DIR=$cache/jaxcache
+# Warp's compiled kernels (its first launch on a fresh machine compiles for minutes): kept in /tmp
+# while the machine is warm, packed into $OUT/warpcache.tgz for a Warp study, and unpacked from
+# /tmp/wp/warpcache.tgz when an earlier call on a fresh machine copied it there
+export WARP_CACHE_PATH=/tmp/warpcache
+if [ ! -d /tmp/warpcache ] && [ -f /tmp/wp/warpcache.tgz ]; then tar xzf /tmp/wp/warpcache.tgz -C /tmp; fi
 # the carry holds the archives of the last call (gpu_unpack.sh), or a folder to start from
 if [ -f $carry/state.tgz ]; then tar xzf $carry/state.tgz -C $run
 else (cd $carry && tar cf - --exclude=./jaxcache --exclude=./jaxcache.tgz .) | tar xf - -C $run; fi
@@ -38,6 +43,8 @@ echo "sweep exit: ${PIPESTATUS[0]}"
 echo "target cells finished so far: $(wc -l < $run/finished_elsewhere.txt)"
 tar czf $OUT/state.tgz -C $run config.yaml source checkpoints finished_elsewhere.txt
 tar czf $OUT/jaxcache.tgz -C $cache jaxcache
+if grep -q "impl: warp" $run/config.yaml && [ -d /tmp/warpcache ]; then
+  tar czf $OUT/warpcache.tgz -C /tmp warpcache; echo "warp kernel cache: $(du -sm /tmp/warpcache | cut -f1) MB"; fi
 # the next call carries the wheels, the tracked files (12 MB, counted as 13), and these two archives in 64 MiB
 # (the carry counts the files as they lie on disk, in blocks: a carry of 61.6 MiB of bytes but
 # 66.8 MiB of blocks was refused); a Warp study's next call on a fresh machine carries .warpB too

@@ -96,12 +96,14 @@ def test_builtin_configs_are_valid():
     assert paper.targets == ("E1", "E2", "E3") and len(paper.seeds) == 5
     assert set(paper.algorithms) == set(config.ALGORITHMS) and set(paper.strategies) == set(config.STRATEGIES)
     assert config.load(None).name == "demo"
-    # the Warp failure study is failure.yaml's protocol on MuJoCo Warp
-    fw, f = config.load("failure_warp").to_dict(), config.load("failure").to_dict()
-    assert (fw.pop("backend"), fw["simulation"].pop("impl"), f.pop("backend")) == ("mjx", "warp", "auto")
-    for c in (fw, f):
-        c.pop("name"), c.pop("description")
-    assert fw == f
+    # the Warp failure study is failure.yaml's protocol on MuJoCo Warp,
+    # and paper_warp is paper.yaml's
+    for warp_name, name in (("failure_warp", "failure"), ("paper_warp", "paper")):
+        fw, f = config.load(warp_name).to_dict(), config.load(name).to_dict()
+        assert (fw.pop("backend"), fw["simulation"].pop("impl"), f.pop("backend")) == ("mjx", "warp", "auto")
+        for c in (fw, f):
+            c.pop("name"), c.pop("description")
+        assert fw == f
 
 
 def test_changed_config_is_refused_in_the_same_folder(tmp_path):
