@@ -7,6 +7,7 @@
 #                       `python -m experiments.sweep --out runs/CONFIG --report-only` (its own config)
 #                       reports on (then commit report.md, summary.csv and plots/ under experiments/results/)
 #   runs/CONFIG_bench   bench.tgz's throughput reports, when the call returned one
+#   runs/CONFIG_warpcache  warpcache.tgz, Warp's compiled kernels, when the call returned one
 set -euo pipefail
 F=$1; cfg=$2
 carry=runs/${cfg}_carry; full=runs/$cfg
@@ -33,6 +34,10 @@ fi
 [ "$carried" -le $((64 * 1048576)) ] || echo "warning: .whl, the tracked files and $carry come to $carried bytes, over the 64 MiB a call carries" >&2
 if ls "$F"/cells.tgz.part-* >/dev/null 2>&1; then cat "$F"/cells.tgz.part-* | tar xz -C "$full"; fi
 tar xzf "$F/state.tgz" -C "$full" config.yaml source
+# Warp's kernel cache (a Warp study): too large to travel beside .warpB and the state, so a fresh
+# machine's first calls bring it apart (benchmarks/results/gpu/README.md) into /tmp/wp
+if [ -f "$F/warpcache.tgz" ]; then mkdir -p "runs/${cfg}_warpcache" && cp "$F/warpcache.tgz" "runs/${cfg}_warpcache/" \
+  && chmod u+w "runs/${cfg}_warpcache/warpcache.tgz"; fi
 if [ -f "$F/bench.tgz" ]; then mkdir -p "runs/${cfg}_bench" && tar xzf "$F/bench.tgz" -C "runs/${cfg}_bench"; fi
 echo "$carry: $(tar tzf "$carry/state.tgz" | grep -c "^checkpoints/.*\.npz$" || true) checkpoints," \
   "$(tar tzf "$carry/state.tgz" | grep -c "^source/.*\.npz$" || true) source runs; $full: $(ls "$full/cells" 2>/dev/null | grep -c "\.npz$") finished cells"
