@@ -338,6 +338,51 @@ def prepare_run_folder(run: RunFolder, cfg: SweepConfig, fresh: bool) -> None:
 
 # --------------------------------------------------------------------------- evaluation
 
+def simulation_of(ev) -> dict:
+    """What a cell records of its physics: backend, MJX implementation and solver."""
+    return {"backend": str(ev.backend), "solver": ":".join(str(v) for v in getattr(ev, "solver", ())),
+            "impl": str(getattr(ev, "impl", "jax"))}
+
+
+def recorded_simulations(run: RunFolder) -> dict[tuple, str]:
+    """(backend, impl, solver) of the results and checkpoints in a run folder, each with one
+    file that has it. Cells and checkpoints from before these were recorded say nothing."""
+    seen: dict[tuple, str] = {}
+    for folder in (run.source, run.cells):
+        for path in sorted(folder.glob("*.json")):
+            try:
+                info = json.loads(path.read_text())
+            except (OSError, ValueError):
+                continue
+            if "backend" in info and "solver" in info:
+                seen.setdefault((info["backend"], info.get("impl", "jax"), info["solver"]), path.name)
+    for path in sorted(run.checkpoints.glob("*.npz")):
+        try:
+            with np.load(path) as z:
+                segments = json.loads(str(z["meta"])).get("segments") or []
+        except (OSError, ValueError, KeyError):
+            continue
+        for seg in segments:
+            if "backend" in seg:
+                seen.setdefault((seg["backend"], seg["impl"], seg["solver"]), path.name)
+    return seen
+
+
+def check_same_simulation(run: RunFolder, sim: dict) -> None:
+    """Refuse to resume a run folder with other physics than its results were computed with:
+    their objectives differ (a study does not mix MJX-JAX and Warp, or two solvers)."""
+    now = (sim["backend"], sim["impl"], sim["solver"])
+    other = {k: f for k, f in recorded_simulations(run).items() if k != now}
+    if other:
+        (b, i, s), name = next(iter(sorted(other.items())))
+        raise ConfigError(
+            f"run folder {str(run.root)!r} holds results simulated with backend {b}, impl {i}, solver {s} "
+            f"({name}); this run would simulate with backend {now[0]}, impl {now[1]}, solver {now[2]}. "
+            "Resume it where the same physics applies (--backend, simulation.impl and the solver in the "
+            "config; impl 'auto' picks warp only on an NVIDIA GPU with warp-lang installed), or pass "
+            "--fresh or another --out")
+
+
 class CountingEvaluator:
     """Wraps an evaluator so that every simulated row passed through it is counted."""
 
@@ -675,7 +720,13 @@ class Engine:
         h["F"].append(np.where(valid[:, None], F_all, np.nan).astype(np.float32))
 
     def _segment(self, start: int, end: int) -> dict:
-        return {"from": start, "to": end, "code": self.code_version, "machine": self.machine}
+        return {"from": start, "to": end, "code": self.code_version, "machine": self.machine,
+                **self.simulation()}
+
+    def simulation(self) -> dict:
+        """The physics this process simulates with (the source terrain's evaluator; every
+        evaluator is built from the same options): backend, MJX implementation, solver."""
+        return simulation_of(self._own_evaluator(self.cfg.source.terrain))
 
     # ---- checkpoints
     def _save_checkpoint(self, path: Path, unit: Unit, states, us: UnitState) -> None:
@@ -730,9 +781,7 @@ class Engine:
             info = {"cell": cid, "phase": unit.phase, "terrain": terrain_name(unit.terrain),
                     "algorithm": unit.algorithm, "strategy": unit.strategy, "seed": seed,
                     "init_evals": int(us.init_evals[i]), "init_wall_s": float(us.init_wall_s[i]),
-                    "backend": str(getattr(ev, "backend", self.backend)),
-                    "solver": ":".join(str(v) for v in getattr(ev, "solver", ())),
-                    "impl": str(getattr(ev, "impl", "jax")),
+                    **simulation_of(ev),
                     "penalty": float(getattr(ev, "penalty", 100.0)), "code": self.code_version,
                     "machine": self.machine, "segments": _nonempty(us.segments),
                     "hv_ref": list(self.cfg.hv_reference(terrain_name(unit.terrain)))}
@@ -844,6 +893,11 @@ def run_sweep(cfg: SweepConfig, run: RunFolder, k: int, n: int, rerun_mode: str 
             engine.evaluator(name)
     except (TypeError, ValueError) as err:
         print(f"error: config field 'simulation': {err}", file=sys.stderr)
+        return None
+    try:
+        check_same_simulation(run, engine.simulation())
+    except ConfigError as err:
+        print(f"error: {err}", file=sys.stderr)
         return None
     sources, targets = expand(cfg, engine.jittable())
     mine = shard(targets, k, n)

@@ -216,17 +216,33 @@ def test_speed_study_options_cap_the_contacts_and_are_validated():
 
 
 def test_impl_option_is_validated():
-    """impl picks MJX's implementation: jax or warp (mjx only; warp needs warp-lang)."""
+    """impl picks MJX's implementation: auto, jax or warp (mjx only; warp needs warp-lang)."""
     import importlib.util
 
-    with pytest.raises(ValueError, match="impl .*'jax' or 'warp'"):
+    with pytest.raises(ValueError, match="mjx implementation; backend 'native' has none"):
         make_evaluator("E0", backend="native", impl="warp")
-    with pytest.raises(ValueError, match="impl .*'jax' or 'warp'"):
+    with pytest.raises(ValueError, match="impl .*auto, jax, warp, got 'cuda'"):
         make_evaluator("E0", backend="mjx", impl="cuda")
     if importlib.util.find_spec("warp") is None:
         with pytest.raises(ValueError, match="warp-lang"):
             make_evaluator("E0", backend="mjx", episode_s=0.02, impl="warp")
     assert make_evaluator("E0", backend="native", episode_s=0.02).impl == "jax"
+    # the default, auto, is MJX-JAX on this CPU whether or not warp-lang is installed
+    assert make_evaluator("E0", backend="mjx", episode_s=0.02).impl == "jax"
+
+
+def test_auto_impl_is_warp_only_on_an_nvidia_gpu_with_warp_installed():
+    from trgo_jax.sim import pick_impl
+
+    h100 = "NVIDIA H100 80GB HBM3"
+    assert pick_impl("auto", "mjx", h100, warp_installed=True) == "warp"
+    assert pick_impl("auto", "mjx", h100, warp_installed=False) == "jax"
+    for kind in ("cpu", "AMD Instinct MI250X", "TPU v5 lite"):
+        assert pick_impl("auto", "mjx", kind, warp_installed=True) == "jax"
+    for impl in ("jax", "warp"):  # an explicit choice is kept
+        assert pick_impl(impl, "mjx", "cpu", warp_installed=False) == impl
+    assert pick_impl("auto", "native", h100, warp_installed=True) == "jax"
+    assert pick_impl("jax", "native") == "jax"
 
 
 def test_warp_impl_ranks_like_c_mujoco_and_pools():

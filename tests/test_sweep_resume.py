@@ -178,6 +178,7 @@ def test_results_record_which_code_computed_which_generations(runs):
     first, second = _segments(runs["C"] / "source" / "nsga2__s0.json")
     assert first["from"] == -1 and first["to"] in (0, 1) and first["code"] is None and first["machine"] is None
     assert (second["from"], second["to"], second["code"]) == (first["to"], 2, RESUMED_CODE) and second["machine"]
+    assert (second["backend"], second["impl"], second["solver"]) == ("native", "jax", "100:50")
     for name in CELLS:  # its targets started after the resume; B's shards never stopped
         assert [(s["from"], s["to"], s["code"]) for s in _segments(runs["C"] / "cells" / f"{name}.json")] == [
             (-1, G, RESUMED_CODE)]
@@ -209,6 +210,21 @@ def test_cells_finished_elsewhere_are_skipped(runs, tmp_path):
     for k in ca:
         if k not in ("hist_wall_s", "info"):
             assert np.array_equal(ca[k], cd[k]), k
+
+
+def test_a_folder_is_not_resumed_with_other_physics(runs):
+    """impl 'auto' and the solver default depend on the machine: a folder moved to another one must
+    not mix, say, MJX-JAX's and Warp's objectives, or two solvers, in one study."""
+    from experiments import sweep
+    from experiments.config import ConfigError
+
+    run = sweep.RunFolder(runs["A"])
+    assert set(sweep.recorded_simulations(run)) == {("native", "jax", "100:50")}
+    sweep.check_same_simulation(run, {"backend": "native", "impl": "jax", "solver": "100:50"})
+    for other, needle in ((("mjx", "warp", "100:50"), "impl warp"), (("mjx", "jax", "8:8"), "solver 8:8")):
+        with pytest.raises(ConfigError, match=rf"simulated with backend native, impl jax, solver 100:50 \(.*\.json\); "
+                                              rf"this run would simulate with .*{needle}"):
+            sweep.check_same_simulation(run, dict(zip(("backend", "impl", "solver"), other)))
 
 
 def test_rerun_recording_of_a_shard(runs):

@@ -5,6 +5,6 @@ decision vectors ``X (N, 54)`` in ``[0, 1]`` in, objectives ``F (N, 2)`` and per
 metrics out.
 """
 
-from trgo_jax.sim.evaluator import BACKENDS, Evaluator, make_evaluator, pick_backend
+from trgo_jax.sim.evaluator import BACKENDS, IMPLS, Evaluator, make_evaluator, pick_backend, pick_impl
 
-__all__ = ["BACKENDS", "Evaluator", "make_evaluator", "pick_backend"]
+__all__ = ["BACKENDS", "IMPLS", "Evaluator", "make_evaluator", "pick_backend", "pick_impl"]

@@ -14,6 +14,7 @@ import numpy as np
 from trgo_jax import gait, objectives, robot
 
 BACKENDS = ("auto", "mjx", "native")
+IMPLS = ("auto", "jax", "warp")  # MJX's implementations (backend mjx); see pick_impl
 SAMPLE_HZ = 100.0  # IMU sampling rate of the objectives (paper: 100 Hz)
 
 # Solver settings. MuJoCo's defaults (100 iterations, 50 line-search) are the reference physics.
@@ -37,6 +38,36 @@ def pick_backend(backend: str = "auto") -> str:
     if backend != "auto":
         return backend
     return "mjx" if jax.default_backend() in ("gpu", "cuda", "rocm", "tpu") else "native"
+
+
+def pick_impl(impl: str = "auto", backend: str = "mjx", device_kind: str | None = None,
+              warp_installed: bool | None = None) -> str:
+    """MJX's implementation for ``backend``: ``"jax"`` or ``"warp"``.
+
+    ``auto``: MuJoCo Warp on an NVIDIA GPU where ``warp-lang`` is installed (the ``warp`` extra),
+    MJX-JAX everywhere else. Warp is the fastest measured there: 4.5x MJX-JAX on one terrain at
+    batch 16384 on an H100, and about 4x in the pooled sweep of the failure study on an H200
+    (``docs/simulation.md``); on a CPU, ``native`` is the backend ``auto`` picks, and MJX-JAX
+    stays the ``mjx`` implementation. ``native`` has no implementation choice (``"jax"`` is
+    returned, as cells record it). ``device_kind`` (default: JAX's first device's) and
+    ``warp_installed`` (default: whether ``warp`` imports) let the choice be checked anywhere.
+    """
+    if impl not in IMPLS:
+        raise ValueError(f"impl (mjx only) must be one of {', '.join(IMPLS)}, got {impl!r}")
+    if backend == "native":
+        if impl == "warp":
+            raise ValueError("impl='warp' is an mjx implementation; backend 'native' has none (allowed: auto, jax)")
+        return "jax"
+    if impl != "auto":
+        return impl
+    if device_kind is None:
+        dev = jax.devices()[0]
+        device_kind = dev.device_kind if dev.platform == "gpu" else dev.platform
+    if warp_installed is None:
+        import importlib.util
+
+        warp_installed = importlib.util.find_spec("warp") is not None
+    return "warp" if warp_installed and "nvidia" in device_kind.lower() else "jax"
 
 
 def metrics_to_numpy(m: objectives.Metrics) -> tuple[np.ndarray, dict[str, np.ndarray]]:
@@ -126,7 +157,7 @@ def make_evaluator(
     timestep: float = robot.TIMESTEP,
     physics: dict | None = None,
     unroll: int = 1,
-    impl: str = "jax",
+    impl: str = "auto",
 ) -> Evaluator:
     """An evaluator of gaits on ``terrain`` (a name, a path or a :class:`Terrain`).
 
@@ -138,8 +169,9 @@ def make_evaluator(
     must divide the 10 ms sampling period. ``physics``: extra :func:`trgo_jax.robot.build_model`
     options (``solver``, ``cone``, ``joint_limits``, ``foot_radius``, ``max_contacts``) for speed and
     fidelity studies. ``unroll`` (``mjx``): loop unrolling of the rollout, a speed study.
-    ``impl`` (``mjx``): MJX's implementation, ``"jax"`` (default) or ``"warp"`` (MuJoCo Warp through
-    MJX: NVIDIA GPUs or the CPU; needs ``warp-lang``, the ``warp`` extra). Warp's solver stops
+    ``impl`` (``mjx``): MJX's implementation, ``"jax"``, ``"warp"`` (MuJoCo Warp through MJX:
+    NVIDIA GPUs or the CPU; needs ``warp-lang``, the ``warp`` extra) or ``"auto"`` (default: Warp
+    on an NVIDIA GPU where it is installed, JAX otherwise; :func:`pick_impl`). Warp's solver stops
     each world at convergence, like C MuJoCo, so its default iterations are MuJoCo's (100, 50).
     """
     from trgo_jax import terrains
@@ -153,8 +185,7 @@ def make_evaluator(
         raise ValueError(f"omega must be a positive frequency in rad/s, got {omega}")
     if not (penalty > 0 and math.isfinite(penalty)):
         raise ValueError(f"penalty must be a positive finite number, got {penalty}")
-    if impl not in ("jax", "warp") or (backend == "native" and impl != "jax"):
-        raise ValueError(f"impl (mjx only) must be 'jax' or 'warp', got {impl!r} for backend {backend!r}")
+    impl = pick_impl(impl, backend)
     if backend == "mjx" and impl == "jax" and jax.default_backend() != "cpu":
         default = MJX_GPU_SOLVER
     else:
