@@ -71,7 +71,8 @@ def main(argv: list[str] | None = None) -> None:
         again = repeat_columns(F, ev(X)[0], rho) if args.repeat_check else ""
         first = F if first is None else first
         same = int(np.all(F == first, axis=1).sum())
-        print(f"| {text} | {wall:.0f} | {rho(ref)} | {rho(first)} | {same} of {args.n} |{again}", flush=True)
+        label = text if "impl=" in text else f"{text},impl={ev.impl}"  # impl 'auto' resolved
+        print(f"| {label} | {wall:.0f} | {rho(ref)} | {rho(first)} | {same} of {args.n} |{again}", flush=True)
 
 
 def repeat_columns(F: np.ndarray, G: np.ndarray, rho) -> str:

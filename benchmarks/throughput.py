@@ -109,7 +109,7 @@ def time_backend(backend, terrain, batch, episode_s, solver, repeat, key, varian
     steps = batch * ev.steps_per_episode
     return {
         "backend": backend, "terrain": terrain.name, "batch": batch, "solver": f"{it}:{ls}",
-        "variant": variant[0], "episode_s": episode_s, "sim_s_per_s": batch * episode_s / best, "steps_per_s": steps / best, "median_steps_per_s": steps / float(np.median(times)),
+        "variant": variant[0], "impl": getattr(ev, "impl", "jax"), "episode_s": episode_s, "sim_s_per_s": batch * episode_s / best, "steps_per_s": steps / best, "median_steps_per_s": steps / float(np.median(times)),
         "call_s": best, "compile_s": max(first - best, 0.0) if backend == "mjx" else 0.0,
         "build_s": build,
     }
