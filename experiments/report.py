@@ -289,6 +289,62 @@ def _order(names, preferred):
     return [n for n in preferred if n in names] + sorted(n for n in names if n not in preferred)
 
 
+def beside_the_paper(cells: list[dict], rows: list[dict], penalty: float) -> list[str]:
+    """Report lines setting the paper's Table III (E1) and Tables IV-V (the failure terrains,
+    NSGA-II) beside this run's numbers, for the terrains and algorithms the run has."""
+    from experiments import paper_tables as pt
+
+    lines: list[str] = []
+    index = {(r["terrain"], r["algorithm"], r["strategy"], r["objective"]): r for r in rows}
+    e1 = pt.TABLE_III_TERRAIN
+    algs = _order({a for (t, a, _, _) in index if t == e1}, list(ALG_LABEL))
+    body = []
+    for a in algs:
+        if ("stability", a) not in pt.TABLE_III:
+            continue
+        for obj, _, sym in OBJECTIVES:
+            for base in ("random", "platdata"):
+                r = index.get((e1, a, base, obj))
+                if r is None:
+                    continue
+                body.append([f"{ALG_LABEL.get(a, a)} {obj}, vs {STRATEGY_LABEL[base]}",
+                             pt.paper_speedup(obj, a, base), _mid(r["speedup_evals"], "x"),
+                             _mid(r["speedup_gens"], "x")])
+    if body:
+        lines += [f"### Table III on {e1}: speed-up of Tr-GO", "",
+                  _md_table(["", "paper (hours in Webots: other / Tr-GO)", "ours, evaluations",
+                             "ours, generations (initial population not charged)"], body), "",
+                  "Ours: the other strategy's cost to reach Tr-GO's benchmark over Tr-GO's, median "
+                  "[25th, 75th percentile] over seeds (> 1: Tr-GO is faster).", ""]
+    body = []
+    a = pt.TABLES_IV_V_ALGORITHM
+    terrains = _order({c["terrain"] for c in cells if c["algorithm"] == a and pt.family_of(c["terrain"])},
+                      [t for fam in pt.TABLES_IV_V.values() for t in fam[0]])
+    for t in terrains:
+        family = pt.family_of(t)
+        _, p_st, p_wv = pt.TABLES_IV_V[family]
+        ours = {}
+        for s in pt.STRATEGIES:
+            st = [final_stats(c, penalty) for c in cells if (c["terrain"], c["algorithm"], c["strategy"]) == (t, a, s)]
+            if not st:
+                ours[s] = ("n/a", "n/a")
+                continue
+            walk = [x for x in st if x["walking_fraction"] > 0]
+            ours[s] = tuple(_num(summarise([x[k] for x in walk])[0], "g") if walk else "-1"
+                            for k in ("f2_mean_walking", "f1_mean_walking"))
+        fmt = lambda vals: " / ".join("-1" if v == -1 else f"{v:g}" for v in vals)
+        body.append([family, t, fmt(p_st), " / ".join(ours[s][0] for s in pt.STRATEGIES),
+                     fmt(p_wv), " / ".join(ours[s][1] for s in pt.STRATEGIES)])
+    if body:
+        lines += [f"### Tables IV-V: {ALG_LABEL[a]}'s final populations on the failure terrains", "",
+                  _md_table(["paper's terrain", "ours", "paper St: Random / PlatData / Tr-GO", "ours St",
+                             "paper 1/Wv", "ours 1/Wv"], body), "",
+                  "Means over the individuals that walk (neither fallen nor reversed) of the last "
+                  "generation; ours: median over seeds; -1: no individual walks (in any seed). The "
+                  "paper's St and 1/Wv are in Webots' units, so compare the pattern, not the values.", ""]
+    return (["## Beside the paper", ""] + lines) if lines else []
+
+
 def write_report(root: Path, cfg, cells: list[dict], sources: list[dict], rows: list[dict],
                  plots: dict) -> Path:
     root = Path(root)
@@ -334,6 +390,7 @@ def write_report(root: Path, cfg, cells: list[dict], sources: list[dict], rows: 
         lines += [_md_table(["algorithm", "seed", "evaluations", "wall s", "mean f1", "mean f2 (St)",
                              "hypervolume", "success", "best Wv"], srows), ""]
 
+    lines += beside_the_paper(cells, rows, penalty)
     by_terrain: dict = {}
     for r in rows:
         by_terrain.setdefault(r["terrain"], []).append(r)

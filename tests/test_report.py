@@ -142,3 +142,31 @@ def test_summary_csv_and_report(tmp_path):
     assert "1.00× [1.00×, 1.00×]" in text  # random / Tr-GO evaluations
     assert "generations ratio (initial population not charged) | 3.00× [3.00×, 3.00×]" in text  # 6 / 2
     assert "plots/E1__nsga2__curves.png" in text
+
+
+def test_beside_the_paper_tables():
+    """Table III's hours become Tr-GO's speed-up beside ours (E1); Tables IV-V set the paper's
+    final means beside ours on the failure terrains, -1 where nobody walks."""
+    from experiments import paper_tables as pt
+
+    assert pt.paper_speedup("stability", "nsga2", "random") == "60.41 / 7.04 → 8.6×"
+    assert pt.paper_speedup("stability", "nsga2", "platdata") == "∞ / 7.04 → ∞"
+    assert pt.family_of("E3_oct11") == "hills, 11 octaves" and pt.family_of("E1") is None
+    cells = []
+    for seed in (0, 1, 2):
+        cells.append(_cell("trgo", seed, [10, 8, 6, 5, 4, 4, 4], [2, 1.5, 1.0, 1, 1, 1, 1], evals0=30))
+        cells.append(_cell("random", seed, [20, 15, 12, 10, 8, 7, 6], [3, 3, 2, 2, 1.2, 0.9, 0.8]))
+        for s in pt.STRATEGIES:
+            c = _cell(s, seed, [5] * 4, [1] * 4, terrain="E2_h0.8")
+            if s != "random":  # PlatData's and Tr-GO's final populations all fall here
+                c["pop"] = dict(c["pop"], fell=np.ones(3, bool))
+            cells.append(c)
+    rows = report.table3(cells, benchmark_generation=2)
+    text = "\n".join(report.beside_the_paper(cells, rows, 100.0))
+    assert "### Table III on E1" in text
+    # velocity vs Random: 40 / 40 evaluations, 6 / 2 generations (see the test above)
+    assert "| NSGA-II velocity, vs Random | 28.42 / 7.68 → 3.7× | 1.00× [1.00×, 1.00×] | 3.00× [3.00×, 3.00×] |" in text
+    assert "vs PlatData" not in text  # no PlatData cells on E1
+    # the walking individuals of _cell's population: F rows (3, 0.5) and (2, 0.7)
+    assert "| rocks, height 0.8 | E2_h0.8 | 43.33 / -1 / -1 | 0.6 / -1 / -1 | 4.45 / -1 / -1 | 2.5 / -1 / -1 |" in text
+    assert report.beside_the_paper([c for c in cells if c["terrain"] == "E5"], [], 100.0) == []
