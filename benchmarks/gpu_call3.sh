@@ -1,4 +1,5 @@
-# GPU call 3: MuJoCo Warp through MJX (impl=warp) beside MJX-JAX (the default), on the same card.
+# GPU call 3: MuJoCo Warp through MJX (impl=warp) beside MJX-JAX (impl=jax: with warp installed,
+# the default impl 'auto' is Warp on an NVIDIA GPU), on the same card.
 # Needs warp-lang on the machine: the call before this one carries .warpA, this one .warpB
 # (benchmarks/warp_pack.sh), and this call begins with benchmarks/warp_install.sh.
 # - throughput, E1 and E2, batch 16384, 1 s episodes: JAX 8:8 (the study's setting) against Warp
@@ -12,9 +13,9 @@ mkdir -p /tmp/bench
 version=$1; total=$2; shift 2
 pack() { tar czf $OUT/bench.tgz -C /tmp bench; }  # after every step: a hung step still returns the rest
 python3 -m benchmarks.throughput --backends mjx --mjx-batches 16384 --terrains E1,E2 --solvers 8:8 --repeat 2 \
-  --no-reference --out /tmp/bench/tp_jax 2>&1 | tail -4; pack
+  --variants impl=jax --no-reference --out /tmp/bench/tp_jax 2>&1 | tail -4; pack
 timeout 300 python3 -m benchmarks.throughput --backends mjx --mjx-batches 16384 --terrains E1,E2 --solvers 100:50,8:8 \
   --repeat 2 --variants impl=warp --no-reference --out /tmp/bench/tp_warp 2>&1 | grep -v "^Module\|^Warp" | tail -8; pack
-timeout 200 python3 -m benchmarks.mjx_fidelity E2 2048 --settings "8:8;100:50,impl=warp;8:8,impl=warp" --repeat-check \
+timeout 200 python3 -m benchmarks.mjx_fidelity E2 2048 --settings "8:8,impl=jax;100:50,impl=warp;8:8,impl=warp" --repeat-check \
   2>&1 | grep -v "^Module\|^Warp" | tee /tmp/bench/fidelity_warp_E2.md; pack
 [ $((total - SECONDS)) -gt 120 ] && TRGO_CODE_VERSION=$version bash experiments/gpu_chunk.sh $((total - SECONDS)) paper "$@"

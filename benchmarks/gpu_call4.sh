@@ -14,13 +14,13 @@ mkdir -p /tmp/bench
 version=$1; total=$2; shift 2
 pack() { tar czf $OUT/bench.tgz -C /tmp bench; }
 quiet() { grep -v "^Module\|^Warp\|^   \|Failed to import"; }
-timeout 90 python3 -m benchmarks.mjx_fidelity E2 1024 --settings "8:8" --repeat-check 2>&1 | quiet | tee /tmp/bench/repeat_default.md; pack
-XLA_FLAGS=--xla_gpu_deterministic_ops=true timeout 120 python3 -m benchmarks.mjx_fidelity E2 1024 --settings "8:8" \
+timeout 90 python3 -m benchmarks.mjx_fidelity E2 1024 --settings "8:8,impl=jax" --repeat-check 2>&1 | quiet | tee /tmp/bench/repeat_default.md; pack
+XLA_FLAGS=--xla_gpu_deterministic_ops=true timeout 120 python3 -m benchmarks.mjx_fidelity E2 1024 --settings "8:8,impl=jax" \
   --repeat-check 2>&1 | quiet | tee /tmp/bench/repeat_deterministic.md; pack
-timeout 60 python3 -m benchmarks.throughput --backends mjx --mjx-batches 16384 --terrains E2 --solvers 8:8 --repeat 1 \
+timeout 60 python3 -m benchmarks.throughput --backends mjx --mjx-batches 16384 --terrains E2 --solvers 8:8 --repeat 1 --variants impl=jax \
   --no-reference --out /tmp/bench/tp_default 2>&1 | quiet | tail -3; pack
 XLA_FLAGS=--xla_gpu_deterministic_ops=true timeout 100 python3 -m benchmarks.throughput --backends mjx --mjx-batches 16384 \
-  --terrains E2 --solvers 8:8 --repeat 1 --no-reference --out /tmp/bench/tp_deterministic 2>&1 | quiet | tail -3; pack
+  --terrains E2 --solvers 8:8 --repeat 1 --variants impl=jax --no-reference --out /tmp/bench/tp_deterministic 2>&1 | quiet | tail -3; pack
 timeout 240 python3 -m benchmarks.pool_throughput --terrains failure --rows 3000 --impls warp,jax --out /tmp/bench/pool_failure \
   2>&1 | quiet | tail -6; pack
 [ $((total - SECONDS)) -gt 120 ] && TRGO_CODE_VERSION=$version bash experiments/gpu_chunk.sh $((total - SECONDS)) paper "$@"
