@@ -41,17 +41,42 @@ ALG_LABEL = {"nsga2": "NSGA-II", "rmmeda": "RM-MEDA", "mopso": "MOPSO"}
 # --------------------------------------------------------------------------- loading
 
 def load_cells(root: Path, phase: str = "target") -> list[dict]:
-    """Finished cells of a run folder: info fields, history arrays, final X, F and metrics."""
+    """Finished cells of a run folder: info fields, history arrays, final X, F and metrics.
+
+    A folder without any ``.npz`` (a committed results folder keeps only the ``.json``) is read
+    from the JSON files, which hold the final population's objectives and the metrics the report
+    needs (``final``; cells written before it was recorded cannot be read so). ``X`` is then
+    None. Where ``.npz`` files exist, a JSON without one is a cell whose writing was cut off
+    (the ``.npz`` comes last and marks it finished) and is left out."""
     folder = Path(root) / ("source" if phase == "source" else "cells")
-    cells = []
+    cells = {}
     for path in sorted(folder.glob("*.npz")):
         with np.load(path) as z:
             c = json.loads(str(z["info"]))
             c["history"] = {k[5:]: z[k] for k in z.files if k.startswith("hist_") and k != "hist_F"}
             c["X"], c["F"] = z["X"], z["F"]
             c["pop"] = {k[4:]: z[k] for k in z.files if k.startswith("pop_") and not k.startswith("pop_s_")}
-        cells.append(c)
-    return cells
+        cells[path.stem] = c
+    old = []
+    for path in sorted(folder.glob("*.json")) if not cells else ():
+        c = json.loads(path.read_text())
+        final = c.pop("final", None)
+        if final is None:  # a JSON summary from before `final` was written: not enough for a report
+            old.append(path.name)
+            continue
+        c["history"] = {k: np.asarray(v) for k, v in c["history"].items()}
+        c["X"], c["F"] = None, np.asarray(final["F"], np.float64).reshape(-1, 2)
+        c["pop"] = {k: np.asarray(final[k]) for k in FINAL_METRICS}
+        cells[path.stem] = c
+    if old:
+        raise ValueError(f"{len(old)} result(s) in {folder} ({old[0]}, ...) have neither their .npz nor the final "
+                         "population in their JSON (written before the JSON kept it): the report cannot be "
+                         "rebuilt from them, and the one there is kept")
+    return [cells[k] for k in sorted(cells)]
+
+
+# the final population's per-individual metrics a cell's JSON keeps for the report (load_cells)
+FINAL_METRICS = ("fell", "reversed", "wv")
 
 
 def _groups(cells: list[dict]) -> dict[tuple[str, str], dict[str, dict[int, dict]]]:

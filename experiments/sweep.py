@@ -768,6 +768,7 @@ class Engine:
 
     # ---- results
     def _write_results(self, unit: Unit, states, pop, us: UnitState) -> None:
+        from experiments import report as report_mod
         from trgo_jax.moea.operators import survival_rank_crowding
 
         popX, popF, valid = (np.asarray(a) for a in pop(states))
@@ -791,7 +792,11 @@ class Engine:
                 arrays["pop_s_X"], arrays["pop_s_F"] = arrays["X"][idx], arrays["F"][idx]
             arrays["info"] = np.array(json.dumps(info))
             path = self.run.result_path(unit.phase, cid)
-            summary = dict(info, history={k: us.hist[i][k] for k in HISTORY_KEYS if k != "F"})
+            # the JSON alone can rebuild the report (report.load_cells): histories and the final
+            # population's objectives and metrics (a committed results folder keeps no .npz)
+            final = {"F": arrays["F"].tolist(), **{k: np.asarray(arrays[f"pop_{k}"]).tolist()
+                                                   for k in report_mod.FINAL_METRICS}}
+            summary = dict(info, history={k: us.hist[i][k] for k in HISTORY_KEYS if k != "F"}, final=final)
             atomic_write_text(path.with_suffix(".json"), json.dumps(summary, indent=1))
             atomic_savez(path, **arrays)  # last: its existence marks the cell finished
 
@@ -1014,7 +1019,11 @@ def main(argv: list[str] | None = None) -> int:
             print(f"stopped: {failed[STOPPED]}; run the same command to resume (no report written)",
                   file=sys.stderr)
             return 130
-    path = report.write_all(run.root, cfg)
+    try:
+        path = report.write_all(run.root, cfg)
+    except ValueError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
     print(f"report: {path}")
     return 1 if failed else 0
 

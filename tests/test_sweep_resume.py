@@ -289,3 +289,28 @@ def test_report_only_uses_the_folders_own_config(runs, tmp_path):
     refused = subprocess.run([sys.executable, "-m", "experiments.sweep", "--config", "demo", "--out", str(f),
                               "--report-only"], cwd=REPO, env=env, capture_output=True, text=True, timeout=240)
     assert refused.returncode == 2 and "holds results of another config" in refused.stderr
+
+
+def test_report_from_the_json_alone(runs, tmp_path):
+    """A committed results folder keeps each cell's JSON, not its .npz: --report-only rebuilds the
+    same summary and report from the JSON (histories and the final population's F and metrics)."""
+    f = tmp_path / "json_only"
+    shutil.copytree(runs["A"], f, ignore=shutil.ignore_patterns("*.npz", "checkpoints", "plots"))
+    for name in ("report.md", "summary.csv"):
+        (f / name).unlink()
+    out = subprocess.run([sys.executable, "-m", "experiments.sweep", "--out", str(f), "--report-only"],
+                         cwd=REPO, env=_env(tmp_path / "cache"), capture_output=True, text=True, timeout=240)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert (f / "summary.csv").read_text() == (runs["A"] / "summary.csv").read_text()
+    drop = ("- written ", "- report written on: ")  # when and where the report was written
+    body = lambda p: [l for l in p.read_text().splitlines() if not l.startswith(drop)]
+    assert body(f / "report.md") == body(runs["A"] / "report.md")
+    assert (f / "plots" / "E1__nsga2__fronts.png").stat().st_size > 5000
+    # a JSON written before it kept the final population: refused, and the report is kept
+    cell = f / "cells" / f"{CELLS[0]}.json"
+    cell.write_text(json.dumps({k: v for k, v in json.loads(cell.read_text()).items() if k != "final"}))
+    before = (f / "report.md").read_text()
+    out = subprocess.run([sys.executable, "-m", "experiments.sweep", "--out", str(f), "--report-only"],
+                         cwd=REPO, env=_env(tmp_path / "cache"), capture_output=True, text=True, timeout=240)
+    assert out.returncode == 2 and f"{CELLS[0]}.json, ...) have neither their .npz nor the final" in out.stderr
+    assert (f / "report.md").read_text() == before
