@@ -65,8 +65,8 @@ def load_cells(root: Path, phase: str = "target") -> list[dict]:
             old.append(path.name)
             continue
         c["history"] = {k: np.asarray(v) for k, v in c["history"].items()}
-        c["X"], c["F"] = None, np.asarray(final["F"], np.float64).reshape(-1, 2)
-        c["pop"] = {k: np.asarray(final[k]) for k in FINAL_METRICS}
+        c["X"] = None
+        c["F"], c["pop"] = final_from_json(final)
         cells[path.stem] = c
     if old:
         raise ValueError(f"{len(old)} result(s) in {folder} ({old[0]}, ...) have neither their .npz nor the final "
@@ -77,6 +77,24 @@ def load_cells(root: Path, phase: str = "target") -> list[dict]:
 
 # the final population's per-individual metrics a cell's JSON keeps for the report (load_cells)
 FINAL_METRICS = ("fell", "reversed", "wv")
+
+
+def final_to_json(F: np.ndarray, pop: dict[str, np.ndarray]) -> dict:
+    """A cell's final ``F`` and metrics as JSON values that read back to the same arrays:
+    each float as the shortest text of its own precision (float32 or float64), flags as 0/1."""
+    def values(a):
+        a = np.asarray(a)
+        if a.dtype == bool:
+            return a.astype(int).tolist()
+        return np.vectorize(lambda x: float(str(x)), otypes=[float])(a).tolist() if a.size else []
+    arrays = {"F": np.asarray(F), **{k: np.asarray(v) for k, v in pop.items()}}
+    return {**{k: values(a) for k, a in arrays.items()}, "dtype": {k: str(a.dtype) for k, a in arrays.items()}}
+
+
+def final_from_json(final: dict) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """(F, metrics) from :func:`final_to_json`'s output."""
+    arrays = {k: np.asarray(v, dtype=final["dtype"][k]) for k, v in final.items() if k != "dtype"}
+    return arrays.pop("F").reshape(-1, 2), arrays
 
 
 def _groups(cells: list[dict]) -> dict[tuple[str, str], dict[str, dict[int, dict]]]:

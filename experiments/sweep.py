@@ -794,8 +794,7 @@ class Engine:
             path = self.run.result_path(unit.phase, cid)
             # the JSON alone can rebuild the report (report.load_cells): histories and the final
             # population's objectives and metrics (a committed results folder keeps no .npz)
-            final = {"F": arrays["F"].tolist(), **{k: np.asarray(arrays[f"pop_{k}"]).tolist()
-                                                   for k in report_mod.FINAL_METRICS}}
+            final = report_mod.final_to_json(arrays["F"], {k: arrays[f"pop_{k}"] for k in report_mod.FINAL_METRICS})
             summary = dict(info, history={k: us.hist[i][k] for k in HISTORY_KEYS if k != "F"}, final=final)
             atomic_write_text(path.with_suffix(".json"), json.dumps(summary, indent=1))
             atomic_savez(path, **arrays)  # last: its existence marks the cell finished

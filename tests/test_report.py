@@ -170,3 +170,21 @@ def test_beside_the_paper_tables():
     # the walking individuals of _cell's population: F rows (3, 0.5) and (2, 0.7)
     assert "| rocks, height 0.8 | E2_h0.8 | 43.33 / -1 / -1 | 0.6 / -1 / -1 | 4.45 / -1 / -1 | 2.5 / -1 / -1 |" in text
     assert report.beside_the_paper([c for c in cells if c["terrain"] == "E5"], [], 100.0) == []
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 30), st.integers(0, 2**32 - 1))
+def test_final_population_json_round_trip_is_exact(n, seed):
+    """What a cell's JSON keeps of its final population reads back bit for bit, NaN and inf included."""
+    import json
+
+    rng = np.random.default_rng(seed)
+    F = (rng.standard_normal((n, 2)) * 10.0 ** rng.integers(-8, 8, (n, 2))).astype(np.float32)
+    wv = rng.standard_normal(n) * 10.0 ** rng.integers(-300, 300, n)
+    if n:
+        F[0, 0], wv[-1] = np.inf, np.nan
+    pop = {"fell": rng.random(n) < 0.5, "reversed": rng.random(n) < 0.5, "wv": wv}
+    F2, pop2 = report.final_from_json(json.loads(json.dumps(report.final_to_json(F, pop))))
+    assert F2.dtype == np.float32 and F2.shape == (n, 2) and np.array_equal(F2, F)
+    assert pop2["wv"].dtype == np.float64 and np.array_equal(pop2["wv"], wv, equal_nan=True)
+    assert all(pop2[k].dtype == bool and np.array_equal(pop2[k], pop[k]) for k in ("fell", "reversed"))
