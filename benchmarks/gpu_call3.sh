@@ -1,6 +1,6 @@
 # GPU call 3: MuJoCo Warp through MJX (impl=warp) beside MJX-JAX (impl=jax: with warp installed,
 # the default impl 'auto' is Warp on an NVIDIA GPU), on the same card.
-# Needs warp-lang on the machine: the call before this one carries .warpA, this one .warpB
+# Needs warp-lang on the machine: the calls before this one carry .warpA and .warpB, this one .warpC
 # (benchmarks/warp_pack.sh), and this call begins with benchmarks/warp_install.sh.
 # - throughput, E1 and E2, batch 16384, 1 s episodes: JAX 8:8 (the study's setting) against Warp
 #   at MuJoCo's 100:50 (Warp stops each world's solver at convergence, like C MuJoCo) and 8:8;

@@ -47,8 +47,8 @@ if grep -q "impl: warp" $run/config.yaml && [ -d /tmp/warpcache ]; then
   tar czf $OUT/warpcache.tgz -C /tmp warpcache; echo "warp kernel cache: $(du -sm /tmp/warpcache | cut -f1) MB"; fi
 # the next call carries the wheels, the tracked files (12 MB, counted as 13), and these two archives in 64 MiB
 # (the carry counts the files as they lie on disk, in blocks: a carry of 61.6 MiB of bytes but
-# 66.8 MiB of blocks was refused); a Warp study's next call on a fresh machine carries .warpB too
-warpb=0; grep -q "impl: warp" $run/config.yaml && warpb=$(( 27 * 1048576 ))
+# 66.8 MiB of blocks was refused); a Warp study's next call on a fresh machine carries .warpC too
+warpb=0; grep -q "impl: warp" $run/config.yaml && warpb=$(( 19 * 1048576 ))
 # (a call on a warm machine may come without .whl; the next one may need it again: count 20 MiB)
 whl=$(( 20 * 1048576 )); [ -d .whl ] && whl=$(du -s -B1 .whl | cut -f1)
 room=$(( 64 * 1048576 - whl - 13 * 1048576 - warpb - $(du -B1 $OUT/state.tgz | cut -f1) ))

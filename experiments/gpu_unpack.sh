@@ -22,10 +22,10 @@ tracked=$(git ls-files -z | xargs -0 du -c -B1 | tail -1 | cut -f1)
 # (a missing folder counts as its usual size: `du ... | cut` prints nothing then, which $(( )) refuses)
 size_of() { local b; b=$(du -s -B1 "$1" 2>/dev/null | cut -f1); echo "${b:-$2}"; }
 carried=$(( $(size_of .whl $((20 * 1048576))) + $(size_of "$carry" 0) + tracked ))
-# a Warp study's call on a fresh machine carries .warpB beside them (benchmarks/results/gpu/README.md)
+# a Warp study's call on a fresh machine carries .warpC beside them (benchmarks/results/gpu/README.md)
 cfgtext=$(tar xzf "$carry/state.tgz" -O config.yaml)
 if [[ $cfgtext == *"impl: warp"* ]]; then
-  carried=$(( carried + $(size_of .warpB $((27 * 1048576))) )); fi
+  carried=$(( carried + $(size_of .warpC $((19 * 1048576))) )); fi
 if [ "$carried" -gt $((64 * 1048576)) ] && [ -f "$carry/jaxcache.tgz" ]; then
   rm "$carry/jaxcache.tgz"
   echo "$carry/jaxcache.tgz dropped: .whl, the tracked files and $carry came to $carried bytes, over the 64 MiB a call carries"
@@ -34,7 +34,7 @@ fi
 [ "$carried" -le $((64 * 1048576)) ] || echo "warning: .whl, the tracked files and $carry come to $carried bytes, over the 64 MiB a call carries" >&2
 if ls "$F"/cells.tgz.part-* >/dev/null 2>&1; then cat "$F"/cells.tgz.part-* | tar xz -C "$full"; fi
 tar xzf "$F/state.tgz" -C "$full" config.yaml source
-# Warp's kernel cache (a Warp study): too large to travel beside .warpB and the state, so a fresh
+# Warp's kernel cache (a Warp study): too large to travel beside .warpC and the state, so a fresh
 # machine's first calls bring it apart (benchmarks/results/gpu/README.md) into /tmp/wp
 if [ -f "$F/warpcache.tgz" ]; then mkdir -p "runs/${cfg}_warpcache" && cp "$F/warpcache.tgz" "runs/${cfg}_warpcache/" \
   && chmod u+w "runs/${cfg}_warpcache/warpcache.tgz"; fi
