@@ -48,10 +48,10 @@ if grep -q "impl: warp" $run/config.yaml && [ -d /tmp/warpcache ]; then
 # the next call carries the wheels, the tracked files (12 MB, counted as 13), and these two archives in 64 MiB
 # (the carry counts the files as they lie on disk, in blocks: a carry of 61.6 MiB of bytes but
 # 66.8 MiB of blocks was refused); a Warp study's next call on a fresh machine carries .warpC too
-warpb=0; grep -q "impl: warp" $run/config.yaml && warpb=$(( 19 * 1048576 ))
+warpc=0; grep -q "impl: warp" $run/config.yaml && warpc=$(( 19 * 1048576 ))
 # (a call on a warm machine may come without .whl; the next one may need it again: count 20 MiB)
 whl=$(( 20 * 1048576 )); [ -d .whl ] && whl=$(du -s -B1 .whl | cut -f1)
-room=$(( 64 * 1048576 - whl - 13 * 1048576 - warpb - $(du -B1 $OUT/state.tgz | cut -f1) ))
+room=$(( 64 * 1048576 - whl - 13 * 1048576 - warpc - $(du -B1 $OUT/state.tgz | cut -f1) ))
 cache_b=$(du -B1 $OUT/jaxcache.tgz | cut -f1)
 if [ $cache_b -gt $room ]; then echo "compilation cache ($cache_b bytes) too large to carry (room: $room bytes): dropped"; rm $OUT/jaxcache.tgz; fi
 tar czf - -C $run cells | split -b 15m -d - $OUT/cells.tgz.part-

@@ -58,7 +58,8 @@ def load_cells(root: Path, phase: str = "target") -> list[dict]:
             c["pop"] = {k[4:]: z[k] for k in z.files if k.startswith("pop_") and not k.startswith("pop_s_")}
         cells[path.stem] = c
     old = []
-    for path in sorted(folder.glob("*.json")) if not cells else ():
+    json_only = [] if cells else sorted(folder.glob("*.json"))
+    for path in json_only:
         c = json.loads(path.read_text())
         final = c.pop("final", None)
         if final is None:  # a JSON summary from before `final` was written: not enough for a report
