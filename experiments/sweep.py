@@ -4,6 +4,7 @@
     python -m experiments.sweep --config experiments/configs/paper.yaml --backend mjx
     python -m experiments.sweep --config quick --shard 0/2 &     # two processes share one run folder
     python -m experiments.sweep --config quick --shard 1/2
+    python -m experiments.sweep --config quick --seeds 1         # one seed of it (a study grows by seeds)
 
 Work is split into *units*. A source unit evolves (algorithm, seeds) on the source terrain from
 a random population and keeps POP_S, the best `pop_s` by non-dominated rank and crowding
@@ -129,6 +130,18 @@ def shard(units: list[Unit], k: int, n: int) -> list[Unit]:
     """The k-th of n contiguous blocks (deterministic; block sizes differ by at most one)."""
     lo, hi = (k * len(units)) // n, ((k + 1) * len(units)) // n
     return units[lo:hi]
+
+
+def parse_seeds(text: str, seeds: tuple[int, ...]) -> tuple[int, ...]:
+    """--seeds "3,4": those of the config's `seeds`, in the config's order."""
+    allowed = f"a comma-separated subset of the config's seeds {list(seeds)}"
+    try:
+        chosen = [int(t) for t in text.split(",")]
+    except ValueError:
+        raise ConfigError(f"--seeds: got {text!r}; allowed: {allowed}") from None
+    if not chosen or len(set(chosen)) != len(chosen) or not set(chosen) <= set(seeds):
+        raise ConfigError(f"--seeds: got {text!r}; allowed: {allowed}")
+    return tuple(s for s in seeds if s in chosen)
 
 
 def parse_shard(text: str) -> tuple[int, int]:
@@ -842,6 +855,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="YAML config, or the name of one in experiments/configs/ (default: demo)")
     p.add_argument("--out", default=None, help="run folder (default: runs/<config name>)")
     p.add_argument("--shard", default="0/1", help="K/N: run the K-th of N deterministic blocks of cells (0-based)")
+    p.add_argument("--seeds", default=None,
+                   help="run only these of the config's seeds (comma-separated, e.g. 3,4); the run folder keeps "
+                        "the whole config and its report every finished cell, so a study can grow by seeds "
+                        "across calls (mjx batches a unit's seeds: the config's all would rerun the finished)")
     p.add_argument("--backend", default=None, choices=config_mod.BACKENDS, help="override the config's backend")
     p.add_argument("--rerun", default="off",
                    help="stream to Rerun: off | spawn | save:PATH | connect:URL (default off)")
@@ -996,6 +1013,12 @@ def main(argv: list[str] | None = None) -> int:
         if args.fresh and n > 1:
             raise ConfigError("--fresh with --shard K/N (N > 1) would delete the other shards' results; "
                               "start once with --fresh (or an empty --out), then run the shards")
+        run_cfg = cfg
+        if args.seeds is not None:
+            if args.fresh or args.report_only:
+                raise ConfigError("--seeds runs some of the config's seeds into a folder that keeps the others; "
+                                  "it does not go with --fresh (which would delete them) or --report-only")
+            run_cfg = dataclasses.replace(cfg, seeds=parse_seeds(args.seeds, cfg.seeds))
         rerun_mode = _check_rerun(args.rerun)
         if args.max_batch < 1:
             raise ConfigError(f"--max-batch: got {args.max_batch}; allowed: a positive number of gaits")
@@ -1010,7 +1033,7 @@ def main(argv: list[str] | None = None) -> int:
     failed: dict[str, str] = {}
     if not args.report_only:
         with graceful_stop():
-            failed = run_sweep(cfg, run, k, n, rerun_mode, progress=not args.no_progress,
+            failed = run_sweep(run_cfg, run, k, n, rerun_mode, progress=not args.no_progress,
                                concurrent=not args.sequential, max_batch=args.max_batch)
         if failed is None:
             return 2

@@ -123,3 +123,45 @@ hv_ref: {{default: [25.0, 10.0]}}
                 X, F, evals = z["X"], z["F"], z["hist_evals"]
             assert X.shape == (8, 54) and evals[-1] == evals[0] + 2 * 8
             np.testing.assert_allclose(F, evaluators[t](X)[0], atol=1e-4)
+
+
+def test_sweep_grows_by_seeds_with_the_same_numbers(tmp_path, evaluators):
+    """--seeds runs some of the config's seeds into a folder that keeps the others: seed 1 run
+    alone, then seed 0 beside it, gives the cells of both seeds run as one batched unit (the
+    keys depend on a cell's identity, not on the seeds batched beside it); bad --seeds are refused
+    before anything runs."""
+    from experiments import sweep
+
+    cfg_path = tmp_path / "two.yaml"
+    cfg_path.write_text(f"""
+name: two
+seeds: [0, 1]
+backend: mjx
+sampling: tripod
+simulation: {{episode_s: {EPISODE}}}
+source: {{terrain: E0, algorithm: same, pop_size: 8, generations: 2, pop_s: 4}}
+targets: [E1]
+algorithms: [nsga2]
+strategies: [platdata]
+pop_size: 8
+generations: 2
+benchmark_generation: 1
+checkpoint_every: 1
+hv_ref: {{default: [25.0, 10.0]}}
+""")
+    apart, together = tmp_path / "apart", tmp_path / "together"
+    base = ["--config", str(cfg_path), "--no-progress"]
+    for bad in ("2", "0,0", "x", "0,2"):
+        assert sweep.main(base + ["--out", str(apart), "--seeds", bad]) == 2
+    assert sweep.main(base + ["--out", str(apart), "--seeds", "0", "--fresh"]) == 2
+    assert not (apart / "cells").exists() or not any((apart / "cells").iterdir())
+    assert sweep.main(base + ["--out", str(apart), "--seeds", "1"]) == 0
+    assert sorted(p.name for p in (apart / "cells").glob("*.npz")) == ["E1__nsga2__platdata__s1.npz"]
+    assert sweep.main(base + ["--out", str(apart), "--seeds", "0"]) == 0
+    assert sweep.main(base + ["--out", str(together)]) == 0
+    for s in (0, 1):
+        name = f"E1__nsga2__platdata__s{s}.npz"
+        with np.load(apart / "cells" / name) as a, np.load(together / "cells" / name) as b:
+            for k in ("X", "F", "hist_evals"):
+                np.testing.assert_array_equal(a[k], b[k], err_msg=f"{name}: {k}")
+    assert "2 of 2 target cells finished" in (apart / "report.md").read_text()
