@@ -59,6 +59,16 @@ def plot_fronts(path: Path, fronts: dict[str, list[np.ndarray]], title: str = ""
     return path
 
 
+def y_scale(values, ratio: float = 30.0) -> str:
+    """"log" when positive values span more than `ratio` (the first generations' fallen gaits,
+    charged the penalty, would flatten the rest of a linear axis), else "linear"."""
+    v = np.concatenate([np.ravel(np.asarray(x, dtype=float)) for x in values]) if len(values) else np.zeros(0)
+    v = v[np.isfinite(v)]
+    if v.size == 0 or np.any(v <= 0):
+        return "linear"
+    return "log" if v.max() / v.min() > ratio else "linear"
+
+
 def plot_curves(path: Path, curves: dict[str, list[dict]], title: str = "",
                 benchmark: dict | None = None) -> Path:
     """curves: strategy -> list of per-seed histories (dicts of arrays: evals, f1_mean, f2_mean, hv).
@@ -80,8 +90,10 @@ def plot_curves(path: Path, curves: dict[str, list[dict]], title: str = "",
             ax.plot(med_x, med_y, color=color, lw=2, label=LABELS.get(strategy, strategy))
         if benchmark is not None and key in benchmark:
             ax.axhline(benchmark[key], color="tab:blue", ls="--", lw=1.2, label="Tr-GO benchmark")
+        scale = "linear" if key == "hv" else y_scale([h[key] for hs in curves.values() for h in hs])
+        ax.set_yscale(scale)
         ax.set_xlabel("evaluations (simulated episodes)")
-        ax.set_ylabel(label)
+        ax.set_ylabel(label + (" (log scale)" if scale == "log" else ""))
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8)
     fig.suptitle(title)
