@@ -93,28 +93,34 @@ def test_lone_caller_and_bad_input(evaluators):
         EvaluationPool({"E0": sim.make_evaluator("E0", backend="native", episode_s=EPISODE)})
 
 
-def test_sweep_concurrent_mjx_path(tmp_path, evaluators):
-    """The sweep on mjx runs units concurrently through the pool; the final populations'
-    objectives are those of their gaits simulated directly, and every simulation is counted."""
-    from experiments import sweep
-
-    cfg_path = tmp_path / "tiny.yaml"
-    cfg_path.write_text(f"""
-name: tiny
-seeds: [0]
+def tiny_config(tmp_path, name: str, seeds: list[int], strategies: list[str]):
+    """A sweep config of toy sizes on mjx (E0 -> E1, NSGA-II, 2 generations of 8), written to a file."""
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(f"""
+name: {name}
+seeds: {seeds}
 backend: mjx
 sampling: tripod
 simulation: {{episode_s: {EPISODE}}}
 source: {{terrain: E0, algorithm: same, pop_size: 8, generations: 2, pop_s: 4}}
 targets: [E1]
 algorithms: [nsga2]
-strategies: [random, platdata]
+strategies: [{", ".join(strategies)}]
 pop_size: 8
 generations: 2
 benchmark_generation: 1
 checkpoint_every: 1
 hv_ref: {{default: [25.0, 10.0]}}
 """)
+    return path
+
+
+def test_sweep_concurrent_mjx_path(tmp_path, evaluators):
+    """The sweep on mjx runs units concurrently through the pool; the final populations'
+    objectives are those of their gaits simulated directly, and every simulation is counted."""
+    from experiments import sweep
+
+    cfg_path = tiny_config(tmp_path, "tiny", seeds=[0], strategies=["random", "platdata"])
     out = tmp_path / "run"
     assert sweep.main(["--config", str(cfg_path), "--out", str(out), "--no-progress"]) == 0
     for t in ("E1",):
@@ -125,30 +131,14 @@ hv_ref: {{default: [25.0, 10.0]}}
             np.testing.assert_allclose(F, evaluators[t](X)[0], atol=1e-4)
 
 
-def test_sweep_grows_by_seeds_with_the_same_numbers(tmp_path, evaluators):
+def test_sweep_grows_by_seeds_with_the_same_numbers(tmp_path):
     """--seeds runs some of the config's seeds into a folder that keeps the others: seed 1 run
     alone, then seed 0 beside it, gives the cells of both seeds run as one batched unit (the
     keys depend on a cell's identity, not on the seeds batched beside it); bad --seeds are refused
     before anything runs."""
     from experiments import sweep
 
-    cfg_path = tmp_path / "two.yaml"
-    cfg_path.write_text(f"""
-name: two
-seeds: [0, 1]
-backend: mjx
-sampling: tripod
-simulation: {{episode_s: {EPISODE}}}
-source: {{terrain: E0, algorithm: same, pop_size: 8, generations: 2, pop_s: 4}}
-targets: [E1]
-algorithms: [nsga2]
-strategies: [platdata]
-pop_size: 8
-generations: 2
-benchmark_generation: 1
-checkpoint_every: 1
-hv_ref: {{default: [25.0, 10.0]}}
-""")
+    cfg_path = tiny_config(tmp_path, "two", seeds=[0, 1], strategies=["platdata"])
     apart, together = tmp_path / "apart", tmp_path / "together"
     base = ["--config", str(cfg_path), "--no-progress"]
     for bad in ("2", "0,0", "x", "0,2"):
