@@ -518,7 +518,7 @@ class Engine:
             self._evaluators[terrain] = sim.make_evaluator(terrain, backend=self.backend, **self.cfg.simulation)
         return self._evaluators[terrain]
 
-    def start_pool(self, terrains, max_batch: int) -> None:
+    def start_pool(self, terrains, max_batch: int | None) -> None:
         """Run units concurrently: their simulations are batched across units and terrains."""
         from trgo_jax.sim.pool import EvaluationPool
 
@@ -873,8 +873,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--sequential", action="store_true",
                    help="mjx: run units one after another, each generation one compiled program "
                         "(default: units run concurrently and their simulations are batched)")
-    p.add_argument("--max-batch", type=int, default=65536,
-                   help="mjx: most gaits simulated in one program (default 65536)")
+    p.add_argument("--max-batch", type=int, default=None,
+                   help="mjx: most gaits simulated in one program (default 65536 on MJX-JAX, "
+                        "24576 on MuJoCo Warp, whose buffers lie outside JAX's memory)")
     return p
 
 
@@ -901,13 +902,14 @@ STOPPED = "<stopped>"  # the key in run_sweep's result when a stop was requested
 
 
 def run_sweep(cfg: SweepConfig, run: RunFolder, k: int, n: int, rerun_mode: str = "off",
-              progress: bool = True, concurrent: bool = True, max_batch: int = 65536) -> dict[str, str] | None:
+              progress: bool = True, concurrent: bool = True, max_batch: int | None = None) -> dict[str, str] | None:
     """Run shard k of n into `run`. Returns {unit id: error} of failed units (empty: all
     done; the key STOPPED when a stop was requested, see graceful_stop), or None when the
     evaluator options are invalid (nothing was simulated).
 
     concurrent (jittable backends): run the units of a phase in threads whose simulations are
-    batched together, at most `max_batch` gaits per program; otherwise one unit after another."""
+    batched together, at most `max_batch` gaits per program (None: sim.pool.default_max_batch of
+    the physics); otherwise one unit after another."""
     engine = Engine(cfg, run, cfg.backend)
     try:  # evaluator options are checked by building the evaluators, still before any episode
         for name in (cfg.source.terrain,) + cfg.targets:
@@ -1020,7 +1022,7 @@ def main(argv: list[str] | None = None) -> int:
                                   "it does not go with --fresh (which would delete them) or --report-only")
             run_cfg = dataclasses.replace(cfg, seeds=parse_seeds(args.seeds, cfg.seeds))
         rerun_mode = _check_rerun(args.rerun)
-        if args.max_batch < 1:
+        if args.max_batch is not None and args.max_batch < 1:
             raise ConfigError(f"--max-batch: got {args.max_batch}; allowed: a positive number of gaits")
         run = RunFolder(Path(args.out) if args.out else Path("runs") / cfg.name)
         prepare_run_folder(run, cfg, fresh=args.fresh and not args.report_only)

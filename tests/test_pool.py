@@ -9,7 +9,8 @@ import pytest
 from hypothesis import given, strategies as st
 
 from trgo_jax import gait, sim
-from trgo_jax.sim.pool import EvaluationPool, bucket
+from trgo_jax.sim import mjx_backend
+from trgo_jax.sim.pool import EvaluationPool, bucket, default_max_batch
 
 EPISODE = 0.05
 
@@ -32,6 +33,9 @@ def evaluators():
 
 def test_concurrent_calls_are_one_batch_and_match_direct_evaluation(evaluators):
     pool = EvaluationPool(evaluators)  # 64-row programs, as the sweep test below compiles
+    # the cap of one program follows the physics: MJX-JAX's here, a smaller one on MuJoCo Warp
+    assert pool.max_batch == default_max_batch("jax") == mjx_backend.JAX_MAX_BATCH
+    assert default_max_batch("warp") == mjx_backend.WARP_MAX_BATCH < pool.max_batch
     X = np.asarray(gait.sample(jax.random.PRNGKey(3), 16, mode="tripod"))
     calls = [("E1", X[:5]), ("E2", X[5:12]), ("E1", X[12:15])]
     results = [None] * len(calls)

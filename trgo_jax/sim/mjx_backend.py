@@ -76,6 +76,13 @@ def rollout_sensors(mx, d0, X, *, samples, sub, omega, unroll=1):
 # A world has at most 6 feet x 4 heightfield contacts (robot.build_model); twice that is kept free.
 WARP_CONTACTS_PER_WORLD = 48
 WARP_NJMAX = 4 * WARP_CONTACTS_PER_WORLD + 64  # pyramidal rows of every contact + joint limits
+# The most worlds of one Warp program in a pooled sweep (sim.pool.default_max_batch). Warp allocates
+# its buffers outside the 75 % of GPU memory JAX preallocates, and on an H100 (80 GB) a step of
+# 65,535 worlds (3 terrains x 21,845) failed to allocate 1.98 GB in the convex narrowphase; Warp
+# reaches its steady 4-5M steps/s from about 10,000 worlds (benchmarks/results/gpu/README.md).
+WARP_MAX_BATCH = 24576
+# MJX-JAX's default: its buffers are JAX's own, and 65,536 worlds fit an H100
+JAX_MAX_BATCH = 65536
 
 
 def _check_warp() -> None:

@@ -15,7 +15,7 @@ A program covers the terrains that have pending rows (the terrain axis gathers t
 and the rows per terrain are bucketed (quarter-octave steps, at least ``min_rows``), so that a long
 study compiles a handful of programs; they are compiled ahead of time, off the clock, and shared
 by every pool of the same physics and shapes (the terrains are arguments). Calls
-larger than ``max_batch`` gaits are split.
+larger than ``max_batch`` gaits are split (default: :func:`default_max_batch`, less on MuJoCo Warp).
 
 Time accounting: each caller is charged its share of a batch's simulation time, in proportion
 to its rows, not the time it waited (``excess_s()`` per thread: waited minus charged seconds).
@@ -44,6 +44,14 @@ def bucket(n: int, minimum: int = 64, multiple: int = 1) -> int:
     return -(-n // multiple) * multiple
 
 
+def default_max_batch(impl: str) -> int:
+    """The most gaits of one pooled program for MJX's implementation ``impl`` (``"jax"`` or
+    ``"warp"``): Warp's buffers live outside JAX's preallocated memory, so it gets fewer."""
+    from trgo_jax.sim import mjx_backend
+
+    return mjx_backend.WARP_MAX_BATCH if impl == "warp" else mjx_backend.JAX_MAX_BATCH
+
+
 class _Request:
     __slots__ = ("terrain", "X", "result", "error", "done", "share_s", "caller")
 
@@ -59,7 +67,7 @@ class EvaluationPool:
     """``pool = EvaluationPool({name: mjx Evaluator})``; in each worker thread
     ``with pool.worker(): ... pool.evaluator(name)(X) ...``."""
 
-    def __init__(self, evaluators: dict, max_batch: int = 65536, min_rows: int = 64):
+    def __init__(self, evaluators: dict, max_batch: int | None = None, min_rows: int = 64):
         from trgo_jax.sim import mjx_backend
 
         if not evaluators:
@@ -71,6 +79,9 @@ class EvaluationPool:
         self._evs = dict(evaluators)
         self._index = {n: i for i, n in enumerate(self.names)}
         self._fn = mjx_backend.stack_terrains([ev._run for ev in evaluators.values()])
+        if max_batch is None:
+            impls = {str(getattr(ev, "impl", "jax")) for ev in evaluators.values()}
+            max_batch = default_max_batch("warp" if "warp" in impls else "jax")
         self.max_batch, self.min_rows = int(max_batch), int(min_rows)
         self._cond = threading.Condition()
         self._active = 0
