@@ -97,6 +97,50 @@ def test_lone_caller_and_bad_input(evaluators):
         EvaluationPool({"E0": sim.make_evaluator("E0", backend="native", episode_s=EPISODE)})
 
 
+class _OutOfMemoryFirst:
+    """The pool's program, failing its first ``fails`` runs with ``message`` (an injected fault:
+    a real device that runs out of memory cannot be had on the CPU); the rest runs as it is."""
+
+    def __init__(self, fn, fails: int, message: str):
+        self.fn, self.fails, self.message = fn, fails, message
+
+    def compiled(self, X, idx):
+        exe, spent = self.fn.compiled(X, idx)
+
+        def run(*args):
+            if self.fails > 0:
+                self.fails -= 1
+                raise RuntimeError(self.message)
+            return exe(*args)
+
+        return run, spent
+
+    def __getattr__(self, attr):  # n_devices, args
+        return getattr(self.fn, attr)
+
+
+def test_a_batch_out_of_memory_runs_again_smaller_and_other_errors_pass(evaluators):
+    X = np.asarray(gait.sample(jax.random.PRNGKey(4), 8, mode="tripod"))
+    want, _ = EvaluationPool(evaluators, max_batch=512).evaluator("E1")(X)  # the same 64-row program
+    pool = EvaluationPool(evaluators, max_batch=512)
+    pool._fn = _OutOfMemoryFirst(pool._fn, 2, "FFI callback error: RuntimeError: Failed to allocate 1981808640 bytes")
+    with pytest.warns(RuntimeWarning, match="ran out of device memory"):
+        F, _ = pool.evaluator("E1")(X)
+    np.testing.assert_array_equal(F, want)  # the same rows once it fits
+    assert pool.shrunk == [(512, 256), (256, 128)] and pool.max_batch == 128
+    assert pool.batches == 1 and pool.padded_rows == 64  # the failed attempts are not counted
+    # at the floor (min_rows a terrain) an out-of-memory is raised, as is any other error at once
+    pool = EvaluationPool(evaluators, max_batch=64)
+    pool._fn = _OutOfMemoryFirst(pool._fn, 1, "RESOURCE_EXHAUSTED: Out of memory while trying to allocate")
+    with pytest.raises(RuntimeError, match="RESOURCE_EXHAUSTED"):
+        pool.evaluator("E1")(X)
+    pool = EvaluationPool(evaluators, max_batch=512)
+    pool._fn = _OutOfMemoryFirst(pool._fn, 1, "unit box violated")
+    with pytest.raises(RuntimeError, match="unit box violated"):
+        pool.evaluator("E1")(X)
+    assert pool.shrunk == [] and pool.max_batch == 512
+
+
 def tiny_config(tmp_path, name: str, seeds: list[int], strategies: list[str]):
     """A sweep config of toy sizes on mjx (E0 -> E1, NSGA-II, 2 generations of 8), written to a file."""
     path = tmp_path / f"{name}.yaml"

@@ -16,6 +16,8 @@ and the rows per terrain are bucketed (quarter-octave steps, at least ``min_rows
 study compiles a handful of programs; they are compiled ahead of time, off the clock, and shared
 by every pool of the same physics and shapes (the terrains are arguments). Calls
 larger than ``max_batch`` gaits are split (default: :func:`default_max_batch`, less on MuJoCo Warp).
+A batch that fails for want of device memory (:func:`out_of_memory`) is run again with half the
+``max_batch``, down to ``min_rows`` a terrain, and the pool keeps the lower cap (``shrunk``).
 
 Time accounting: each caller is charged its share of a batch's simulation time, in proportion
 to its rows, not the time it waited (``excess_s()`` per thread: waited minus charged seconds).
@@ -27,6 +29,7 @@ import contextlib
 import math
 import threading
 import time
+import warnings
 
 import jax
 import jax.numpy as jnp
@@ -50,6 +53,16 @@ def default_max_batch(impl: str) -> int:
     from trgo_jax.sim import mjx_backend
 
     return mjx_backend.WARP_MAX_BATCH if impl == "warp" else mjx_backend.JAX_MAX_BATCH
+
+
+# what XLA and MuJoCo Warp say when a program does not fit the device's memory
+_OOM_MESSAGES = ("RESOURCE_EXHAUSTED", "out of memory", "Failed to allocate")
+
+
+def out_of_memory(err: BaseException) -> bool:
+    """Whether ``err`` says that a program did not fit the device's memory (XLA's
+    RESOURCE_EXHAUSTED, CUDA's out of memory, or Warp's allocation failure in an FFI call)."""
+    return any(m in str(err) for m in _OOM_MESSAGES)
 
 
 class _Request:
@@ -98,6 +111,7 @@ class EvaluationPool:
         self.first_run_seconds = 0.0
         self.first_run_rows = 0
         self.programs: set[tuple[int, int]] = set()  # (terrains, rows per terrain) run
+        self.shrunk: list[tuple[int, int]] = []  # (max_batch before, after) at each out-of-memory
 
     # ---- threads
     def reserve(self, n: int) -> None:
@@ -193,7 +207,7 @@ class EvaluationPool:
                 self._cond.wait()
         if batch is not None:
             try:
-                self._run(batch)
+                self._run_fitting(batch)
             except BaseException as err:  # noqa: BLE001 - handed to every caller of the batch
                 for r in batch:
                     r.error = err
@@ -207,6 +221,25 @@ class EvaluationPool:
         if req.error is not None:
             raise req.error
         return req.result
+
+    def _run_fitting(self, batch: list[_Request]) -> None:
+        """:meth:`_run`, again with half the ``max_batch`` while the device runs out of memory
+        (rows are independent, so a smaller program gives each caller the same rows)."""
+        while True:
+            counts = (self.padded_rows, self.first_run_rows, self.first_run_seconds, set(self.programs))
+            try:
+                return self._run(batch)
+            except Exception as err:  # noqa: BLE001 - re-raised unless it is an out-of-memory
+                # a failed attempt's programs did not run for anyone: leave them out of the counts
+                self.padded_rows, self.first_run_rows, self.first_run_seconds, self.programs = counts
+                floor = self.min_rows * len({r.terrain for r in batch})
+                if not out_of_memory(err) or self.max_batch <= floor:
+                    raise
+                before, self.max_batch = self.max_batch, max(floor, self.max_batch // 2)
+                self.shrunk.append((before, self.max_batch))
+                warnings.warn(f"EvaluationPool: a program of up to {before} gaits ran out of device memory; "
+                              f"running it again with at most {self.max_batch} ({str(err).splitlines()[0][:200]})",
+                              RuntimeWarning, stacklevel=2)
 
     def _run(self, batch: list[_Request]) -> None:
         t0 = time.perf_counter()
