@@ -977,7 +977,8 @@ def run_sweep(cfg: SweepConfig, run: RunFolder, k: int, n: int, rerun_mode: str 
                 steady = (f"steady {rate:,.0f} steps/s" if rate > 0 else
                           "no steady rate (every shape ran once)")
                 say(f"{phase} pool: {p.batches} batches, {p.rows} gaits ({p.padded_rows - p.rows} padding), "
-                    f"{p.sim_seconds:.1f} s simulating, {len(p.programs)} program shapes, compiled in "
+                    f"{p.sim_seconds:.1f} s simulating, {len(p.programs)} program shapes "
+                    f"({', '.join(f'{t}x{r}' for t, r in sorted(p.programs))}: terrains x gaits each), compiled in "
                     f"{p.compile_seconds:.1f} s; {steady} (first runs of each shape, {p.first_run_seconds:.1f} s, "
                     f"left out)" + (f"; out of device memory {len(p.shrunk)} time(s): at most {p.max_batch} gaits "
                                     f"a program from then on (--max-batch)" if p.shrunk else ""))
