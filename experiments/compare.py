@@ -24,7 +24,7 @@ import statistics
 import sys
 from pathlib import Path
 
-from experiments.report import ALG_LABEL, STRATEGY_LABEL, rank_sum
+from experiments.report import ALG_LABEL, STRATEGY_LABEL, _md_table, rank_sum
 
 # metrics compared, with how they read; target cells come from summary.csv, source runs from
 # their JSON history (which has no walking-only means)
@@ -107,13 +107,11 @@ def to_markdown(rows: list[dict], name_a: str, name_b: str, info_a: dict, info_b
                   f"{STRATEGY_LABEL.get(r['strategy'], r['strategy'])}, {r['label']}: "
                   f"{_fmt(r['median_a'])} against {_fmt(r['median_b'])} (p = {r['p']:.3g})" for r in low]
         lines.append("")
-    lines += [f"| phase | terrain | algorithm | strategy | metric | seeds | median {name_a} | median {name_b} | p |",
-              "|---|---|---|---|---|---|---|---|---|"]
-    for r in rows:
-        p = "n/a" if math.isnan(r["p"]) else f"{r['p']:.3g}"
-        lines.append(f"| {r['phase']} | {r['terrain']} | {ALG_LABEL.get(r['algorithm'], r['algorithm'])} | "
-                     f"{STRATEGY_LABEL.get(r['strategy'], r['strategy'])} | {r['label']} | {r['n_a']} / {r['n_b']} | "
-                     f"{_fmt(r['median_a'])} | {_fmt(r['median_b'])} | {p} |")
+    header = ["phase", "terrain", "algorithm", "strategy", "metric", "seeds", f"median {name_a}", f"median {name_b}", "p"]
+    lines.append(_md_table(header, [
+        [r["phase"], r["terrain"], ALG_LABEL.get(r["algorithm"], r["algorithm"]),
+         STRATEGY_LABEL.get(r["strategy"], r["strategy"]), r["label"], f"{r['n_a']} / {r['n_b']}",
+         _fmt(r["median_a"]), _fmt(r["median_b"]), "n/a" if math.isnan(r["p"]) else f"{r['p']:.3g}"] for r in rows]))
     lines += ["", "Medians over each folder's seeds; ∞: the benchmark was never reached. The 'generations to the "
               "benchmark' rows compare each folder against its own Tr-GO benchmark."]
     return "\n".join(lines) + "\n"

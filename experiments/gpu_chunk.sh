@@ -7,8 +7,8 @@
 #                      every target cell finished so far, this call's included): the next call
 #                      carries it as it is (packed: half the size). The cells themselves stay here (at
 #                      about 200 kB each, the study's 135 would not fit the carry beside the wheels).
-#   jaxcache.tgz       the persistent compilation cache (when it fits the 64 MiB carry beside the
-#                      wheels, the tracked files and the state), carried packed too; it saves
+#   jaxcache.tgz       the persistent compilation cache, carried packed too where it fits the 64 MiB
+#                      beside the wheels, the tracked files and the state (gpu_unpack.sh decides); it saves
 #                      the next call most of its compile time (the same shapes on the same GPU kind)
 #   cells.tgz.part-*   the cells finished in this call (result files), split under the 16 MiB limit
 #   sweep.log, files.txt
@@ -45,14 +45,7 @@ tar czf $OUT/state.tgz -C $run config.yaml source checkpoints finished_elsewhere
 tar czf $OUT/jaxcache.tgz -C $cache jaxcache
 if grep -q "impl: warp" $run/config.yaml && [ -d /tmp/warpcache ]; then
   tar czf $OUT/warpcache.tgz -C /tmp warpcache; echo "warp kernel cache: $(du -sm /tmp/warpcache | cut -f1) MB"; fi
-# the next call carries the wheels, the tracked files (12 MB, counted as 13), and these two archives in 64 MiB
-# (the carry counts the files as they lie on disk, in blocks: a carry of 61.6 MiB of bytes but
-# 66.8 MiB of blocks was refused); a Warp study's next call on a fresh machine carries .warpC too
-warpc=0; grep -q "impl: warp" $run/config.yaml && warpc=$(( 19 * 1048576 ))
-# (a call on a warm machine may come without .whl; the next one may need it again: count 20 MiB)
-whl=$(( 20 * 1048576 )); [ -d .whl ] && whl=$(du -s -B1 .whl | cut -f1)
-room=$(( 64 * 1048576 - whl - 13 * 1048576 - warpc - $(du -B1 $OUT/state.tgz | cut -f1) ))
-cache_b=$(du -B1 $OUT/jaxcache.tgz | cut -f1)
-if [ $cache_b -gt $room ]; then echo "compilation cache ($cache_b bytes) too large to carry (room: $room bytes): dropped"; rm $OUT/jaxcache.tgz; fi
+# whether jaxcache.tgz fits the next call's carry is decided back on the build machine, by
+# experiments/gpu_unpack.sh with the real sizes of the wheels, the tracked files and the state
 tar czf - -C $run cells | split -b 15m -d - $OUT/cells.tgz.part-
 ls -la $OUT

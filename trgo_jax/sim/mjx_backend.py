@@ -79,7 +79,8 @@ WARP_NJMAX = 4 * WARP_CONTACTS_PER_WORLD + 64  # pyramidal rows of every contact
 # The most worlds of one Warp program in a pooled sweep (sim.pool.default_max_batch). Warp allocates
 # its buffers outside the 75 % of GPU memory JAX preallocates, and on an H100 (80 GB) a step of
 # 65,535 worlds (3 terrains x 21,845) failed to allocate 1.98 GB in the convex narrowphase; Warp
-# reaches its steady 4-5M steps/s from about 10,000 worlds (benchmarks/results/gpu/README.md).
+# reached 4.4-5.2M steps/s at 10,000-18,000 worlds in the pooled failure study on an H200, 3.6M at
+# 6,000 (experiments/results/README.md, ninth and eleventh sessions).
 WARP_MAX_BATCH = 24576
 # MJX-JAX's default: its buffers are JAX's own, and 65,536 worlds fit an H100
 JAX_MAX_BATCH = 65536

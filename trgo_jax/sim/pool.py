@@ -93,8 +93,8 @@ class EvaluationPool:
         self._index = {n: i for i, n in enumerate(self.names)}
         self._fn = mjx_backend.stack_terrains([ev._run for ev in evaluators.values()])
         if max_batch is None:
-            impls = {str(getattr(ev, "impl", "jax")) for ev in evaluators.values()}
-            max_batch = default_max_batch("warp" if "warp" in impls else "jax")
+            # stack_terrains has checked that every evaluator has the same implementation
+            max_batch = default_max_batch(str(getattr(next(iter(evaluators.values())), "impl", "jax")))
         self.max_batch, self.min_rows = int(max_batch), int(min_rows)
         self._cond = threading.Condition()
         self._active = 0
