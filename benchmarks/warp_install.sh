@@ -1,5 +1,5 @@
 # On the device machine, after benchmarks/device_env.sh: put warp-lang into /tmp/site from the
-# three parts benchmarks/warp_pack.sh made. A call's carried paths do not stay in the repo for the
+# three parts benchmarks/warp_pack.sh made. A call's carried paths cannot be counted on in the
 # next call, so .warpA and .warpB come in calls of their own that copy them to /tmp/wp (which
 # stays while the machine is warm), and .warpC with the wheels in the call right after, which runs
 # this; each part is looked for in the repo, then in /tmp/wp (benchmarks/results/gpu/README.md).

@@ -3,8 +3,9 @@
 # experiments/gpu_unpack.sh leaves them; at the start, a folder with config.yaml and perhaps
 # source/: name runs/<name>_carry in the call's `carry`), runs the sweep for at most SECONDS,
 # then packs into $OUT:
-#   state.tgz          config, source runs, checkpoints and finished_elsewhere.txt (the ids of
-#                      every target cell finished so far, this call's included): the next call
+#   state.tgz          config, source runs, checkpoints, finished_elsewhere.txt (the ids of every
+#                      target cell finished so far, this call's included) and chunk_seq (the
+#                      call's number, experiments/chunk_state.sh): the next call
 #                      carries it as it is (packed: half the size). The cells themselves stay here (at
 #                      about 200 kB each, the study's 135 would not fit the carry beside the wheels).
 #   jaxcache.tgz       the persistent compilation cache, carried packed too where it fits the 64 MiB
@@ -23,16 +24,17 @@ run=/tmp/run_$cfg
 carry=runs/${cfg}_carry
 # the cache lives in /tmp, which stays while the machine is warm (a carried path is replaced)
 cache=/tmp/jc_$cfg
-mkdir -p $run $cache/jaxcache
+mkdir -p $cache/jaxcache
 export JAX_COMPILATION_CACHE_DIR=$cache/jaxcache
 # Warp's compiled kernels (its first launch on a fresh machine compiles for minutes): kept in /tmp
 # while the machine is warm, packed into $OUT/warpcache.tgz for a Warp study, and unpacked from
 # /tmp/wp/warpcache.tgz when an earlier call on a fresh machine copied it there
 export WARP_CACHE_PATH=/tmp/warpcache
 if [ ! -d /tmp/warpcache ] && [ -f /tmp/wp/warpcache.tgz ]; then tar xzf /tmp/wp/warpcache.tgz -C /tmp; fi
-# the carry holds the archives of the last call (gpu_unpack.sh), or a folder to start from
-if [ -f $carry/state.tgz ]; then tar xzf $carry/state.tgz -C $run
-else (cd $carry && tar cf - --exclude=./jaxcache --exclude=./jaxcache.tgz .) | tar xf - -C $run; fi
+# the carry holds the archives of the last call (gpu_unpack.sh), or a folder to start from; a
+# carry older than the run a warm machine holds is left alone (experiments/chunk_state.sh)
+source "$(dirname "$0")/chunk_state.sh"
+chunk_restore $run $carry || exit 1
 if [ -f $carry/jaxcache.tgz ]; then tar xzf $carry/jaxcache.tgz -C $cache; fi
 echo "compilation cache: $(ls $cache/jaxcache | wc -l) entries, $(du -sm $cache/jaxcache | cut -f1) MB"
 timeout --signal=INT -k ${TRGO_STOP_GRACE:-60} $secs python3 -m experiments.sweep --config $cfg --backend mjx --out $run --no-progress "$@" 2>&1 | grep -v "^Module \|^Warp \|^   \|^Failed to import" | tee $OUT/sweep.log
@@ -41,7 +43,7 @@ echo "sweep exit: ${PIPESTATUS[0]}"
 (cd $run && { cat finished_elsewhere.txt 2>/dev/null || true; ls cells | sed -n 's/\.npz$//p'; } | sort -u \
   > finished.tmp && mv finished.tmp finished_elsewhere.txt)
 echo "target cells finished so far: $(wc -l < $run/finished_elsewhere.txt)"
-tar czf $OUT/state.tgz -C $run config.yaml source checkpoints finished_elsewhere.txt
+chunk_pack $run $OUT
 tar czf $OUT/jaxcache.tgz -C $cache jaxcache
 if grep -q "impl: warp" $run/config.yaml && [ -d /tmp/warpcache ]; then
   tar czf $OUT/warpcache.tgz -C /tmp warpcache; echo "warp kernel cache: $(du -sm /tmp/warpcache | cut -f1) MB"; fi
