@@ -31,7 +31,5 @@ chunk_restore() {
 chunk_pack() {
   local run=$1 out=$2
   echo $(( (machine_seq > carried_seq ? machine_seq : carried_seq) + 1 )) > "$run/chunk_seq"
-  mkdir -p "$run/source" "$run/checkpoints"
-  touch "$run/finished_elsewhere.txt"
   tar czf "$out/state.tgz" -C "$run" config.yaml source checkpoints finished_elsewhere.txt chunk_seq
 }
