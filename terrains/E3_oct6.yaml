@@ -3,4 +3,4 @@ description: failure study - E3 hills with 6 octaves
 seed: 3
 hills:
   octaves: 6     # Webots perlinNOctaves: octave o has 2^o lattice cells across the field
-  height: 0.5    # metres, peak to peak
+  amplitude: 0.5   # metres: height = amplitude x the fractal sum (Webots scaling)

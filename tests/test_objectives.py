@@ -7,11 +7,11 @@ from trgo_jax import objectives
 
 T = 5.0
 S = 500
-FLAT = jnp.zeros((16, 16))
+NO_TOUCH = jnp.zeros((S, 7))
 
 
-def _episode(dx=1.0, dy=0.0, z=0.12, roll=0.0, acc_noise=0.0, seed=0):
-    s = np.linspace(0, 1, S)[:, None]
+def _episode(dx=1.0, dy=0.0, z=0.12, roll=0.0, acc_noise=0.0, seed=0, progress=None):
+    s = np.linspace(0, 1, S)[:, None] if progress is None else np.asarray(progress, float)[:, None]
     pos = np.concatenate([s * dx, s * dy, np.full((S, 1), z)], axis=1)
     quat = np.tile([np.cos(roll / 2), np.sin(roll / 2), 0.0, 0.0], (S, 1))
     rng = np.random.default_rng(seed)
@@ -19,8 +19,8 @@ def _episode(dx=1.0, dy=0.0, z=0.12, roll=0.0, acc_noise=0.0, seed=0):
     return jnp.asarray(pos), jnp.asarray(quat), jnp.asarray(acc), jnp.asarray([0.0, 0.0, z])
 
 
-def _eval(*ep, **kw):
-    return objectives.evaluate_samples(*ep, FLAT, 3.0, T, **kw)
+def _eval(pos, quat, acc, p0, touch=NO_TOUCH, **kw):
+    return objectives.evaluate_samples(pos, quat, acc, touch, p0, T, **kw)
 
 
 def test_straight_walk_reference_values():
@@ -48,13 +48,35 @@ def test_reversed_walk_gets_penalty_on_f1_only():
     assert float(m.f1) == 77.0 and float(m.f2) < 1.0 and not bool(m.success)
 
 
-def test_fall_by_tilt_and_by_torso_touching():
+def test_fall_is_a_tilt_past_the_threshold_not_a_low_torso():
     m = _eval(*_episode(roll=np.deg2rad(70)))
     assert bool(m.fell) and float(m.f1) == 100.0 and float(m.f2) == 100.0
-    m = _eval(*_episode(z=0.04))  # torso bottom (z - 0.05) below the ground
-    assert bool(m.fell)
-    m = _eval(*_episode(z=0.12))
-    assert not bool(m.fell)
+    assert not bool(_eval(*_episode(roll=np.deg2rad(50))).fell)
+    # the threshold is configurable
+    assert bool(_eval(*_episode(roll=np.deg2rad(50)), fall_tilt_deg=45.0).fell)
+    # a torso resting on the ground (all robot geoms collide) is physics, not a fall
+    m = _eval(*_episode(z=0.04))
+    assert not bool(m.fell) and bool(m.success)
+    upside_down = _episode(roll=np.pi)
+    assert bool(_eval(*upside_down).fell)
+
+
+def test_stuck_reached_and_body_contact():
+    # walks 0.6 m in the first 60 % of the episode, then stands still: reached, but stuck
+    prog = np.minimum(np.linspace(0, 1, S) / 0.6, 1.0)
+    m = _eval(*_episode(dx=0.6, progress=prog))
+    assert bool(m.reached) and bool(m.success) and bool(m.stuck)
+    m = _eval(*_episode(dx=0.6))
+    assert bool(m.reached) and not bool(m.stuck)
+    m = _eval(*_episode(dx=0.3))
+    assert not bool(m.reached) and not bool(m.success) and not bool(m.stuck)
+    # body contact: samples where the robot's contacts outnumber the feet's
+    touch = np.zeros((S, 7))
+    touch[:, 0] = touch[:, 1] = 1.0  # foot 1 touching
+    touch[:100, 0] = 2.0  # one more contact, not a foot's, in the first 100 samples
+    m = _eval(*_episode(), touch=jnp.asarray(touch))
+    assert float(m.body_contact) == pytest.approx(100 / S)
+    assert float(_eval(*_episode()).body_contact) == 0.0
 
 
 def test_non_finite_samples_are_a_fall_without_nan():
@@ -74,10 +96,3 @@ def test_vmaps_over_a_batch():
     m = f(pos, quat, acc)
     assert m.f1.shape == (3,)
     np.testing.assert_array_equal(np.asarray(m.reversed), [False, True, False])
-
-
-def test_height_lookup_is_bilinear():
-    h = jnp.asarray(np.arange(16.0)[None, :] * np.ones((16, 1)))  # height = column index
-    cell = 6.0 / 15
-    z = objectives.height_at(h, 3.0, jnp.asarray(-3.0 + 2.5 * cell), jnp.asarray(0.3))
-    assert float(z) == pytest.approx(2.5, rel=1e-5)

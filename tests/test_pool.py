@@ -26,9 +26,14 @@ def test_bucket_few_shapes():
     assert len({bucket(n) for n in range(1, 20_000)}) <= 4 * 9  # about four sizes per octave
 
 
+# Pool plumbing on the feet-only model: MJX-JAX compiles the whole-body one several times slower on a
+# CPU (its physics is checked in tests/test_contact.py)
+FEET = {"contact": "feet"}
+
+
 @pytest.fixture(scope="module")
 def evaluators():
-    return {t: sim.make_evaluator(t, backend="mjx", episode_s=EPISODE) for t in ("E1", "E2")}
+    return {t: sim.make_evaluator(t, backend="mjx", episode_s=EPISODE, physics=FEET) for t in ("E1", "E2")}
 
 
 def test_concurrent_calls_are_one_batch_and_match_direct_evaluation(evaluators):
@@ -149,7 +154,7 @@ name: {name}
 seeds: {seeds}
 backend: mjx
 sampling: tripod
-simulation: {{episode_s: {EPISODE}}}
+simulation: {{episode_s: {EPISODE}, physics: {{contact: feet}}}}
 source: {{terrain: E0, algorithm: same, pop_size: 8, generations: 2, pop_s: 4}}
 targets: [E1]
 algorithms: [nsga2]

@@ -30,7 +30,7 @@ def test_structure_matches_the_spec(model):
     np.testing.assert_allclose(m.actuator_ctrlrange[:, 0], gait.JOINT_LO, atol=1e-6)
 
 
-def test_only_the_feet_touch_the_terrain(model):
+def test_every_robot_geom_touches_the_terrain_and_none_another(model):
     m = model
     hf = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "terrain")
     colliding = []
@@ -43,7 +43,11 @@ def test_only_the_feet_touch_the_terrain(model):
         for h in range(m.ngeom):
             if h != hf and h != g:
                 assert not (m.geom_contype[g] & m.geom_conaffinity[h])
-    assert sorted(colliding) == sorted(f"leg{leg}_foot" for leg in range(1, 7))
+    parts = ["coxa_geom", "femur_geom", "tibia_geom", "foot"]
+    assert sorted(colliding) == sorted(["torso_geom"] + [f"leg{leg}_{p}" for leg in range(1, 7) for p in parts])
+    feet = robot.build_model(terrains.load("E0"), contact="feet")
+    assert sorted(mujoco.mj_id2name(feet, mujoco.mjtObj.mjOBJ_GEOM, g) for g in range(feet.ngeom)
+                  if feet.geom_contype[g]) == sorted(f"leg{leg}_foot" for leg in range(1, 7))
     cell = 2 * terrains.HALF_SIZE / (terrains.GRID - 1)
     assert robot.FOOT_RADIUS <= cell
 
@@ -113,10 +117,16 @@ def _walk(m, q0, u, steps=100):
 def test_multi_terrain_model_walks_each_slot_like_its_own_model():
     """A model with room for several terrains (MuJoCo Warp's pool) holds each slot's terrain; with
     a slot's geom positions (terrain_slots) the robot walks exactly as on that terrain's own model,
-    and the parked heightfields sit out of reach below."""
+    and the parked heightfields sit out of reach below.
+
+    C MuJoCo prunes geom pairs of multi-geom bodies with a bounding-volume hierarchy of each body
+    built at compile time, so a static geom moved by editing ``geom_pos`` is seen only with that
+    midphase off (here, in both models); MuJoCo Warp collides with each world's geom poses."""
     ts = [terrains.load(n) for n in ("E1", "E2", "E0")]
     own = [robot.build_model(t) for t in ts]
     m = robot.build_model(ts[0], terrains=3)
+    for mm in own + [m]:
+        mm.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_MIDPHASE
     assert (m.nhfield, m.ngeom) == (3, own[0].ngeom + 2) and robot.build_model(ts[0]).nhfield == 1
     for k, mk in enumerate(own):
         robot.set_slot_heights(m, k, mk.hfield_data)

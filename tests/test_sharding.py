@@ -67,7 +67,7 @@ FOUR_MJX = textwrap.dedent("""
     import sys, jax, numpy as np
     from trgo_jax import gait, sim
     assert len(jax.devices()) == 4, jax.devices()
-    ev = sim.make_evaluator("E1", backend="mjx", episode_s=0.2)
+    ev = sim.make_evaluator("E1", backend="mjx", episode_s=0.2, physics={"contact": "feet"})
     GAITS
     try:
         F, m = ev(X)  # padded and sharded over the 4 devices by the backend
@@ -82,7 +82,7 @@ ONE = textwrap.dedent("""
     import sys, jax, numpy as np
     from trgo_jax import gait, sim
     assert len(jax.devices()) == 1, jax.devices()
-    ev = sim.make_evaluator("E1", backend="mjx", episode_s=0.2)
+    ev = sim.make_evaluator("E1", backend="mjx", episode_s=0.2, physics={"contact": "feet"})
     GAITS
     F, m = ev(X)
     np.savez(sys.argv[1], F=F, **m)

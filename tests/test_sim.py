@@ -1,4 +1,8 @@
-"""Both backends on the real model: walking, standing, parity, terrain placement, no recompiles."""
+"""Both backends on the real model: walking, standing, parity, terrain placement, no recompiles.
+
+The parity and plumbing checks run the model with only the feet in contact (``FEET``): MJX-JAX
+compiles and steps the whole-body model several times slower on a CPU, and its whole-body
+physics is checked against C MuJoCo in ``tests/test_contact.py``."""
 
 import dataclasses
 
@@ -13,6 +17,7 @@ from trgo_jax.sim import make_evaluator, mjx_backend
 # Documented minimum: the tripod template walks at least this far along +x in 5 s on E0.
 TRIPOD_MIN_DISPLACEMENT = 0.8  # m (measured: about 1.16 m in both backends)
 N_RANK = 24
+FEET = {"contact": "feet"}
 
 
 def _bump_terrain(leg: int) -> terrains.Terrain:
@@ -45,9 +50,9 @@ def trajectories(random_gaits):
     for name in ("E0", "E1", "bump1", "bump2"):
         ter = _bump_terrain(int(name[-1])) if name.startswith("bump") else terrains.load(name)
         for b in ("native", "mjx"):
-            ev = make_evaluator(ter, backend=b, episode_s=5.0)
+            ev = make_evaluator(ter, backend=b, episode_s=5.0, physics=FEET)
+            m = ev_metrics(ev)(ev._trajectory(X).astype(np.float32))
             tr = ev.trajectory(X)
-            m = ev_metrics(ev)(*(np.asarray(tr[k], np.float32) for k in ("pos", "quat", "acc")))
             out[name, b] = tr, {k: np.asarray(v) for k, v in m._asdict().items()}
             if b == "mjx":
                 sizes.append(mjx_backend.rollout_sensors_jit._cache_size())
@@ -111,7 +116,7 @@ def ranked(random_gaits):
     out = {}
     for ter in ("E0", "E1"):
         for b in ("native", "mjx"):
-            out[ter, b] = make_evaluator(ter, backend=b, episode_s=1.0)(random_gaits)
+            out[ter, b] = make_evaluator(ter, backend=b, episode_s=1.0, physics=FEET)(random_gaits)
     return out
 
 
@@ -151,8 +156,7 @@ def test_non_finite_physics_marks_only_that_individual_fallen():
     F_ok, _ = ev(X)
     s[1, 20:, 0] = np.nan
     s[1, 30:, 5] = np.inf
-    to_metrics = ev_metrics(ev)
-    m = to_metrics(s[..., robot.SENSOR_POS], s[..., robot.SENSOR_QUAT], s[..., robot.SENSOR_ACC])
+    m = ev_metrics(ev)(s)
     f1, f2, fell = (np.asarray(v) for v in (m.f1, m.f2, m.fell))
     np.testing.assert_array_equal(fell, [False, True, False])
     assert f1[1] == f2[1] == objectives.DEFAULT_PENALTY
@@ -162,12 +166,21 @@ def test_non_finite_physics_marks_only_that_individual_fallen():
 
 
 def ev_metrics(ev):
+    """Sensor samples ``(N, S, N_SENSOR)`` -> Metrics, as the evaluator computes them."""
     from trgo_jax.sim.evaluator import samples_to_metrics
     import jax.numpy as jnp
 
     p0 = jnp.asarray(robot.initial_qpos(ev.model)[:3], jnp.float32)
-    f = samples_to_metrics(ev.terrain, ev.episode_s, ev.penalty, None)
-    return lambda pos, quat, acc: f(pos, quat, acc, p0)
+    f = samples_to_metrics(ev.episode)
+    return lambda sens: f(jnp.asarray(sens, jnp.float32), p0)
+
+
+def test_tripod_walks_with_the_whole_body_in_contact():
+    """The default physics (every robot geom collides): the tripod walks on E0 and E2 in C MuJoCo."""
+    for name in ("E0", "E2"):
+        F, m = make_evaluator(name, backend="native", episode_s=5.0)(gait.tripod()[None])
+        assert m["dx"][0] >= TRIPOD_MIN_DISPLACEMENT * (1.0 if name == "E0" else 0.5), (name, m["dx"])
+        assert not m["fell"][0] and m["success"][0] and not m["stuck"][0]
 
 
 def test_unstable_simulations_are_falls_and_do_not_crash_the_batch():
@@ -198,14 +211,21 @@ def test_unstable_simulations_are_falls_and_do_not_crash_the_batch():
 
 
 def test_speed_study_options_cap_the_contacts_and_are_validated():
-    """max_contacts caps MJX's contact rows (24 = 6 feet x 4 heightfield points by default).
+    """max_contacts caps MJX's contact rows: 4 heightfield points a robot geom (25 geoms, 6 of them
+    feet) unless capped; the mjx evaluator caps them at MJX_MAX_CONTACTS.
     (unroll only passes lax's unroll to the loops; comparing its numbers costs a 30 s compile.)"""
     from mujoco import mjx
 
     m = robot.build_model(terrains.load("E1"), 8, 16)
-    assert mjx.make_data(m, impl="jax")._impl.ncon == 24
+    assert mjx.make_data(m, impl="jax")._impl.ncon == 25 * 4
+    feet = robot.build_model(terrains.load("E1"), 8, 16, contact="feet")
+    assert mjx.make_data(feet, impl="jax")._impl.ncon == 6 * 4
     capped = robot.build_model(terrains.load("E1"), 8, 16, max_contacts=12)
     assert mjx.make_data(capped, impl="jax")._impl.ncon == 12
+    ev = make_evaluator("E1", backend="mjx", episode_s=0.02)
+    assert mjx.make_data(ev.model, impl="jax")._impl.ncon == mjx_backend.MJX_MAX_CONTACTS
+    with pytest.raises(ValueError, match="contact must be one of"):
+        robot.build_model(terrains.load("E1"), contact="torso")
     for bad in (0, 2.5, "12"):
         with pytest.raises(ValueError, match="max_contacts"):
             robot.build_model(terrains.load("E1"), max_contacts=bad)
@@ -268,3 +288,20 @@ def test_warp_impl_ranks_like_c_mujoco_and_pools():
     assert pool.programs == {(2, 8)}
     np.testing.assert_array_equal(Fp, F)
     np.testing.assert_array_equal(Fp2, F2)
+
+
+@pytest.mark.parametrize("kwargs, field", [
+    ({"episode_s": "5"}, "episode_s"), ({"episode_s": 0}, "episode_s"), ({"omega": float("nan")}, "omega"),
+    ({"penalty": -1}, "penalty"), ({"timestep": "0.005"}, "timestep"), ({"target_distance": 0}, "target_distance"),
+    ({"fall_tilt_deg": 200}, "fall_tilt_deg"), ({"solver_iterations": 2.5}, "solver_iterations"),
+    ({"physics": {"contact": "torso"}}, "contact"),
+])
+def test_evaluator_arguments_get_errors_that_name_them(kwargs, field):
+    with pytest.raises(ValueError, match=field):
+        make_evaluator("E0", backend="native", **kwargs)
+
+
+@pytest.mark.parametrize("terrain", [None, 3, object()])
+def test_evaluator_refuses_what_is_not_a_terrain(terrain):
+    with pytest.raises(ValueError, match="terrain must be a terrain name"):
+        make_evaluator(terrain, backend="native")

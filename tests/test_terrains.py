@@ -44,11 +44,14 @@ def test_named_terrains_share_one_grid_and_start_at_zero():
         assert t.start_height == pytest.approx(float(t.heights[63:65, 63:65].mean()), abs=1e-6)
         assert not t.heights.flags.writeable
     assert T.load("E0").max_height == T.MIN_HFIELD_HEIGHT
-    assert T.load("E1").max_height == pytest.approx(0.4)  # hills: height is peak to peak
+    # hills: amplitude x the fractal sum, not re-normalised (Webots); more octaves, more relief
+    f = T.fbm(3, 1)
+    np.testing.assert_allclose(T.load("E1").heights, 0.4 * (f - f.min()), atol=1e-6)
+    assert T.load("E1_oct6").max_height > T.load("E1").max_height
 
 
 def test_deterministic_and_seeded(tmp_path):
-    cfg = {"seed": 5, "hills": {"octaves": 4, "height": 0.3},
+    cfg = {"seed": 5, "hills": {"octaves": 4, "amplitude": 0.3},
            "rocks": {"height": 0.5, "count": 50}}
     a = T.load(write(tmp_path, cfg, "a.yaml"))
     b = T.load(write(tmp_path, cfg, "b.yaml"))  # another file: no cache hit
@@ -153,12 +156,16 @@ def test_unknown_name_lists_available():
 
 
 @pytest.mark.parametrize("cfg, field", [
-    ({"hills": {"octaves": 13, "height": 0.4}}, "hills.octaves"),
-    ({"hills": {"octaves": 2.5, "height": 0.4}}, "hills.octaves"),
-    ({"hills": {"octaves": True, "height": 0.4}}, "hills.octaves"),
-    ({"hills": {"octaves": 3}}, "hills.height"),
-    ({"hills": {"octaves": 3, "height": 0.0}}, "hills.height"),
-    ({"hills": {"octaves": 3, "height": 0.4, "persistence": 0.5}}, "hills.persistence"),
+    ({"hills": {"octaves": 13, "amplitude": 0.4}}, "hills.octaves"),
+    ({"hills": {"octaves": 2.5, "amplitude": 0.4}}, "hills.octaves"),
+    ({"hills": {"octaves": True, "amplitude": 0.4}}, "hills.octaves"),
+    ({"hills": {"octaves": 3}}, "hills.amplitude"),
+    ({"hills": {"octaves": 3, "amplitude": 0.0}}, "hills.amplitude"),
+    ({"hills": {"octaves": 3, "amplitude": 5.0}}, "hills.amplitude"),
+    ({"hills": {"octaves": 3, "height": 0.4}}, "hills.amplitude"),
+    ({"hills": {"octaves": 3, "amplitude": 0.4, "persistence": 0.5}}, "hills.persistence"),
+    ({"hills": {"octaves": 3, "amplitude": 0.9}, "rocks": {"height": 3.0}}, "hills.amplitude or rocks.height"),
+    ({"rocks": {"height": 8.0}}, "rocks.height x rocks.height_scale"),
     ({"hills": [3, 0.4]}, "hills"),
     ({"rocks": {"height": -0.1}}, "rocks.height"),
     ({"rocks": {"height": "tall"}}, "rocks.height"),
@@ -186,3 +193,20 @@ def test_malformed_yaml(tmp_path):
     p.write_text("- 1\n- 2\n")
     with pytest.raises(T.TerrainConfigError, match="mapping"):
         T.load(p)
+
+
+def test_terrain_from_an_array_and_from_a_mapping():
+    g = np.linspace(-3.0, 3.0, T.GRID)
+    h = 0.1 * np.sin(g)[None, :] * np.ones((T.GRID, 1)) + 0.5
+    t = T.from_array(h, half_size=3.0, name="wave")
+    assert t.name == "wave" and t.heights.min() == 0.0
+    np.testing.assert_allclose(t.heights, h - h.min(), atol=1e-6)
+    assert float(t.height_at(g[10], 0.0)) == pytest.approx(float(h[0, 10] - h.min()), abs=1e-6)
+    with pytest.raises(T.TerrainConfigError, match="shape"):
+        T.from_array(np.zeros((10, 10)))
+    with pytest.raises(T.TerrainConfigError, match="model's heightfield"):
+        T.from_array(np.linspace(0, 2, T.GRID)[None, :] * np.ones((T.GRID, 1)))
+    same = T.from_config(T.load("E2").config, name="E2copy")
+    np.testing.assert_array_equal(same.heights, T.load("E2").heights)
+    with pytest.raises(T.TerrainConfigError, match="mine.yaml: .*hills.octaves"):
+        T.from_config({"hills": {"octaves": 0, "amplitude": 0.2}}, src="mine.yaml")

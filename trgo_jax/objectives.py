@@ -6,6 +6,7 @@ backend, so that the objectives themselves cannot differ between backends:
 - ``pos (S, 3)``: torso (IMU site) position, world frame, metres;
 - ``quat (S, 4)``: torso orientation (w, x, y, z);
 - ``acc (S, 3)``: accelerometer reading in the IMU frame, m/s^2 (gravity included, as a real IMU);
+- ``touch (S, 7)``: contact counts (``trgo_jax.robot.SENSOR_TOUCH``);
 - ``p0 (3,)``: the torso position at t = 0.
 
 Definitions:
@@ -19,13 +20,20 @@ Definitions:
 - ``St = (Fx + Fy + Fz) / 50 + G`` with ``Fk`` the standard deviation of the acceleration along
   IMU axis ``k`` and ``G = RMS(roll) + RMS(pitch)`` (radians). ``f2 = St``; a fall gets
   ``f2 = penalty``. A reversed (but upright) walk keeps its ``St``.
-- A fall is any of: the torso tilted more than ``FALL_TILT_DEG`` (60 deg) from upright at any
-  sample; a bottom corner or the centre of the torso box within ``TOUCH_MARGIN`` of the terrain
-  (the torso does not collide, so touching means passing through); a non-finite sample, or a
+- A fall is the paper's "rolls over": the torso tilted more than ``fall_tilt_deg`` (default
+  ``FALL_TILT_DEG`` = 60 deg) from upright at any sample, or a blow-up: a non-finite sample, or a
   torso jump of more than ``MAX_SAMPLE_JUMP`` between two samples (C MuJoCo resets a simulation
-  that becomes unstable instead of returning NaN: both are blow-ups).
-- ``success``: not fallen, not reversed, and ``dX . V* >= target_distance`` (default
-  ``0.1 m/s * T``): "navigating through the terrain to the target point".
+  that becomes unstable instead of returning NaN). Every robot geom collides with the terrain
+  (:mod:`trgo_jax.robot`), so a torso resting on a rock is physics, not a fall: a high-centred
+  robot simply makes no progress.
+- ``reached``: ``dX . V* >= target_distance`` (default ``TARGET_SPEED * T`` = 0.5 m in 5 s), the
+  paper's target point ahead; ``success`` = reached, not fallen and not reversed ("navigating
+  through the terrain to the target point").
+- ``stuck``: progress along ``V*`` over the last ``STUCK_WINDOW`` of the episode below
+  ``STUCK_SPEED`` times that window's length (a robot caught on a rock or in a hollow).
+- ``body_contact``: the fraction of samples at which a torso, coxa, femur or tibia geom touched
+  the terrain (the robot's contact sensors, ``trgo_jax.robot.SENSOR_TOUCH``: all robot contacts
+  minus the feet's).
 
 Everything is ``jax.numpy`` and vmaps over individuals; non-finite samples are replaced by zeros
 before any arithmetic, so no NaN reaches the objectives.
@@ -46,7 +54,6 @@ ZETA_Q = 0.5
 ST_SCALING = 50.0
 DEFAULT_PENALTY = 100.0
 FALL_TILT_DEG = robot.FALL_TILT_DEG
-TOUCH_MARGIN = 0.005  # m
 TARGET_SPEED = 0.1  # m/s, default success distance per second of episode
 # Progress along V* below this (m) counts as not walking forward: it keeps a robot that stands
 # still from flipping between "forward" and "reversed" on round-off (the paper's dX . V* > 0).
@@ -54,6 +61,9 @@ MIN_PROGRESS = 1e-3
 # A torso jump larger than this between two 10 ms samples (10 m/s) is not physics: it is C
 # MuJoCo's instability guard resetting the state (mjWARN_BADQACC), which counts as a blow-up.
 MAX_SAMPLE_JUMP = 0.1  # m
+# stuck: less than STUCK_SPEED of progress along V* over the last STUCK_WINDOW of the episode
+STUCK_WINDOW = 0.4  # fraction of the episode
+STUCK_SPEED = 0.01  # m/s
 
 
 class Metrics(NamedTuple):
@@ -70,23 +80,14 @@ class Metrics(NamedTuple):
     st: jax.Array
     fell: jax.Array
     reversed: jax.Array
+    reached: jax.Array
     success: jax.Array
+    stuck: jax.Array
+    body_contact: jax.Array
 
 
-def height_at(heights: jax.Array, half_size: float, x: jax.Array, y: jax.Array) -> jax.Array:
-    """Bilinear terrain height (m) at world ``(x, y)``; ``heights[r, c]`` at ``y_r, x_c``."""
-    g = heights.shape[0]
-    cell = 2.0 * half_size / (g - 1)
-    fc = jnp.clip((x + half_size) / cell, 0.0, g - 1.000001)
-    fr = jnp.clip((y + half_size) / cell, 0.0, g - 1.000001)
-    c0 = jnp.floor(fc).astype(jnp.int32)
-    r0 = jnp.floor(fr).astype(jnp.int32)
-    tc, tr = fc - c0, fr - r0
-    h00 = heights[r0, c0]
-    h01 = heights[r0, c0 + 1]
-    h10 = heights[r0 + 1, c0]
-    h11 = heights[r0 + 1, c0 + 1]
-    return (1 - tr) * ((1 - tc) * h00 + tc * h01) + tr * ((1 - tc) * h10 + tc * h11)
+BOOL_METRICS = ("fell", "reversed", "reached", "success", "stuck")
+"""The flags among :class:`Metrics`' fields (the others are floats)."""
 
 
 def roll_pitch(quat: jax.Array) -> tuple[jax.Array, jax.Array]:
@@ -97,44 +98,35 @@ def roll_pitch(quat: jax.Array) -> tuple[jax.Array, jax.Array]:
     return roll, pitch
 
 
-def _rotate(quat: jax.Array, v: jax.Array) -> jax.Array:
-    """Rotate vectors ``v (3,)`` by quaternions ``quat (S, 4)`` -> ``(S, 3)``."""
-    w = quat[..., :1]
-    u = quat[..., 1:]
-    t = 2.0 * jnp.cross(u, jnp.broadcast_to(v, u.shape))
-    return v + w * t + jnp.cross(u, t)
-
-
 def evaluate_samples(
     pos: jax.Array,
     quat: jax.Array,
     acc: jax.Array,
+    touch: jax.Array,
     p0: jax.Array,
-    heights: jax.Array,
-    half_size: float,
     episode_s: float,
     penalty: float = DEFAULT_PENALTY,
     target_dir: tuple[float, float] = (1.0, 0.0),
     target_distance: float | None = None,
+    fall_tilt_deg: float = FALL_TILT_DEG,
 ) -> Metrics:
-    """Objectives and metrics of one episode (vmap it over individuals). Shapes in the module doc."""
-    finite = jnp.all(jnp.isfinite(pos)) & jnp.all(jnp.isfinite(quat)) & jnp.all(jnp.isfinite(acc))
+    """Objectives and metrics of one episode (vmap it over individuals).
+
+    ``pos (S, 3)``, ``quat (S, 4)``, ``acc (S, 3)`` as in the module doc; ``touch (S, 7)``: the
+    contact counts of ``trgo_jax.robot.SENSOR_TOUCH`` (all robot contacts, then each foot's)."""
+    finite = (jnp.all(jnp.isfinite(pos)) & jnp.all(jnp.isfinite(quat)) & jnp.all(jnp.isfinite(acc))
+              & jnp.all(jnp.isfinite(touch)))
     pos = jnp.where(jnp.isfinite(pos), pos, 0.0)
     quat = jnp.where(jnp.isfinite(quat), quat, jnp.array([1.0, 0.0, 0.0, 0.0], pos.dtype))
     acc = jnp.where(jnp.isfinite(acc), acc, 0.0)
+    touch = jnp.where(jnp.isfinite(touch), touch, 0.0)
 
-    # Fall: tilt of the torso's z axis, or the torso box touching the terrain.
+    # Fall: the torso's z axis tilted past fall_tilt_deg (rolled over), or a blow-up.
     up_z = 1.0 - 2.0 * (quat[:, 1] ** 2 + quat[:, 2] ** 2)
-    tilted = jnp.any(up_z < np.cos(np.deg2rad(FALL_TILT_DEG)))
-    sx, sy, sz = (s / 2.0 for s in robot.TORSO_SIZE)
-    probes = jnp.array([[sx, sy, -sz], [sx, -sy, -sz], [-sx, sy, -sz], [-sx, -sy, -sz], [0.0, 0.0, -sz]],
-                       dtype=pos.dtype)
-    corner = pos[:, None, :] + jax.vmap(lambda v: _rotate(quat, v), out_axes=1)(probes)  # (S, 5, 3)
-    ground = height_at(heights, half_size, corner[..., 0], corner[..., 1])
-    touched = jnp.any(corner[..., 2] < ground + TOUCH_MARGIN)
+    tilted = jnp.any(up_z < np.cos(np.deg2rad(fall_tilt_deg)))
     steps = jnp.diff(jnp.concatenate([p0[None, :], pos]), axis=0)
     jumped = jnp.any(jnp.linalg.norm(steps, axis=-1) > MAX_SAMPLE_JUMP)
-    fell = tilted | touched | ~finite | jumped
+    fell = tilted | ~finite | jumped
 
     # Walking velocity, Eq. (wv).
     v = jnp.asarray(target_dir, pos.dtype)
@@ -160,8 +152,14 @@ def evaluate_samples(
     f2 = jnp.where(fell, penalty, st)
 
     goal = TARGET_SPEED * episode_s if target_distance is None else target_distance
-    success = valid & (along >= goal)
+    reached = along >= goal
+    n = pos.shape[0]
+    w = max(1, int(round(STUCK_WINDOW * n)))  # samples in the window (static)
+    start = pos[n - w - 1, :2] if w < n else p0[:2]
+    stuck = (pos[-1, :2] - start) @ v < STUCK_SPEED * STUCK_WINDOW * episode_s
+    body_contact = jnp.mean((touch[:, 0] - jnp.sum(touch[:, 1:], axis=1)) > 0.5)
     return Metrics(
         f1=f1, f2=f2, wv=wv, fs=fs, dtheta=dtheta, dx=d_xy[0], dy=d_xy[1], displacement=dist,
-        st=st, fell=fell, reversed=~forward, success=success,
+        st=st, fell=fell, reversed=~forward, reached=reached, success=valid & reached, stuck=stuck,
+        body_contact=body_contact,
     )

@@ -16,8 +16,15 @@ is the mirror image of the left). Joint conventions, the same on both sides:
 - theta3 (tibia, horizontal axis): negative folds the tibia down; at theta2 = 30 deg,
   theta3 = -125 deg the tibia points nearly straight down.
 
-Only the six sphere feet collide, and only with the terrain (no self-collision): that keeps the
-contact count per world fixed at 6 pairs (24 slots in MJX) and small.
+Every robot geom collides with the terrain (``contact="body"``, the default): the torso box, the
+coxa, femur and tibia capsules and the sphere feet, so that rocks trip the legs and can
+high-centre the body; no robot geom collides with another (no self-collision). ``contact="feet"``
+keeps only the feet, a lighter model for speed studies and plumbing tests. The contact counts are
+bounded per backend (``trgo_jax.sim.mjx_backend``: MJX-JAX keeps the deepest
+``MJX_MAX_CONTACTS``, MuJoCo Warp's buffer holds ``WARP_CONTACTS_PER_WORLD`` a world; C MuJoCo caps
+a heightfield pair at ``mjMAXCONPAIR``). Contact sensors count the robot's contacts and each
+foot's (``SENSOR_TOUCH``), from which ``trgo_jax.objectives`` derives how long a non-foot part
+touched the terrain.
 
 The terrain is one heightfield of a fixed grid and fixed placement for every terrain: the
 heightfield geom sits at z = -HFIELD_OFFSET and MuJoCo's normalised data is
@@ -62,11 +69,11 @@ HFIELD_BASE = 0.1  # m, thickness of the heightfield's base box
 # robot on the terrain in place (and of the simulators' bounding volumes).
 PARK_DEPTH = 100.0
 
-# Tilt beyond which the torso counts as flipped (objectives.py uses it).
+# Tilt beyond which the torso counts as rolled over (the default of objectives.evaluate_samples).
 FALL_TILT_DEG = 60.0
 
 
-def _leg_xml(leg: int, foot_radius: float = FOOT_RADIUS) -> str:
+def _leg_xml(leg: int, foot_radius: float = FOOT_RADIUS, contact: str = "body") -> str:
     side = "L" if leg % 2 == 1 else "R"
     row = (leg - 1) // 2  # 0 front, 1 middle, 2 rear
     y = TORSO_SIZE[1] / 2.0 * (1.0 if side == "L" else -1.0)
@@ -81,19 +88,22 @@ def _leg_xml(leg: int, foot_radius: float = FOOT_RADIUS) -> str:
         coxa_axis = -1.0 if forward_is_negative else 1.0
     lo, hi = gait.JOINT_RANGE_DEG[:, 0], gait.JOINT_RANGE_DEG[:, 1]
     n = f"leg{leg}"
+    body = 1 if contact == "body" else 0  # contype of the coxa, femur and tibia capsules
     return f"""
     <body name="{n}_hip" pos="{HIP_X[row]} {y} 0" euler="0 0 {yaw}">
       <joint name="{n}_coxa" axis="0 0 {coxa_axis}" range="{lo[0]} {hi[0]}"/>
       <geom name="{n}_coxa_geom" type="capsule" fromto="0 0 0 {COXA_LEN} 0 0" size="0.02" mass="0.3"
-            contype="0" conaffinity="0" rgba="0.3 0.3 0.35 1"/>
+            contype="{body}" conaffinity="0" condim="3" friction="{FRICTION} 0.005 0.0001" rgba="0.3 0.3 0.35 1"/>
       <body name="{n}_femur" pos="{COXA_LEN} 0 0">
         <joint name="{n}_femur" axis="0 -1 0" range="{lo[1]} {hi[1]}"/>
         <geom name="{n}_femur_geom" type="capsule" fromto="0 0 0 {FEMUR_LEN} 0 0" size="0.018"
-              mass="0.3" contype="0" conaffinity="0" rgba="0.8 0.5 0.1 1"/>
+              mass="0.3" contype="{body}" conaffinity="0" condim="3" friction="{FRICTION} 0.005 0.0001"
+              rgba="0.8 0.5 0.1 1"/>
         <body name="{n}_tibia" pos="{FEMUR_LEN} 0 0">
           <joint name="{n}_tibia" axis="0 -1 0" range="{lo[2]} {hi[2]}"/>
           <geom name="{n}_tibia_geom" type="capsule" fromto="0 0 0 {TIBIA_LEN} 0 0" size="0.015"
-                mass="0.25" contype="0" conaffinity="0" rgba="0.8 0.5 0.1 1"/>
+                mass="0.25" contype="{body}" conaffinity="0" condim="3" friction="{FRICTION} 0.005 0.0001"
+                rgba="0.8 0.5 0.1 1"/>
           <geom name="{n}_foot" type="sphere" pos="{TIBIA_LEN} 0 0" size="{foot_radius}" mass="0.05"
                 contype="1" conaffinity="0" condim="3" friction="{FRICTION} 0.005 0.0001"
                 rgba="0.1 0.1 0.1 1"/>
@@ -116,13 +126,14 @@ def _actuators_xml() -> str:
 
 
 SOLVERS = ("Newton", "CG")
+CONTACTS = ("body", "feet")  # which robot geoms collide with the terrain: all of them, or the feet
 CONES = ("pyramidal", "elliptic")
 
 
 def mjcf(half_size: float, grid: int, torso_z: float = 0.3, solver_iterations: int = 100,
          ls_iterations: int = 50, timestep: float = TIMESTEP, solver: str = "Newton",
          cone: str = "pyramidal", joint_limits: bool = True, foot_radius: float = FOOT_RADIUS,
-         max_contacts: int | None = None, terrains: int = 1) -> str:
+         max_contacts: int | None = None, terrains: int = 1, contact: str = "body") -> str:
     """The MJCF text of the hexapod on a ``grid x grid`` heightfield spanning ``[-half, half]^2``.
 
     ``max_contacts``: MJX's ``max_contact_points`` (the deepest contacts kept, of the 4 per foot
@@ -140,9 +151,11 @@ def mjcf(half_size: float, grid: int, torso_z: float = 0.3, solver_iterations: i
         raise ValueError(f"max_contacts must be a positive integer or None, got {max_contacts!r}")
     if not (isinstance(terrains, int) and terrains >= 1):
         raise ValueError(f"terrains must be a positive integer, got {terrains!r}")
+    if contact not in CONTACTS:
+        raise ValueError(f"contact must be one of {CONTACTS}, got {contact!r}")
     custom = ("" if max_contacts is None else
               f'\n  <custom><numeric name="max_contact_points" data="{max_contacts}"/></custom>')
-    legs = "".join(_leg_xml(leg, foot_radius) for leg in range(1, gait.N_LEGS + 1))
+    legs = "".join(_leg_xml(leg, foot_radius, contact) for leg in range(1, gait.N_LEGS + 1))
     sx, sy, sz = (s / 2.0 for s in TORSO_SIZE)
     hfield = f'nrow="{grid}" ncol="{grid}" size="{half_size} {half_size} {HFIELD_Z} {HFIELD_BASE}"'
     ground = f'contype="0" conaffinity="1" condim="3" friction="{FRICTION} 0.005 0.0001" rgba="0.45 0.6 0.35 1"'
@@ -150,6 +163,8 @@ def mjcf(half_size: float, grid: int, torso_z: float = 0.3, solver_iterations: i
     more_assets = "".join(f'\n    <hfield name="terrain_{k}" {hfield}/>' for k in parked)
     more_geoms = "".join(f'\n    <geom name="terrain_{k}" type="hfield" hfield="terrain_{k}" '
                          f'pos="0 0 {-HFIELD_OFFSET - PARK_DEPTH}" {ground}/>' for k in parked)
+    feet_sensors = "\n    ".join(f'<contact name="touch_foot{leg}" geom1="leg{leg}_foot" data="found" num="1"/>'
+                                  for leg in range(1, gait.N_LEGS + 1))
     return f"""
 <mujoco model="trgo_hexapod">
   <compiler angle="degree" autolimits="true"/>
@@ -168,7 +183,8 @@ def mjcf(half_size: float, grid: int, torso_z: float = 0.3, solver_iterations: i
     <body name="torso" pos="0 0 {torso_z}">
       <freejoint name="root"/>
       <geom name="torso_geom" type="box" size="{sx} {sy} {sz}" mass="{TORSO_MASS}"
-            contype="0" conaffinity="0" rgba="0.2 0.35 0.6 1"/>
+            contype="{1 if contact == 'body' else 0}" conaffinity="0" condim="3"
+            friction="{FRICTION} 0.005 0.0001" rgba="0.2 0.35 0.6 1"/>
       <site name="imu" pos="0 0 0"/>{legs}
     </body>
   </worldbody>
@@ -182,16 +198,21 @@ def mjcf(half_size: float, grid: int, torso_z: float = 0.3, solver_iterations: i
     <accelerometer name="imu_acc" site="imu"/>
     <framequat name="imu_quat" objtype="site" objname="imu"/>
     <framepos name="torso_pos" objtype="site" objname="imu"/>
+    <contact name="touch_robot" data="found" num="1"/>
+    {feet_sensors}
   </sensor>
 </mujoco>
 """
 
 
-# Sensor layout in sensordata: accelerometer (3), framequat wxyz (4), torso position (3).
+# Sensor layout in sensordata: accelerometer (3), framequat wxyz (4), torso position (3), then
+# contact counts: every robot-terrain contact (1), each foot's (6). Their difference counts the
+# contacts of the torso, coxa, femur and tibia geoms (objectives.body_contact).
 SENSOR_ACC = slice(0, 3)
 SENSOR_QUAT = slice(3, 7)
 SENSOR_POS = slice(7, 10)
-N_SENSOR = 10
+SENSOR_TOUCH = slice(10, 17)
+N_SENSOR = 17
 
 
 @functools.lru_cache(maxsize=4)
@@ -209,7 +230,7 @@ def standing_height(half_size: float, grid: int, foot_radius: float = FOOT_RADIU
 def build_model(terrain, solver_iterations: int = 100, ls_iterations: int = 50,
                 timestep: float = TIMESTEP, solver: str = "Newton", cone: str = "pyramidal",
                 joint_limits: bool = True, foot_radius: float = FOOT_RADIUS,
-                max_contacts: int | None = None, terrains: int = 1) -> mujoco.MjModel:
+                max_contacts: int | None = None, terrains: int = 1, contact: str = "body") -> mujoco.MjModel:
     """The hexapod on ``terrain`` (a :class:`trgo_jax.terrains.Terrain` or anything with
     ``heights (R, C)`` in metres and ``half_size``), as a compiled ``mujoco.MjModel``.
 
@@ -237,7 +258,7 @@ def build_model(terrain, solver_iterations: int = 100, ls_iterations: int = 50,
     m = mujoco.MjModel.from_xml_string(
         mjcf(half, grid, torso_z=z0, solver_iterations=solver_iterations, ls_iterations=ls_iterations,
              timestep=timestep, solver=solver, cone=cone, joint_limits=joint_limits,
-             foot_radius=foot_radius, max_contacts=max_contacts, terrains=terrains)
+             foot_radius=foot_radius, max_contacts=max_contacts, terrains=terrains, contact=contact)
     )
     # Normalised elevation, row r at y = -half + r * cell (MuJoCo's hfield layout).
     n = grid * grid

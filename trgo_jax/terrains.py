@@ -22,13 +22,15 @@ the minimum would need.
 Perlin octaves (Webots' ``UnevenTerrain.perlinNOctaves``): the surface is the fractal sum
 ``sum_{o < n} 0.5^o * perlin(2^o * u, 2^o * v)`` over unit coordinates ``u, v in [0, 1]`` across
 the field, so octave ``o`` has ``2^o`` lattice cells across the terrain: 3 octaves have features
-down to a quarter of the field, 5 octaves down to a sixteenth. Like Webots' ElevationGrid we
-sample that sum at the grid nodes, then scale it to the YAML ``height`` (peak to peak, metres).
-Octaves finer than the grid (``2^o > GRID - 1``, i.e. o >= 7: lattice cells below 4.7 cm) are
-sampled, not filtered, exactly as Webots samples them on its own grid: they add aliased,
-grid-scale roughness of amplitude at most ``0.5^o`` of octave 0 (under 1 % of the height), so
-6 -> 8 octaves adds a little small-scale roughness and 8 -> 11 almost nothing. Webots' own proto
-(R2021c and later) rejects ``perlinNOctaves >= 10`` and silently resets it to 3.
+down to a quarter of the field, 5 octaves down to a sixteenth. As Webots does, the height is the
+YAML ``hills.amplitude`` (metres) times that sum, sampled at the grid nodes, with no
+re-normalisation to a fixed peak-to-peak height: every octave adds relief, so more octaves make a
+rougher terrain. Octaves finer than the grid (``2^o > GRID - 1``, i.e. o >= 7: lattice cells
+below 4.7 cm) are sampled, not filtered, as Webots samples them on its own grid: each adds
+aliased, grid-scale roughness of amplitude at most ``0.5^o`` of octave 0. Octaves 10 and 11 add
+under 0.1 % of the amplitude each, so 11 octaves differ from 8 by less than 1 % of the amplitude
+(Webots' own proto, R2021c and later, rejects ``perlinNOctaves >= 10`` and resets it to 3; here
+they are accepted up to 12 and mean exactly the sum above).
 
 Rocks: half-ellipsoid domes ``z = H * sqrt(1 - (d / R)^2)`` with footprint radius ``R`` uniform
 in ``rocks.radius`` (metres) and height ``H`` uniform in ``[0, rocks.height * height_scale]``
@@ -57,6 +59,9 @@ ROCK_HEIGHT_SCALE = 0.25
 """Metres per paper rock-height unit: 0.5 -> rocks up to 0.125 m (about the torso's 0.12 m
 ground clearance, within the legs' ~0.2 m reach below the hips: hard but passable); 1.0 -> up
 to 0.25 m, beyond the reach. A starting value, to be tuned against the robot."""
+MAX_HEIGHT = 1.0
+"""The most relief (m above the terrain's lowest point) a terrain may have: the elevation range
+above z = 0 of the model's fixed heightfield (``trgo_jax.robot.HFIELD_Z - HFIELD_OFFSET``)."""
 MIN_HFIELD_HEIGHT = 1e-3
 """Floor for ``Terrain.max_height`` (m): MuJoCo needs a positive hfield z-size even when flat."""
 def _terrain_dir() -> Path:
@@ -154,10 +159,37 @@ def _load_path(path: str) -> Terrain:
         raw = yaml.safe_load(Path(path).read_text())
     except yaml.YAMLError as e:
         raise TerrainConfigError(f"{path}: not valid YAML: {e}") from e
-    cfg = _validate(raw if raw is not None else {}, path)
+    return from_config(raw if raw is not None else {}, name=Path(path).stem, src=path)
+
+
+def from_config(raw: dict, name: str = "custom", src: str | None = None) -> Terrain:
+    """A terrain from the mapping a terrain YAML holds (fields in ``docs/terrains.md``); errors
+    name ``src`` (default: ``name``) and the field."""
+    src = src or name
+    cfg = _validate(raw, src)
     heights = generate(cfg)
+    _check_range(heights, cfg, src)
     heights.setflags(write=False)
-    return Terrain(name=Path(path).stem, half_size=cfg["half_size"], heights=heights, config=cfg)
+    return Terrain(name=name, half_size=cfg["half_size"], heights=heights, config=cfg)
+
+
+def from_array(heights, half_size: float = HALF_SIZE, name: str = "array") -> Terrain:
+    """A terrain from a ``(GRID, GRID)`` array of surface heights in metres (``heights[r, c]`` at
+    ``y = -half + r*cell``, ``x = -half + c*cell``), shifted so that its minimum is 0."""
+    h = np.asarray(heights, dtype=np.float64)
+    if h.shape != (GRID, GRID):
+        raise TerrainConfigError(f"{name}: heights must have shape ({GRID}, {GRID}), got {h.shape}")
+    if not np.all(np.isfinite(h)):
+        raise TerrainConfigError(f"{name}: heights must be finite")
+    if not (isinstance(half_size, (int, float)) and 0.5 <= half_size <= 20.0):
+        raise TerrainConfigError(f"{name}: half_size must be a number in [0.5, 20.0] metres, got {half_size!r}")
+    h = (h - h.min()).astype(np.float32)
+    if h.max() > MAX_HEIGHT:
+        raise TerrainConfigError(f"{name}: the heights span {h.max():.3f} m, more than the {MAX_HEIGHT} m "
+                                 "the model's heightfield holds")
+    h.setflags(write=False)
+    return Terrain(name=name, half_size=float(half_size), heights=h,
+                   config={"description": "from an array", "half_size": float(half_size)})
 
 
 def generate(cfg: dict) -> np.ndarray:
@@ -165,8 +197,7 @@ def generate(cfg: dict) -> np.ndarray:
     half, seed = cfg["half_size"], cfg["seed"]
     h = np.zeros((GRID, GRID))
     if "hills" in cfg:
-        f = fbm(cfg["hills"]["octaves"], seed)
-        h += cfg["hills"]["height"] * (f - f.min()) / (f.max() - f.min())
+        h += cfg["hills"]["amplitude"] * fbm(cfg["hills"]["octaves"], seed)
     if "rocks" in cfg:
         r = cfg["rocks"]
         rocks = place_rocks(np.random.default_rng([seed, 1]), r["count"], r["radius"],
@@ -256,10 +287,14 @@ def _validate(raw: Any, src: str) -> dict:
     }
     if raw.get("hills") is not None:
         hills = _section(raw, "hills", src)
-        _no_unknown(hills, {"octaves", "height"}, "hills.", src)
+        if "height" in hills:
+            raise TerrainConfigError(
+                f"{src}: field 'hills.height' is now 'hills.amplitude': metres multiplying the "
+                "fractal sum (Webots' scaling, no re-normalisation to a peak-to-peak height)")
+        _no_unknown(hills, {"octaves", "amplitude"}, "hills.", src)
         cfg["hills"] = {
             "octaves": _int(hills, "octaves", 1, 12, src, prefix="hills."),
-            "height": _float(hills, "height", 0.0, 5.0, src, prefix="hills.", open_low=True),
+            "amplitude": _float(hills, "amplitude", 0.0, MAX_HEIGHT, src, prefix="hills.", open_low=True),
         }
     if raw.get("rocks") is not None:
         rocks = _section(raw, "rocks", src)
@@ -267,7 +302,7 @@ def _validate(raw: Any, src: str) -> dict:
                     "rocks.", src)
         p = "rocks."
         cfg["rocks"] = {
-            "height": _float(rocks, "height", 0.0, 4.0, src, prefix=p),
+            "height": _float(rocks, "height", 0.0, 10.0, src, prefix=p),
             "height_scale": _float(rocks, "height_scale", 0.0, 2.0, src, prefix=p,
                                    default=ROCK_HEIGHT_SCALE, open_low=True),
             "count": _int(rocks, "count", 0, 20000, src, prefix=p,
@@ -277,6 +312,18 @@ def _validate(raw: Any, src: str) -> dict:
                                    default=_ROCK_DEFAULTS["clear_radius"]),
         }
     return cfg
+
+
+def _check_range(heights: np.ndarray, cfg: dict, src: str) -> None:
+    """The generated relief must fit the model's heightfield (``MAX_HEIGHT`` above its lowest
+    point); the error names the fields that set it."""
+    top = float(heights.max())
+    if top > MAX_HEIGHT:
+        fields = [f for f, k in (("hills.amplitude", "hills"), ("rocks.height x rocks.height_scale", "rocks"))
+                  if k in cfg]
+        raise TerrainConfigError(
+            f"{src}: the terrain rises {top:.3f} m above its lowest point, more than the "
+            f"{MAX_HEIGHT} m the model's heightfield holds; lower {' or '.join(fields)}")
 
 
 def _no_unknown(d: dict, allowed: set, prefix: str, src: str) -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import time
 from typing import Any, Callable
@@ -82,7 +83,7 @@ class Evaluator:
 
     ``X``: ``(N, 54)`` in ``[0, 1]``. ``F``: ``(N, 2)`` float64, ``(f1, f2)`` minimised.
     ``metrics``: dict of ``(N,)`` arrays ``wv, fs, dtheta, dx, dy, displacement, st, fell,
-    reversed, success`` (see :mod:`trgo_jax.objectives`).
+    reversed, reached, success, stuck, body_contact`` (see :mod:`trgo_jax.objectives`).
 
     ``jittable``: when true, ``fn`` is a pure JAX function ``X -> Metrics`` of the same physics
     that can be used inside ``jit``/``scan`` (a whole generation as one program).
@@ -104,6 +105,7 @@ class Evaluator:
     sim_seconds: float = 0.0
     steps_per_episode: int = 0
     impl: str = "jax"  # mjx: MJX's implementation ("jax" or "warp")
+    episode: Any = None  # the static episode settings (trgo_jax.sim.mjx_backend.Episode)
 
     @property
     def jittable(self) -> bool:
@@ -143,6 +145,17 @@ class Evaluator:
         return F, metrics
 
 
+PHYSICS_OPTIONS = ("solver", "cone", "joint_limits", "foot_radius", "max_contacts", "contact")
+
+
+def _positive(name: str, value, unit: str) -> float:
+    """``value`` as a positive finite float, or a ValueError naming ``name``."""
+    ok = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+    if not ok or not (math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be a positive number of {unit}, got {value!r}")
+    return float(value)
+
+
 def make_evaluator(
     terrain,
     backend: str = "auto",
@@ -158,17 +171,21 @@ def make_evaluator(
     physics: dict | None = None,
     unroll: int = 1,
     impl: str = "auto",
+    fall_tilt_deg: float = objectives.FALL_TILT_DEG,
 ) -> Evaluator:
     """An evaluator of gaits on ``terrain`` (a name, a path or a :class:`Terrain`).
 
     ``episode_s``: episode length T (s); ``omega``: gait frequency (rad/s, default 1 Hz);
     ``penalty``: objectives of failed individuals. Solver iterations default to MuJoCo's
     (100, 50) for ``native`` and on CPU, and to ``MJX_GPU_SOLVER`` for ``mjx`` on an accelerator.
+    ``target_distance``: m along +x that counts as reaching the target (default 0.1 m/s x T).
+    ``fall_tilt_deg``: torso tilt (deg) that counts as rolled over (default 60).
     ``nthread`` (native): threads of ``mujoco.rollout`` (default: all cores).
     ``chunk``: individuals per rollout call (bounds memory). ``timestep``: physics step (s); it
     must divide the 10 ms sampling period. ``physics``: extra :func:`trgo_jax.robot.build_model`
-    options (``solver``, ``cone``, ``joint_limits``, ``foot_radius``, ``max_contacts``) for speed and
-    fidelity studies. ``unroll`` (``mjx``): loop unrolling of the rollout, a speed study.
+    options (``contact`` "body" or "feet", ``solver``, ``cone``, ``joint_limits``, ``foot_radius``,
+    ``max_contacts``) for speed and fidelity studies. ``unroll`` (``mjx``): loop unrolling of the
+    rollout, a speed study.
     ``impl`` (``mjx``): MJX's implementation, ``"jax"``, ``"warp"`` (MuJoCo Warp through MJX:
     NVIDIA GPUs or the CPU; needs ``warp-lang``, the ``warp`` extra) or ``"auto"`` (default: Warp
     on an NVIDIA GPU where it is installed, JAX otherwise; :func:`pick_impl`). Warp's solver stops
@@ -178,59 +195,58 @@ def make_evaluator(
 
     if isinstance(terrain, str) or hasattr(terrain, "__fspath__"):
         terrain = terrains.load(terrain)
+    if not (hasattr(terrain, "heights") and hasattr(terrain, "half_size")):
+        raise ValueError("terrain must be a terrain name, a path to a terrain YAML file or a "
+                         f"trgo_jax.terrains.Terrain, got {terrain!r}")
     backend = pick_backend(backend)
-    if not (episode_s > 0 and math.isfinite(episode_s)):
-        raise ValueError(f"episode_s must be a positive number of seconds, got {episode_s}")
-    if not (omega > 0 and math.isfinite(omega)):
-        raise ValueError(f"omega must be a positive frequency in rad/s, got {omega}")
-    if not (penalty > 0 and math.isfinite(penalty)):
-        raise ValueError(f"penalty must be a positive finite number, got {penalty}")
+    episode_s = _positive("episode_s", episode_s, "seconds")
+    omega = _positive("omega", omega, "rad/s")
+    penalty = _positive("penalty", penalty, "objective units")
+    timestep = _positive("timestep", timestep, "seconds")
+    if target_distance is not None:
+        target_distance = _positive("target_distance", target_distance, "metres")
+    fall_tilt_deg = _positive("fall_tilt_deg", fall_tilt_deg, "degrees")
+    if fall_tilt_deg >= 180.0:
+        raise ValueError(f"fall_tilt_deg must be below 180 degrees, got {fall_tilt_deg}")
     impl = pick_impl(impl, backend)
     if backend == "mjx" and impl == "jax" and jax.default_backend() != "cpu":
         default = MJX_GPU_SOLVER
     else:
         default = REFERENCE_SOLVER
     solver = (solver_iterations or default[0], ls_iterations or default[1])
-    if min(solver) < 1:
-        raise ValueError(f"solver iterations must be >= 1, got {solver}")
-    if not (timestep > 0 and abs(round(1.0 / (SAMPLE_HZ * timestep)) * timestep * SAMPLE_HZ - 1.0) < 1e-9):
+    if not all(isinstance(k, (int, np.integer)) and not isinstance(k, bool) and k >= 1 for k in solver):
+        raise ValueError(f"solver_iterations and ls_iterations must be positive integers, got {solver}")
+    if abs(round(1.0 / (SAMPLE_HZ * timestep)) * timestep * SAMPLE_HZ - 1.0) >= 1e-9:
         raise ValueError(f"timestep must be a positive divisor of {1 / SAMPLE_HZ} s, got {timestep}")
     if not (isinstance(unroll, int) and unroll >= 1) or (backend == "native" and unroll != 1):
         raise ValueError(f"unroll (mjx only) must be a positive integer, got {unroll!r} for backend {backend!r}")
     physics = dict(physics or {})
-    unknown = set(physics) - {"solver", "cone", "joint_limits", "foot_radius", "max_contacts"}
+    unknown = set(physics) - set(PHYSICS_OPTIONS)
     if unknown:
-        raise ValueError(f"unknown physics options {sorted(unknown)}; "
-                         "allowed: solver, cone, joint_limits, foot_radius, max_contacts")
-    common = dict(terrain=terrain, timestep=float(timestep), physics=physics, episode_s=float(episode_s), omega=float(omega), penalty=float(penalty),
-                  solver=solver, target_distance=target_distance)
+        raise ValueError(f"unknown physics options {sorted(unknown)}; allowed: {', '.join(PHYSICS_OPTIONS)}")
+    from trgo_jax.sim.mjx_backend import Episode
+
+    episode = Episode(samples=int(round(episode_s * SAMPLE_HZ)), sub=int(round(1.0 / (SAMPLE_HZ * timestep))),
+                      omega=omega, episode_s=episode_s, penalty=penalty, target_distance=target_distance,
+                      fall_tilt_deg=fall_tilt_deg, unroll=int(unroll))
+    common = dict(terrain=terrain, episode=episode, solver=solver, timestep=timestep, physics=physics,
+                  chunk=chunk)
     if backend == "native":
         from trgo_jax.sim import native
 
-        run, traj, steps = native.make_run(nthread=nthread, chunk=chunk, **common)
+        run, traj, steps = native.make_run(nthread=nthread, **common)
         fn = None
     else:
         from trgo_jax.sim import mjx_backend
 
-        run, fn, traj, steps = mjx_backend.make_run(chunk=chunk, unroll=unroll, impl=impl, **common)
-    common.pop("target_distance")
-    common.pop("timestep")
-    common.pop("physics")
-    return Evaluator(backend=backend, _run=run, fn=fn, _trajectory=traj, steps_per_episode=steps,
-                     model=run.model, impl=impl, **common)
+        run, fn, traj, steps = mjx_backend.make_run(impl=impl, **common)
+    return Evaluator(terrain=terrain, backend=backend, episode_s=episode_s, omega=omega, penalty=penalty,
+                     solver=solver, _run=run, fn=fn, _trajectory=traj, steps_per_episode=steps,
+                     model=run.model, impl=impl, episode=episode)
 
 
-def samples_to_metrics(terrain, episode_s, penalty, target_distance):
-    """A jitted, vmapped ``(pos, quat, acc, p0) -> Metrics`` for one terrain (heights as data)."""
-    half = float(terrain.half_size)
+def samples_to_metrics(episode):
+    """A jitted ``sens (N, S, N_SENSOR), p0 (3,) -> Metrics`` for host-simulated samples."""
+    from trgo_jax.sim import mjx_backend
 
-    @jax.jit
-    def f(pos, quat, acc, p0, heights):
-        return jax.vmap(
-            lambda a, b, c: objectives.evaluate_samples(
-                a, b, c, p0, heights, half, episode_s, penalty, target_distance=target_distance
-            )
-        )(pos, quat, acc)
-
-    heights = jnp.asarray(terrain.heights, jnp.float32)
-    return lambda pos, quat, acc, p0: f(pos, quat, acc, p0, heights)
+    return jax.jit(functools.partial(mjx_backend.metrics_of, episode=episode))

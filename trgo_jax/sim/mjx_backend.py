@@ -2,7 +2,8 @@
 
 The sinusoidal controller runs inside the scan, so the whole evaluation is one pure function of
 ``X`` (``Evaluator.fn``) that composes with an algorithm's ask/tell into one compiled generation.
-The MJX model and the terrain heights are *arguments* of the compiled rollout, not constants, so
+The scene (MJX model with its heightfield, initial state: :class:`Scene`) is an *argument* of the
+compiled rollout, not a constant, so
 switching terrain (same grid, same placement: :mod:`trgo_jax.robot`) reuses the compiled program.
 The population axis is sharded over all local devices (``jax.sharding``), padded to a multiple
 of the device count.
@@ -10,6 +11,7 @@ of the device count.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from typing import Any
 
@@ -20,7 +22,6 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec as P
 from mujoco import mjx
 
 from trgo_jax import gait, objectives, robot
-from trgo_jax.sim.evaluator import SAMPLE_HZ
 
 
 def _device_mesh() -> Mesh:
@@ -28,17 +29,54 @@ def _device_mesh() -> Mesh:
     return Mesh(np.array(jax.local_devices()), ("pop",))
 
 
-@functools.partial(jax.jit, static_argnames=("samples", "sub", "omega", "episode_s", "penalty",
-                                             "half_size", "target_distance", "unroll"))
-def rollout_metrics(mx, d0, heights, p0, X, *, samples, sub, omega, episode_s, penalty, half_size,
-                    target_distance, unroll=1):
+@dataclasses.dataclass(frozen=True)
+class Episode:
+    """The static settings of one compiled rollout (hashable: a ``jit`` static argument).
+
+    samples: IMU samples per episode (100 Hz); sub: physics steps per sample; omega: gait
+    frequency (rad/s); episode_s: T (s); penalty: objectives of a failed gait; target_distance:
+    m, or None for the default; fall_tilt_deg: tilt that counts as rolled over; unroll: loop
+    unrolling (a speed study)."""
+
+    samples: int
+    sub: int
+    omega: float
+    episode_s: float
+    penalty: float
+    target_distance: float | None
+    fall_tilt_deg: float = objectives.FALL_TILT_DEG
+    unroll: int = 1
+
+
+@jax.tree_util.register_dataclass
+@dataclasses.dataclass(frozen=True)
+class Scene:
+    """What a rollout simulates, as a pytree of device arrays: the MJX model ``mx`` (its
+    ``hfield_data`` holds the terrain), the initial state ``d0`` and the torso's start ``p0 (3,)``.
+
+    Terrains of one grid differ only in ``mx.hfield_data`` and ``d0``/``p0`` (the start height),
+    so scenes of several terrains stack along a leading axis (:func:`stack_terrains`)."""
+
+    mx: Any
+    d0: Any
+    p0: jax.Array
+
+
+@functools.partial(jax.jit, static_argnames=("episode",))
+def rollout_metrics(scene: Scene, X, *, episode: Episode):
     """Metrics of gaits ``X (N, 54)``: one compiled program for every terrain of the grid."""
-    sens = rollout_sensors(mx, d0, X, samples=samples, sub=sub, omega=omega, unroll=unroll)
+    sens = rollout_sensors(scene.mx, scene.d0, X, samples=episode.samples, sub=episode.sub,
+                           omega=episode.omega, unroll=episode.unroll)
+    return metrics_of(sens, scene.p0, episode)
+
+
+def metrics_of(sens, p0, episode: Episode) -> objectives.Metrics:
+    """:class:`objectives.Metrics` of sensor samples ``sens (N, S, N_SENSOR)`` (traceable)."""
     return jax.vmap(
         lambda s: objectives.evaluate_samples(
-            s[:, robot.SENSOR_POS], s[:, robot.SENSOR_QUAT], s[:, robot.SENSOR_ACC], p0, heights,
-            half_size, episode_s, penalty, target_distance=target_distance,
-        )
+            s[:, robot.SENSOR_POS], s[:, robot.SENSOR_QUAT], s[:, robot.SENSOR_ACC],
+            s[:, robot.SENSOR_TOUCH], p0, episode.episode_s, episode.penalty,
+            target_distance=episode.target_distance, fall_tilt_deg=episode.fall_tilt_deg)
     )(sens)
 
 
@@ -72,15 +110,21 @@ def rollout_sensors(mx, d0, X, *, samples, sub, omega, unroll=1):
     return jax.vmap(one)(X)
 
 
-# MuJoCo Warp's buffers are sized per batch: contacts over all worlds and constraint rows per world.
-# A world has at most 6 feet x 4 heightfield contacts (robot.build_model); twice that is kept free.
-WARP_CONTACTS_PER_WORLD = 48
+# Contact caps. Every robot geom collides with the terrain (robot.CONTACTS "body"): 1 box and 18
+# capsules besides the 6 sphere feet.
+# - MJX-JAX emits exactly 4 contact slots per heightfield pair (100 for 25 geoms) and keeps the
+#   MJX_MAX_CONTACTS deepest (MuJoCo's `max_contact_points`); the constraint solver sees only those.
+# - MuJoCo Warp sizes its contact buffer over all worlds (WARP_CONTACTS_PER_WORLD a world) and its
+#   constraint rows per world (WARP_NJMAX); a heightfield pair yields up to mjMAXCONPAIR (50)
+#   contacts, as in C MuJoCo, and contacts past the buffer are dropped (Warp reports an overflow).
+# What each cap drops is measured by `python -m benchmarks.contacts` (benchmarks/results/contacts-*).
+MJX_MAX_CONTACTS = 48
+WARP_CONTACTS_PER_WORLD = 96
 WARP_NJMAX = 4 * WARP_CONTACTS_PER_WORLD + 64  # pyramidal rows of every contact + joint limits
 # The most worlds of one Warp program in a pooled sweep (sim.pool.default_max_batch). Warp allocates
-# its buffers outside the 75 % of GPU memory JAX preallocates, and on an H100 (80 GB) a step of
-# 65,535 worlds (3 terrains x 21,845) failed to allocate 1.98 GB in the convex narrowphase; Warp
-# reached 4.4-5.2M steps/s at 10,000-18,000 worlds in the pooled failure study on an H200, 3.6M at
-# 6,000 (experiments/results/README.md, ninth and eleventh sessions).
+# its buffers outside the 75 % of GPU memory JAX preallocates: on an H100 (80 GB) a step of 65,535
+# worlds failed to allocate in the convex narrowphase, and the rate saturates near 24,576 worlds
+# (benchmarks/results/gpu/h100-tp_warp_batch.md).
 WARP_MAX_BATCH = 24576
 # MJX-JAX's default: its buffers are JAX's own, and 65,536 worlds fit an H100
 JAX_MAX_BATCH = 65536
@@ -93,36 +137,30 @@ def _check_warp() -> None:
         raise ValueError("impl='warp' needs warp-lang (pip install -e '.[warp]'); allowed without it: impl='jax'")
 
 
-def make_run(terrain, episode_s, omega, penalty, solver, target_distance, timestep, physics, chunk=None, unroll=1,
-             impl="jax"):
+def make_run(terrain, episode: Episode, solver, timestep, physics, chunk=None, impl="jax"):
+    """The backend's ``run(X) -> Metrics``, pure ``fn``, ``trajectory`` and steps per episode."""
+    physics = dict(physics)
+    if impl == "jax" and physics.get("contact", "body") == "body":
+        physics.setdefault("max_contacts", MJX_MAX_CONTACTS)
     m = robot.build_model(terrain, solver_iterations=solver[0], ls_iterations=solver[1], timestep=timestep,
                           **physics)
-    samples = int(round(episode_s * SAMPLE_HZ))
-    sub = int(round(1.0 / (SAMPLE_HZ * m.opt.timestep)))
     d = robot.initial_data(m)
     p0 = jnp.asarray(d.sensordata[robot.SENSOR_POS], jnp.float32)
-    heights = jnp.asarray(terrain.heights, jnp.float32)
-    static = dict(samples=samples, sub=sub, omega=float(omega), episode_s=float(episode_s),
-                  penalty=float(penalty), half_size=float(terrain.half_size),
-                  target_distance=None if target_distance is None else float(target_distance))
-    if unroll != 1:  # the default program stays the one compiled before this option existed
-        static["unroll"] = int(unroll)
     if impl == "warp":
         _check_warp()
         build = dict(solver_iterations=solver[0], ls_iterations=solver[1], timestep=timestep, **physics)
-        return _make_run_warp(m, d, p0, heights, static, chunk, (terrain, build))
-    mx = mjx.put_model(m, impl="jax")
-    d0 = mjx.put_data(m, d, impl="jax")
+        return _make_run_warp(m, d, p0, episode, chunk, (terrain, build))
     mesh = _device_mesh()
     ndev = mesh.devices.size
     sharding = NamedSharding(mesh, P("pop"))
     # the model and the initial state are replicated on every device, gaits are split over them;
-    # committed arrays, so the second call does not recompile (MJX-NOTES.md)
-    mx, d0, heights, p0 = jax.device_put((mx, d0, heights, p0), NamedSharding(mesh, P()))
+    # committed arrays, so the second call does not recompile (a fresh uncommitted array would)
+    scene = jax.device_put(Scene(mjx.put_model(m, impl="jax"), mjx.put_data(m, d, impl="jax"), p0),
+                           NamedSharding(mesh, P()))
 
     def fn(X):
         """Pure JAX ``X (N, 54) -> Metrics`` (usable inside jit/scan)."""
-        return rollout_metrics(mx, d0, heights, p0, jnp.asarray(X, jnp.float32), **static)
+        return rollout_metrics(scene, jnp.asarray(X, jnp.float32), episode=episode)
 
     def run(X: np.ndarray):
         n = X.shape[0]
@@ -134,38 +172,40 @@ def make_run(terrain, episode_s, omega, penalty, solver, target_distance, timest
             if pad:
                 xb = np.concatenate([xb, np.repeat(xb[-1:], pad, axis=0)])
             xb = jax.device_put(xb, sharding) if ndev > 1 else jnp.asarray(xb)
-            out = rollout_metrics(mx, d0, heights, p0, xb, **static)
+            out = rollout_metrics(scene, xb, episode=episode)
             parts.append(jax.tree.map(lambda a: np.asarray(a)[: xb.shape[0] - pad], out))
         return jax.tree.map(lambda *a: np.concatenate(a), *parts)
 
     def trajectory(X: np.ndarray) -> np.ndarray:
         """Sensor samples ``(N, samples, N_SENSOR)`` at 100 Hz."""
-        out = rollout_sensors_jit(mx, d0, jnp.asarray(X, jnp.float32), samples=samples, sub=sub,
-                                  omega=float(omega), unroll=int(unroll))
+        out = rollout_sensors_jit(scene.mx, scene.d0, jnp.asarray(X, jnp.float32), samples=episode.samples,
+                                  sub=episode.sub, omega=episode.omega, unroll=episode.unroll)
         return np.asarray(out, np.float64)
 
     run.model = m
-    run.mx = mx
-    run.parts = (mx, d0, heights, p0, static)
-    return run, fn, trajectory, samples * sub
+    run.scene = scene
+    run.episode = episode
+    run.impl = "jax"
+    return run, fn, trajectory, episode.samples * episode.sub
 
 
-def _make_run_warp(m, d, p0, heights, static, chunk, build):
+def _make_run_warp(m, d, p0, episode: Episode, chunk, build):
     """make_run for ``impl='warp'``: the same rollout and objectives on MuJoCo Warp's physics.
 
     Warp sizes its contact buffer over all worlds, so the initial state is made per batch size
-    (``WARP_CONTACTS_PER_WORLD`` contacts a world). One device: Warp runs on the default one."""
+    (``WARP_CONTACTS_PER_WORLD`` contacts a world): ``run.scene_for(n)`` is the scene of a batch
+    of ``n`` worlds. One device: Warp runs on the default one."""
     mx = mjx.put_model(m, impl="warp")
-    states: dict[int, Any] = {}
+    scenes: dict[int, Scene] = {}
 
-    def d0_for(n: int):
-        if n not in states:
-            states[n] = mjx.put_data(m, d, impl="warp", naconmax=n * WARP_CONTACTS_PER_WORLD, njmax=WARP_NJMAX)
-        return states[n]
+    def scene_for(n: int) -> Scene:
+        if n not in scenes:
+            scenes[n] = Scene(mx, warp_data(m, d, n), p0)
+        return scenes[n]
 
     def fn(X):
         X = jnp.asarray(X, jnp.float32)
-        return rollout_metrics(mx, d0_for(X.shape[0]), heights, p0, X, **static)
+        return rollout_metrics(scene_for(X.shape[0]), X, episode=episode)
 
     def run(X: np.ndarray):
         step = chunk or X.shape[0]
@@ -175,16 +215,23 @@ def _make_run_warp(m, d, p0, heights, static, chunk, build):
 
     def trajectory(X: np.ndarray) -> np.ndarray:
         X = jnp.asarray(X, jnp.float32)
-        out = rollout_sensors_jit(mx, d0_for(X.shape[0]), X, samples=static["samples"], sub=static["sub"],
-                                  omega=static["omega"], unroll=static.get("unroll", 1))
+        sc = scene_for(X.shape[0])
+        out = rollout_sensors_jit(sc.mx, sc.d0, X, samples=episode.samples, sub=episode.sub,
+                                  omega=episode.omega, unroll=episode.unroll)
         return np.asarray(out, np.float64)
 
     run.model = m
-    run.mx = mx
+    run.scene_for = scene_for
+    run.p0 = p0
+    run.episode = episode
     run.impl = "warp"
     run.build = build  # (terrain, build_model kwargs): WarpTerrains builds its multi-terrain model from them
-    run.parts = (mx, d0_for, heights, p0, static)
-    return run, fn, trajectory, static["samples"] * static["sub"]
+    return run, fn, trajectory, episode.samples * episode.sub
+
+
+def warp_data(m, d, worlds: int):
+    """MuJoCo Warp's initial state for a batch of ``worlds``, with the contact caps above."""
+    return mjx.put_data(m, d, impl="warp", naconmax=worlds * WARP_CONTACTS_PER_WORLD, njmax=WARP_NJMAX)
 
 
 def stack_terrains(runs) -> "StackedTerrains":
@@ -196,15 +243,15 @@ def stack_terrains(runs) -> "StackedTerrains":
     shared, and gaits of different terrains run in one program. The gait axis ``R`` is sharded
     over all local devices (``R`` must be a multiple of their count).
     """
-    impls = {getattr(r, "impl", "jax") for r in runs}
-    if len(impls) > 1 or any(r.parts[4] != runs[0].parts[4] for r in runs):
+    impls = {r.impl for r in runs}
+    if len(impls) > 1 or any(r.episode != runs[0].episode for r in runs):
         raise ValueError("stack_terrains: the terrains' models differ in impl or episode settings")
     if impls == {"warp"}:
         return WarpTerrains(runs)
-    mx0, _, _, _, static0 = runs[0].parts
+    mx0 = runs[0].scene.mx
     leaves0, tree0 = jax.tree_util.tree_flatten_with_path(mx0)
     for r in runs[1:]:
-        leaves, tree = jax.tree_util.tree_flatten_with_path(r.parts[0])
+        leaves, tree = jax.tree_util.tree_flatten_with_path(r.scene.mx)
         if tree != tree0:
             raise ValueError("stack_terrains: the terrains' models differ in structure or episode settings")
         for (path, a), (_, b) in zip(leaves0, leaves):
@@ -212,21 +259,19 @@ def stack_terrains(runs) -> "StackedTerrains":
                     np.shape(a) == np.shape(b) and np.array_equal(np.asarray(a), np.asarray(b))):
                 raise ValueError(f"stack_terrains: models differ in {jax.tree_util.keystr(path)} (only "
                                  "the heightfield may differ: same grid, placement and physics)")
-    return StackedTerrains(
-        mx0, jnp.stack([r.parts[0].hfield_data for r in runs]),
-        jax.tree.map(lambda *a: jnp.stack(a), *[r.parts[1] for r in runs]),
-        jnp.stack([r.parts[2] for r in runs]), jnp.stack([r.parts[3] for r in runs]), static0)
+    stacked = jax.tree.map(lambda *a: jnp.stack(a), *[r.scene for r in runs])
+    return StackedTerrains(mx0, stacked.mx.hfield_data, stacked.d0, stacked.p0, runs[0].episode)
 
 
-@functools.partial(jax.jit, static_argnames=("static",))
-def _stacked_rollout(mx0, hf, d0, heights, p0, X, idx, static):
+@functools.partial(jax.jit, static_argnames=("episode",))
+def _stacked_rollout(mx0, hf, d0, p0, X, idx, episode):
     X = jax.lax.with_sharding_constraint(jnp.asarray(X, jnp.float32), NamedSharding(_device_mesh(), P(None, "pop")))
     take = lambda a: jnp.take(a, idx, axis=0)
 
-    def one(hf_t, d0_t, h_t, p0_t, x):
-        return rollout_metrics(mx0.replace(hfield_data=hf_t), d0_t, h_t, p0_t, x, **dict(static))
+    def one(hf_t, d0_t, p0_t, x):
+        return rollout_metrics(Scene(mx0.replace(hfield_data=hf_t), d0_t, p0_t), x, episode=episode)
 
-    return jax.vmap(one)(take(hf), jax.tree.map(take, d0), take(heights), take(p0), X)
+    return jax.vmap(one)(take(hf), jax.tree.map(take, d0), take(p0), X)
 
 
 # compiled programs, shared by every StackedTerrains of the same model structure and shapes
@@ -237,22 +282,22 @@ class StackedTerrains:
     """See :func:`stack_terrains`. The model and terrains are arguments of the compiled program,
     so pools over other terrains of the same grid and physics reuse it."""
 
-    def __init__(self, mx0, hf, d0, heights, p0, static):
-        self.args = jax.device_put((mx0, hf, d0, heights, p0), NamedSharding(_device_mesh(), P()))  # replicated
-        self.static = tuple(sorted(static.items()))
+    def __init__(self, mx0, hf, d0, p0, episode: Episode):
+        self.args = jax.device_put((mx0, hf, d0, p0), NamedSharding(_device_mesh(), P()))  # replicated
+        self.episode = episode
         self.n_devices = _device_mesh().devices.size
 
     def compiled(self, X, idx):
         """(executable, seconds spent compiling it now: 0 if it was compiled before)."""
         import time
 
-        mx0, hf, d0, _, _ = self.args
+        mx0, hf, d0, _ = self.args
         key = (jax.tree_util.tree_structure(mx0), jax.tree_util.tree_structure(d0), hf.shape, tuple(X.shape),
-               str(X.dtype), tuple(idx.shape), self.static, self.n_devices)
+               str(X.dtype), tuple(idx.shape), self.episode, self.n_devices)
         if key in _EXECUTABLES:
             return _EXECUTABLES[key], 0.0
         t0 = time.perf_counter()
-        exe = _stacked_rollout.lower(*self.args, X, idx, static=self.static).compile()
+        exe = _stacked_rollout.lower(*self.args, X, idx, episode=self.episode).compile()
         _EXECUTABLES[key] = exe
         return exe, time.perf_counter() - t0
 
@@ -289,17 +334,17 @@ class WarpTerrains:
         xpos = np.repeat(self.d.geom_xpos[None], len(runs), axis=0)  # world geoms: geom_xpos = geom_pos
         static = np.asarray(m.geom_bodyid) == 0
         xpos[:, static] = pos[:, static]
+        p0 = np.stack([np.asarray(r.p0) for r in runs])
         self.slots = (jnp.asarray(pos, jnp.float32), jnp.asarray(xpos, jnp.float32),
                       jnp.asarray(np.stack([robot.initial_qpos(mm) for mm in models]), jnp.float32),
-                      jnp.stack([r.parts[2] for r in runs]), jnp.stack([r.parts[3] for r in runs]))
-        self.static = tuple(sorted(runs[0].parts[4].items()))
+                      jnp.asarray(p0, jnp.float32))
+        self.episode = runs[0].episode
         self._states: dict[int, Any] = {}
         self._exe: dict[tuple, Any] = {}
 
     def _d0(self, worlds: int):
         if worlds not in self._states:
-            self._states[worlds] = mjx.put_data(self.model, self.d, impl="warp",
-                                                naconmax=worlds * WARP_CONTACTS_PER_WORLD, njmax=WARP_NJMAX)
+            self._states[worlds] = warp_data(self.model, self.d, worlds)
         return self._states[worlds]
 
     def compiled(self, X, idx):
@@ -313,7 +358,7 @@ class WarpTerrains:
             t0 = time.perf_counter()
             self._exe[shape] = _warp_terrains_rollout.lower(
                 self.mx, d0, *self.slots, jax.ShapeDtypeStruct(X.shape, jnp.float32),
-                jax.ShapeDtypeStruct(np.shape(idx), jnp.int32), static=self.static).compile()
+                jax.ShapeDtypeStruct(np.shape(idx), jnp.int32), episode=self.episode).compile()
             spent = time.perf_counter() - t0
         exe = self._exe[shape]
         return (lambda X, idx: exe(self.mx, d0, *self.slots, jnp.asarray(X, jnp.float32),
@@ -324,14 +369,15 @@ class WarpTerrains:
         return self.compiled(X, idx)[0](X, idx)
 
 
-@functools.partial(jax.jit, static_argnames=("static",))
-def _warp_terrains_rollout(mx, d0, geom_pos, geom_xpos, qpos, heights, p0, X, idx, static):
+@functools.partial(jax.jit, static_argnames=("episode",))
+def _warp_terrains_rollout(mx, d0, geom_pos, geom_xpos, qpos, p0, X, idx, episode):
     """:class:`WarpTerrains`' program: block ``t`` of ``X`` on terrain slot ``idx[t]``."""
     take = lambda a: jnp.take(a, idx, axis=0)
 
-    def one(gp, gx, q, h, p, x):
+    def one(gp, gx, q, p, x):
         # MuJoCo Warp places the world body's (static) geoms once, in put_data, and keeps their
         # geom_xpos; geom_pos is set too, for an implementation that would place them every step
-        return rollout_metrics(mx.replace(geom_pos=gp), d0.replace(qpos=q, geom_xpos=gx), h, p, x, **dict(static))
+        return rollout_metrics(Scene(mx.replace(geom_pos=gp), d0.replace(qpos=q, geom_xpos=gx), p), x,
+                               episode=episode)
 
-    return jax.vmap(one)(take(geom_pos), take(geom_xpos), take(qpos), take(heights), take(p0), X)
+    return jax.vmap(one)(take(geom_pos), take(geom_xpos), take(qpos), take(p0), X)

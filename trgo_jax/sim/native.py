@@ -40,37 +40,32 @@ def controls(X: np.ndarray, omega: float, steps: int, dt: float) -> np.ndarray:
     return gait.targets(amp[:, None, :], phase[:, None, :], offset[:, None, :], omega, t, xp=np)
 
 
-def make_run(terrain, episode_s, omega, penalty, solver, target_distance, timestep, physics, nthread=None, chunk=None):
+def make_run(terrain, episode, solver, timestep, physics, nthread=None, chunk=None):
     m = robot.build_model(terrain, solver_iterations=solver[0], ls_iterations=solver[1], timestep=timestep,
                           **physics)
-    samples, sub = episode_steps(m, episode_s)
+    samples, sub = episode.samples, episode.sub
     steps = samples * sub
     nthread = nthread or os.cpu_count() or 1
     chunk = chunk or 256
     s0, p0 = initial_state(m)
     datas = [mujoco.MjData(m) for _ in range(nthread)]
     pool = mj_rollout.Rollout(nthread=nthread)
-    to_metrics = samples_to_metrics(terrain, episode_s, penalty, target_distance)
+    to_metrics = samples_to_metrics(episode)
     p0j = jnp.asarray(p0, jnp.float32)
 
-    def run(X: np.ndarray):
+    def sensors(X: np.ndarray) -> np.ndarray:
+        """Sensor samples ``(N, samples, N_SENSOR)`` at 100 Hz, float64."""
         sens = np.empty((X.shape[0], samples, robot.N_SENSOR))
         for i in range(0, X.shape[0], chunk):
             xb = X[i:i + chunk]
-            ctrl = controls(xb, omega, steps, m.opt.timestep)
+            ctrl = controls(xb, episode.omega, steps, m.opt.timestep)
             _, sd = pool.rollout(m, datas, np.tile(s0, (xb.shape[0], 1)), ctrl, nstep=steps)
             # sensordata[k] is read after step k, i.e. at t = (k + 1) dt.
             sens[i:i + chunk] = sd[:, sub - 1::sub, :]
-        sens = sens.astype(np.float32)
-        return to_metrics(
-            sens[..., robot.SENSOR_POS], sens[..., robot.SENSOR_QUAT], sens[..., robot.SENSOR_ACC], p0j
-        )
+        return sens
 
-    def trajectory(X: np.ndarray) -> np.ndarray:
-        """Sensor samples ``(N, samples, N_SENSOR)`` at 100 Hz, float64."""
-        ctrl = controls(X, omega, steps, m.opt.timestep)
-        _, sd = pool.rollout(m, datas, np.tile(s0, (X.shape[0], 1)), ctrl, nstep=steps)
-        return sd[:, sub - 1::sub, :]
+    def run(X: np.ndarray):
+        return to_metrics(sensors(X).astype(np.float32), p0j)
 
     run.model = m
-    return run, trajectory, steps
+    return run, sensors, steps
