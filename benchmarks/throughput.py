@@ -1,19 +1,25 @@
 """Simulation throughput: physics steps per second per backend, batch size and terrain.
 
-    python -m benchmarks.throughput                      # small CPU default (a minute or two)
+    python -m benchmarks.throughput                      # small CPU default (about a minute)
+    python -m benchmarks.throughput --variants "default;contact=feet"   # what whole-body contact costs
     python -m benchmarks.throughput --backends mjx --batches 1024,4096,8192,16384 --terrains E1
     python -m benchmarks.throughput --solvers 100:50,4:8,2:4 --fidelity 256   # GPU tuning
 
-Reports, for every (backend, terrain, batch, solver): steady-state steps/s (best of ``--repeat``
-timed calls after a warm-up call) and, for ``mjx``, the compile time separately (first call minus
-a steady call). Also the bare C ``mj_step`` rate on one thread (``mj_step(m, d, nstep)``, no
-Python in the loop) and ``mujoco.rollout`` on one thread: the physical reference for ``native``,
-whose target is ``0.9 x bare rate x cores``.
+Reports, for every (backend, terrain, batch, solver, variant): steady-state steps/s (best of
+``--repeat`` timed calls after a warm-up call) and, for ``mjx``, the compile time separately (first
+call minus a steady call). Also the C MuJoCo references: the bare ``mj_step`` rate on one thread
+(``mj_step(m, d, nstep)``, no Python in the loop), ``mujoco.rollout`` on one thread, and the
+aggregate rate of ``--processes`` (default: as many as cores) independent bare ``mj_step``
+processes started together, the limit for ``native``: its target is 0.9 x that aggregate. Each
+``native`` row also times its own gaits split over as many one-thread ``mujoco.rollout``
+processes (the same work with nothing shared between threads) and gives the ratio to that.
+Measure on an idle machine: other load lowers both sides differently.
 
 ``--fidelity N``: for each reduced solver setting, Spearman rank correlation of f1 and f2 over
 N random gaits against MuJoCo's default solver (100 iterations, 50 line-search), same backend.
 
-Writes ``OUT.json`` and ``OUT.md`` (default ``benchmarks/results/throughput-<device>``).
+Writes ``OUT.json`` and ``OUT.md`` after every row (default ``runs/benchmarks/throughput-<device>``;
+``--out benchmarks/results/NAME`` to record a result in the repository).
 """
 
 from __future__ import annotations
@@ -34,18 +40,24 @@ from trgo_jax import gait, robot, terrains
 from trgo_jax.sim import make_evaluator
 
 
-def bare_step_rate(terrain, steps: int = 4000) -> dict:
+def _held_tripod(terrain, contact="body"):
+    """The model and a state holding the tripod's t = 0 targets, settled for 200 steps."""
+    m = robot.build_model(terrain, contact=contact)
+    d = robot.initial_data(m)
+    amp, phase, offset = gait.decode(gait.tripod())
+    d.ctrl[:] = gait.targets(amp, phase, offset, 2 * np.pi, 0.0, xp=np)
+    mujoco.mj_step(m, d, nstep=200)
+    return m, d
+
+
+def bare_step_rate(terrain, steps: int = 4000, contact: str = "body") -> dict:
     """One thread, C loop: ``mj_step(m, d, nstep)`` holding the tripod's t = 0 targets, and
     ``mujoco.rollout`` with one thread on the tripod's real control sequence."""
     from mujoco import rollout as mj_rollout
 
     from trgo_jax.sim import native
 
-    m = robot.build_model(terrain)
-    d = robot.initial_data(m)
-    amp, phase, offset = gait.decode(gait.tripod())
-    d.ctrl[:] = gait.targets(amp, phase, offset, 2 * np.pi, 0.0, xp=np)
-    mujoco.mj_step(m, d, nstep=200)
+    m, d = _held_tripod(terrain, contact)
     t0 = time.perf_counter()
     mujoco.mj_step(m, d, nstep=steps)
     bare = steps / (time.perf_counter() - t0)
@@ -57,6 +69,72 @@ def bare_step_rate(terrain, steps: int = 4000) -> dict:
         pool.rollout(m, mujoco.MjData(m), s0[None], ctrl, nstep=steps)
         roll1 = steps / (time.perf_counter() - t0)
     return {"bare_mj_step": bare, "rollout_1thread": roll1}
+
+
+def _rollout_worker(name, X, episode_s, solver, contact, barrier, out):
+    from mujoco import rollout as mj_rollout
+
+    from trgo_jax.sim import native
+
+    m = robot.build_model(terrains.load(name), solver_iterations=solver[0], ls_iterations=solver[1], contact=contact)
+    s0, _ = native.initial_state(m)
+    steps = int(round(episode_s / m.opt.timestep))
+    ctrl = native.controls(X, 2 * np.pi, steps, m.opt.timestep)
+    with mj_rollout.Rollout(nthread=0) as pool:
+        pool.rollout(m, mujoco.MjData(m), s0[None], ctrl[:1, :50], nstep=50)  # warm up
+        barrier.wait()
+        t0 = time.perf_counter()
+        pool.rollout(m, mujoco.MjData(m), np.tile(s0, (len(X), 1)), ctrl, nstep=steps)
+    out.put((len(X) * steps, time.perf_counter() - t0))
+
+
+def rollout_processes_rate(terrain_name: str, X: np.ndarray, episode_s: float, processes: int,
+                           solver=(100, 50), contact: str = "body") -> float:
+    """Aggregate steps/s of ``processes`` independent processes, each rolling out its share of
+    the gaits ``X`` on one thread (``mujoco.rollout(nthread=0)``: a C loop of ``mj_step``),
+    started together."""
+    import multiprocessing as mp
+
+    ctx = mp.get_context("spawn")
+    barrier, out = ctx.Barrier(processes), ctx.Queue()
+    parts = [p for p in np.array_split(X, processes) if len(p)]
+    procs = [ctx.Process(target=_rollout_worker, args=(terrain_name, p, episode_s, solver, contact, barrier, out))
+             for p in parts]
+    if len(procs) < processes:  # fewer gaits than processes
+        return float("nan")
+    for pr in procs:
+        pr.start()
+    res = [out.get(timeout=1800) for _ in procs]
+    for pr in procs:
+        pr.join()
+    return sum(n for n, _ in res) / max(t for _, t in res)
+
+
+def _bare_worker(name, steps, contact, barrier, out):
+    m, d = _held_tripod(terrains.load(name), contact)
+    barrier.wait()
+    t0 = time.perf_counter()
+    mujoco.mj_step(m, d, nstep=steps)
+    out.put(time.perf_counter() - t0)
+
+
+def bare_processes_rate(terrain_name: str, processes: int, steps: int = 8000, contact: str = "body") -> float:
+    """Aggregate steps/s of ``processes`` independent processes, each a bare one-thread
+    ``mj_step`` loop (:func:`bare_step_rate`), started together: the machine's limit for
+    independent simulations (cores share caches and memory bandwidth, so it is below
+    ``processes`` x one process)."""
+    import multiprocessing as mp
+
+    ctx = mp.get_context("spawn")  # no fork of a process that has started XLA's threads
+    barrier, out = ctx.Barrier(processes), ctx.Queue()
+    procs = [ctx.Process(target=_bare_worker, args=(terrain_name, steps, contact, barrier, out))
+             for _ in range(processes)]
+    for pr in procs:
+        pr.start()
+    times = [out.get(timeout=600) for _ in procs]
+    for pr in procs:
+        pr.join()
+    return processes * steps / max(times)
 
 
 def parse_variant(text: str) -> tuple[str, dict]:
@@ -78,19 +156,22 @@ def parse_variant(text: str) -> tuple[str, dict]:
             physics[k] = float(v)
         elif k == "max_contacts":
             physics[k] = int(v)
+        elif k == "contact":
+            physics[k] = v
         elif k == "unroll":
             kw["unroll"] = int(v)
         elif k == "impl":
             kw["impl"] = v
         else:
             raise SystemExit(f"--variants: unknown key {k!r}; allowed: dt, joint_limits, cone, solver, foot_radius, "
-                             "max_contacts, unroll, impl")
+                             "max_contacts, contact, unroll, impl")
     if physics:
         kw["physics"] = physics
     return text, kw
 
 
-def time_backend(backend, terrain, batch, episode_s, solver, repeat, key, variant=("default", {})) -> dict:
+def time_backend(backend, terrain, batch, episode_s, solver, repeat, key, variant=("default", {}),
+                 processes: int = 0) -> dict:
     X = gait.sample(key, batch)
     it, ls = solver
     t0 = time.perf_counter()
@@ -107,7 +188,14 @@ def time_backend(backend, terrain, batch, episode_s, solver, repeat, key, varian
         times.append(time.perf_counter() - t0)
     best = min(times)
     steps = batch * ev.steps_per_episode
-    return {
+    same = {}
+    if backend == "native" and processes:
+        # the same gaits split over independent one-thread rollout processes (a C loop of mj_step
+        # each): what native's threads would reach with nothing shared
+        contact = variant[1].get("physics", {}).get("contact", "body")
+        same = {"same_gaits_processes": rollout_processes_rate(terrain.name, np.asarray(X), episode_s, processes,
+                                                               (it, ls), contact)}
+    return {**same,
         "backend": backend, "terrain": terrain.name, "batch": batch, "solver": f"{it}:{ls}",
         "variant": variant[0], "impl": getattr(ev, "impl", "jax"), "episode_s": episode_s, "sim_s_per_s": batch * episode_s / best, "steps_per_s": steps / best, "median_steps_per_s": steps / float(np.median(times)),
         "call_s": best, "compile_s": max(first - best, 0.0) if backend == "mjx" else 0.0,
@@ -150,19 +238,28 @@ def _parse_solvers(s: str) -> list[tuple[int, int]]:
 def markdown(result: dict) -> str:
     lines = [f"# Simulation throughput on {result['device']}", "",
              f"Command: `{result['command']}`  ", f"Date: {result['date']}", "",
-             "## Reference: one thread, C MuJoCo", "", "| terrain | bare mj_step (steps/s) | rollout, 1 thread |",
-             "| --- | ---: | ---: |"]
+             "## Reference: C MuJoCo, bare mj_step holding the tripod's first targets", "",
+             f"'processes': {result.get('processes', result['cores'])} independent one-thread processes at once, "
+             "their aggregate rate: the limit for `native`, whose rows give their ratio to it.", "",
+             "| terrain | contact | bare mj_step, 1 thread | rollout, 1 thread | bare mj_step, processes |",
+             "| --- | --- | ---: | ---: | ---: |"]
     for name, r in result["reference"].items():
-        lines.append(f"| {name} | {r['bare_mj_step']:,.0f} | {r['rollout_1thread']:,.0f} |")
+        for sfx, c in (("", "body"), ("_feet", "feet")):
+            if "bare_mj_step" + sfx in r:
+                lines.append(f"| {name} | {c} | {r['bare_mj_step' + sfx]:,.0f} | {r['rollout_1thread' + sfx]:,.0f} | "
+                             f"{r.get('bare_processes' + sfx, float('nan')):,.0f} |")
     lines += ["", "## Backends", "",
-              "| backend | terrain | batch | solver | variant | steps/s | simulated s per s | compile (s) | vs bare x cores |",
-              "| --- | --- | ---: | --- | --- | ---: | ---: | ---: | ---: |"]
-    cores = result["cores"]
+              "| backend | terrain | batch | solver | variant | steps/s | simulated s per s | compile (s) | "
+              "vs bare processes | same gaits, processes (steps/s) | vs same gaits |",
+              "| --- | --- | ---: | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |"]
     for r in result["rows"]:
-        ref = result["reference"].get(r["terrain"], {}).get("bare_mj_step")
-        ratio = f"{r['steps_per_s'] / (ref * cores):.2f}" if ref and r["backend"] == "native" else ""
+        feet = "contact=feet" in str(r.get("variant", ""))
+        ref = result["reference"].get(r["terrain"], {}).get("bare_processes_feet" if feet else "bare_processes")
+        ratio = f"{r['steps_per_s'] / ref:.2f}" if ref and r["backend"] == "native" else ""
+        sg = r.get("same_gaits_processes")
+        same = (f"{sg:,.0f} | {r['steps_per_s'] / sg:.2f}") if sg and sg == sg else " | "
         lines.append(f"| {r['backend']} | {r['terrain']} | {r['batch']} | {r['solver']} | {r.get('variant', 'default')} | "
-                     f"{r['steps_per_s']:,.0f} | {r.get('sim_s_per_s', 0):,.0f} | {r['compile_s']:.1f} | {ratio} |")
+                     f"{r['steps_per_s']:,.0f} | {r.get('sim_s_per_s', 0):,.0f} | {r['compile_s']:.1f} | {ratio} | {same} |")
     if result.get("fidelity"):
         lines += ["", "## Solver fidelity (Spearman vs 100:50 over random gaits)", "",
                   "| backend | terrain | solver | variant | n | episode (s) | rho f1 | rho f2 |",
@@ -175,19 +272,23 @@ def markdown(result: dict) -> str:
 
 def main(argv=None) -> dict:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--backends", default="native,mjx")
-    p.add_argument("--batches", default="1,16,64,256", help="comma-separated batch sizes")
+    p.add_argument("--backends", default=None, help="comma-separated; default native on a CPU, native,mjx elsewhere")
+    p.add_argument("--batches", default="64,256", help="comma-separated batch sizes")
     p.add_argument("--mjx-batches", default=None, help="batch sizes for mjx only (default: --batches)")
-    p.add_argument("--terrains", default="E0,E1,E2")
+    p.add_argument("--terrains", default="E1,E2")
     p.add_argument("--episode", type=float, default=1.0, help="episode length in seconds (200 steps/s)")
     p.add_argument("--solvers", default=None, help="ITER:LS list; default 100:50 (and the MJX GPU default on a GPU)")
-    p.add_argument("--repeat", type=int, default=3)
+    p.add_argument("--repeat", type=int, default=2)
     p.add_argument("--variants", default="default",
-                   help="';'-separated model variants for mjx, e.g. 'default;joint_limits=0;cone=elliptic;dt=0.01'")
+                   help="';'-separated model variants, e.g. 'default;contact=feet;cone=elliptic;dt=0.01' "
+                        "(unroll and impl apply to mjx only)")
     p.add_argument("--fidelity", type=int, default=0, help="random gaits for the solver-fidelity check")
     p.add_argument("--fidelity-episode", type=float, default=5.0)
-    p.add_argument("--no-reference", action="store_true", help="skip the one-thread C MuJoCo reference")
-    p.add_argument("--out", default=None, help="output path without extension")
+    p.add_argument("--no-reference", action="store_true", help="skip the C MuJoCo references")
+    p.add_argument("--processes", type=int, default=os.cpu_count(),
+                   help="independent bare mj_step processes of the reference (default: the cores)")
+    p.add_argument("--out", default=None,
+                   help="output path without extension (default runs/benchmarks/throughput-<device>)")
     args = p.parse_args(argv)
 
     from trgo_jax.sim.evaluator import MJX_GPU_SOLVER, REFERENCE_SOLVER
@@ -195,35 +296,55 @@ def main(argv=None) -> dict:
     on_gpu = jax.default_backend() != "cpu"
     solvers = _parse_solvers(args.solvers) if args.solvers else (
         [REFERENCE_SOLVER, MJX_GPU_SOLVER] if on_gpu else [REFERENCE_SOLVER])
-    backends = [b.strip() for b in args.backends.split(",") if b.strip()]
+    backends = [b.strip() for b in (args.backends or ("native,mjx" if on_gpu else "native")).split(",") if b.strip()]
     variants = [parse_variant(v) for v in args.variants.split(";")]
     batches = [int(b) for b in args.batches.split(",")]
     mjx_batches = [int(b) for b in args.mjx_batches.split(",")] if args.mjx_batches else batches
     names = [t.strip() for t in args.terrains.split(",")]
     ters = [terrains.load(n) for n in names]
     key = jax.random.PRNGKey(0)
-    result = {"device": device_name(), "cores": os.cpu_count(), "jax": jax.__version__,
+    result = {"device": device_name(), "cores": os.cpu_count(), "processes": args.processes, "jax": jax.__version__,
               "mujoco": mujoco.__version__, "date": time.strftime("%Y-%m-%d %H:%M"),
               "command": "python -m benchmarks.throughput " + " ".join(argv if argv is not None else os.sys.argv[1:]),
               "reference": {}, "rows": [], "fidelity": []}
+    out = Path(args.out) if args.out else Path("runs/benchmarks") / (
+        "throughput-" + re.sub(r"[^A-Za-z0-9]+", "_", result["device"]).strip("_"))
+    out.parent.mkdir(parents=True, exist_ok=True)
+
+    def save():  # after every row, so that an interrupted run keeps what it measured
+        result["rows"] = [r for r in result["rows"] if "error" not in r] + [r for r in result["rows"] if "error" in r]
+        out.with_suffix(".json").write_text(json.dumps(result, indent=2))
+        out.with_suffix(".md").write_text(markdown({**result, "rows": [r for r in result["rows"] if "error" not in r]}))
+
+    contacts = sorted({v[1].get("physics", {}).get("contact", "body") for v in variants})
     for t in ters if not args.no_reference else []:
-        result["reference"][t.name] = bare_step_rate(t)
-        print(f"[reference] {t.name}: {result['reference'][t.name]}", flush=True)
+        ref = {}
+        for c in contacts:
+            one = bare_step_rate(t, contact=c)
+            sfx = "" if c == "body" else f"_{c}"
+            ref["bare_mj_step" + sfx], ref["rollout_1thread" + sfx] = one["bare_mj_step"], one["rollout_1thread"]
+            ref["bare_processes" + sfx] = bare_processes_rate(t.name, args.processes, contact=c)
+        result["reference"][t.name] = ref
+        print(f"[reference] {t.name}: {ref}", flush=True)
+        save()
     for backend in backends:
+        mine = [v for v in variants if backend == "mjx" or not ({"unroll", "impl"} & set(v[1]))]
         for t in ters:
             for solver in solvers:
                 if backend == "native" and solver != REFERENCE_SOLVER and not args.solvers:
                     continue
-                for batch, variant in [(b, v) for v in (variants if backend == "mjx" else variants[:1])
-                                       for b in (mjx_batches if backend == "mjx" else batches)]:
+                for batch, variant in [(b, v) for v in mine for b in (mjx_batches if backend == "mjx" else batches)]:
                     try:
-                        row = time_backend(backend, t, batch, args.episode, solver, args.repeat, key, variant)
+                        row = time_backend(backend, t, batch, args.episode, solver, args.repeat, key, variant,
+                                           0 if args.no_reference else args.processes)
                     except Exception as e:  # out of memory at large batches: record and go on
                         print(f"[{backend} {t.name} {batch} {solver}] failed: {type(e).__name__}: {e}"[:300], flush=True)
                         result["rows"].append({"backend": backend, "terrain": t.name, "batch": batch,
                                                "solver": f"{solver[0]}:{solver[1]}", "error": str(e)[:200]})
+                        save()
                         continue
                     result["rows"].append(row)
+                    save()
                     print(f"[{backend} {t.name} batch {batch} solver {row['solver']} {variant[0]}] "
                           f"{row['steps_per_s']:,.0f} steps/s, compile {row['compile_s']:.1f} s", flush=True)
     if args.fidelity:
@@ -232,16 +353,12 @@ def main(argv=None) -> dict:
                 rows = fidelity(backend, t, solvers, args.fidelity, args.fidelity_episode, jax.random.PRNGKey(1),
                                 variants)
                 result["fidelity"] += rows
+                save()
                 for r in rows:
                     print(f"[fidelity] {r}", flush=True)
-    result["rows"] = [r for r in result["rows"] if "error" not in r] + [r for r in result["rows"] if "error" in r]
-    out = Path(args.out) if args.out else Path("benchmarks/results") / (
-        "throughput-" + re.sub(r"[^A-Za-z0-9]+", "_", result["device"]).strip("_"))
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.with_suffix(".json").write_text(json.dumps(result, indent=2))
-    ok_rows = {**result, "rows": [r for r in result["rows"] if "error" not in r]}
-    out.with_suffix(".md").write_text(markdown(ok_rows))
-    print(markdown(ok_rows))
+    save()
+    print(markdown({**result, "rows": [r for r in result["rows"] if "error" not in r]}))
+    print(f"wrote {out}.json and .md")
     return result
 
 
