@@ -9,3 +9,25 @@ if _flag not in _os.environ.get("XLA_FLAGS", ""):
     _os.environ["XLA_FLAGS"] = (_os.environ.get("XLA_FLAGS", "") + " " + _flag).strip()
 
 __version__ = "0.1.0"
+
+# `minimize` and the algorithms load on first use, so that `import trgo_jax` stays cheap and
+# XLA_FLAGS above is set before anything imports JAX.
+_LAZY = {"minimize": "trgo_jax.moea.optimize", "MinimizeResult": "trgo_jax.moea.optimize",
+         "GenerationInfo": "trgo_jax.moea.optimize"}
+_SUBMODULES = ("moea", "problems")
+
+__all__ = ["minimize", "MinimizeResult", "GenerationInfo", "moea", "problems", "__version__"]
+
+
+def __getattr__(name):
+    import importlib
+
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    if name in _SUBMODULES:
+        return importlib.import_module(f"trgo_jax.{name}")
+    raise AttributeError(f"module 'trgo_jax' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

@@ -1,11 +1,12 @@
 """What the three algorithms share: input checks, config checks, and the ask/tell protocol.
 
-An algorithm is a frozen dataclass holding only its frozen config, with pure methods
-`init(key, X, F) -> state`, `ask(key, state) -> (X_new, state)`, `tell(state, X_new, F_new) ->
-state` and `population(state) -> (X, F)`. Two algorithms with equal configs compare and hash
-equal, so they can be static arguments of `jax.jit` without recompiling. Shape checks run at
-trace time (shapes are static); values are repaired, not checked: X is clipped into the unit box
-(NaN -> 0.5) and non-finite objectives become the worst finite value.
+An algorithm is any object with pure methods `init(key, X, F) -> state`, `ask(key, state) ->
+(X_new, state)`, `tell(state, X_new, F_new) -> state` and `population(state) -> (X, F)`
+(`check_algorithm`). The built-in ones are frozen dataclasses holding only their frozen config:
+two with equal configs compare and hash equal, so they can be static arguments of `jax.jit`
+without recompiling. Shape checks run at trace time (shapes are static); values are repaired, not
+checked: X is clipped into the unit box (NaN -> 0.5) and non-finite objectives become the worst
+finite value.
 """
 
 from __future__ import annotations
@@ -44,6 +45,19 @@ def check_told(name: str, X, F, n_expected: int, d: int, m: int) -> tuple[jax.Ar
     if F.shape != (n_expected, m):
         raise ValueError(f"{name}.tell: F must be ({n_expected}, {m}), got {F.shape}")
     return repair_clip(X), sanitize_objectives(F)
+
+
+PROTOCOL = ("init", "ask", "tell", "population")
+
+
+def check_algorithm(algo, what: str = "algorithm"):
+    """Return algo if it has callable init/ask/tell/population, else raise TypeError naming the
+    missing methods."""
+    missing = [m for m in PROTOCOL if not callable(getattr(algo, m, None))]
+    if missing:
+        raise TypeError(f"{what} {algo!r}, which lacks {', '.join(missing)}; an algorithm needs "
+                        f"{', '.join(PROTOCOL)} (see trgo_jax.moea.base)")
+    return algo
 
 
 def require(cond: bool, name: str, msg: str) -> None:

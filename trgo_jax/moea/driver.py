@@ -7,8 +7,9 @@ run as one `lax.scan` (Brax-style), vmappable over seeds.
     jax.vmap(lambda k: run(algo, k, objective_fn, X0, F0, generations))(jax.random.split(key, 8))
 
 `objective_fn(X: (n, D)) -> F: (n, M)` must be a pure JAX function (for the simulator: the mjx
-evaluator's `ev.fn` composed with taking F). A host-side evaluator uses the ask/tell loop
-directly, or `generation` with a jitted ask/tell and the evaluation outside.
+evaluator's `ev.fn` composed with taking F); it may also return `(F, metrics)`
+(`split_output`). `trgo_jax.moea.minimize` builds on these steps, and runs host-side evaluators
+too.
 """
 
 from __future__ import annotations
@@ -19,7 +20,17 @@ from functools import partial
 import jax
 import jax.numpy as jnp
 
-__all__ = ["generation", "run", "default_metrics"]
+__all__ = ["generation", "run", "default_metrics", "split_output"]
+
+
+def split_output(out) -> tuple[jax.Array, dict]:
+    """(F, metrics) from what an objective returns: `F`, a pair `(F, metrics)`, or a record with
+    fields `F` and (optionally) `metrics`. metrics: a mapping of per-row arrays ({} if none)."""
+    if hasattr(out, "F"):
+        return out.F, dict(getattr(out, "metrics", None) or {})
+    if isinstance(out, (tuple, list)) and len(out) == 2:
+        return out[0], dict(out[1] or {})
+    return out, {}
 
 
 def default_metrics(algo, state) -> dict[str, jax.Array]:
@@ -29,18 +40,22 @@ def default_metrics(algo, state) -> dict[str, jax.Array]:
     return {"f_mean": jnp.mean(F, axis=0), "f_min": jnp.min(F, axis=0), "n_evals": state.n_evals}
 
 
-def generation(algo, objective_fn: Callable, metrics_fn: Callable | None = None) -> Callable:
+def generation(algo, objective_fn: Callable, metrics_fn: Callable | None = None,
+               offspring: bool = False) -> Callable:
     """One generation (ask -> evaluate -> tell) as a pure `step(state, key) -> (state, metrics)`.
 
     metrics_fn(algo, state) -> pytree of arrays (default: default_metrics). Wrap with jax.jit to
-    drive it from a host loop, e.g. to checkpoint every few generations.
+    drive it from a host loop, e.g. to checkpoint every few generations. offspring=True makes
+    the step return `(state, (metrics, X_new, F_new, objective_metrics))`: what was evaluated.
     """
     metrics_fn = metrics_fn or default_metrics
 
     def step(state, key):
         X, state = algo.ask(key, state)
-        state = algo.tell(state, X, objective_fn(X))
-        return state, metrics_fn(algo, state)
+        F, aux = split_output(objective_fn(X))
+        state = algo.tell(state, X, F)
+        m = metrics_fn(algo, state)
+        return state, ((m, X, F, aux) if offspring else m)
 
     return step
 
