@@ -275,6 +275,8 @@ def test_generations_must_be_a_positive_int(g):
     ({"ref_point": (1.1, 1.1, 1.1)}, ValueError, "ref_point must be 2 finite numbers"),
     ({"state": HillState(jnp.zeros((8, 4)), jnp.zeros((8, 2)), 0, 8), "pop_size": 8}, ValueError,
      "pop_size must be None when continuing"),
+    ({"state": HillState(jnp.zeros((8, 4)), jnp.zeros((8, 2)), 0, 8), "pop_size": None,
+      "key": jax.random.split(jax.random.key(0), 2)}, ValueError, "a batch of 2 keys continues a batch of 2 states"),
 ])
 def test_bad_arguments_name_the_argument(kwargs, error, match):
     args = {"problem": SMALL, "algorithm": "test-hill", "key": jax.random.key(0), "pop_size": 8,

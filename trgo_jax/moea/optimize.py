@@ -18,7 +18,7 @@ type) is a host evaluator. Pass `evaluation="host"` for one that must never see 
 
 The generation loop is on the host, not a `lax.scan`, so that callbacks and early stopping cost
 nothing extra and every path computes the same numbers: XLA compiles an objective inside a scan
-body with different rounding (ZDT1 differs by 1 ulp), which changes selections within a few
+body with different rounding (ZDT1 by up to 1e-6), which changes selections within a few
 generations. For a whole run as one vmappable program use `driver.run`.
 
 Keys: the initial population and `init` use `fold_in(key, 0)`; generation g (1, 2, ...) asks with
@@ -58,8 +58,9 @@ class GenerationInfo:
 
     generation: generations told so far, counting those of a resumed state; n_evals: evaluations
     so far per seed (the initial population included); X (N, D), F (N, M): the population after
-    tell; X_new, F_new: the individuals evaluated in this generation; metrics: the evaluator's
-    metrics of X_new ({} for X -> F); stats: this generation's history entries.
+    tell; X_new, F_new: the individuals evaluated in this generation, as told (F_new in X's
+    dtype); metrics: the evaluator's metrics of X_new ({} for X -> F; numpy from a host
+    evaluator); stats: this generation's history entries.
     """
 
     generation: int
@@ -117,8 +118,9 @@ def minimize(problem_or_evaluator: Callable, algorithm, *, key, generations: int
 
     problem_or_evaluator: `X (n, D) -> F (n, M)` or `-> (F, metrics)`, pure JAX or host (see the
     module docstring). algorithm: a registered name (`trgo_jax.moea.names()`, built with its
-    defaults; one with a `generations` config field gets the run's length) or an algorithm
-    object. key: a JAX PRNG key (`jax.random.key(seed)`), or a batch of S keys for S seeds.
+    defaults; one with a `generations` config field, MOPSO's mutation schedule, gets the run's
+    length: to split one run over several calls, pass the object built with the whole length)
+    or an algorithm object. key: a JAX PRNG key (`jax.random.key(seed)`), or a batch of S keys for S seeds.
     generations: generations to run in this call (an int >= 1).
     X0: the initial population (N, D) in [0, 1] (or (S, N, D)); default: uniform from the key,
     pop_size rows (default 100) of n_var columns (default: the problem's `n_var` or `n_params`).
@@ -129,6 +131,7 @@ def minimize(problem_or_evaluator: Callable, algorithm, *, key, generations: int
     ref_point: (M,) reference point for the `hv` history. evaluation: "auto", "jit" or "host".
     """
     batch = _check_key(key)
+    batched = batch is not None
     if isinstance(generations, bool) or not isinstance(generations, (int, np.integer)) or generations < 1:
         raise ValueError(f"generations must be a positive int, got {generations!r}")
     generations = int(generations)
@@ -139,56 +142,36 @@ def minimize(problem_or_evaluator: Callable, algorithm, *, key, generations: int
         raise TypeError(f"problem_or_evaluator must be a callable X -> F or X -> (F, metrics), "
                         f"got {problem_or_evaluator!r}")
     fn = _static(problem_or_evaluator)
-    batched = batch is not None
-
-    g0, n0, mode = 0, 0, None
-    if state is not None:
-        for name, v in (("X0", X0), ("F0", F0), ("pop_size", pop_size)):
-            if v is not None:
-                raise ValueError(f"{name} must be None when continuing from state=")
-        if not hasattr(state, "generation"):
-            raise ValueError("state: continuing needs a state with a `generation` field (tells so far)")
-        g0 = int(np.max(np.asarray(state.generation)))
-        n0 = int(np.max(np.asarray(state.n_evals))) if hasattr(state, "n_evals") else 0
+    g0, n0 = _counters(state, batch, X0=X0, F0=F0, pop_size=pop_size)
     algo = _static(_algorithm(algorithm, g0 + generations))
-
+    mode = None
     if state is None:
         X0 = _initial_population(problem_or_evaluator, key, batch, X0, pop_size, n_var)
-        mode = _evaluation_mode(fn, X0, batched, evaluation)
-        k_init = _split(key, batched, 1)
+        mode = _evaluation_mode(fn, X0, evaluation)
         if F0 is None:
-            F0, _ = (_evaluate_jit(fn, X0, batched) if mode == "jit" else _evaluate_host(fn, X0))
-        else:
-            F0 = jnp.asarray(F0)
-            if F0.shape[:-1] != X0.shape[:-1] or F0.ndim != X0.ndim:
-                raise ValueError(f"F0 must have one row per row of X0 {X0.shape}, got shape {F0.shape}")
-        state = _init(algo, k_init, X0, jnp.asarray(F0, X0.dtype), batched)
-        n0 = X0.shape[-2]
+            F0, _ = _evaluate_jit(fn, X0, batched) if mode == "jit" else _evaluate_host(fn, X0)
+        F0 = jnp.asarray(F0)
+        if F0.ndim != X0.ndim or F0.shape[:-1] != X0.shape[:-1]:
+            raise ValueError(f"F0 must have one row per row of X0 {X0.shape}, got shape {F0.shape}")
+        state = _init(algo, _split(key, batched, 1), X0, F0.astype(X0.dtype), batched)
+        g0, n0 = 0, X0.shape[-2]
     X_new = jax.eval_shape(partial(_ask, algo, batched=batched), _fold(key, g0 + 1, batched), state)[0]
-    n_new = X_new.shape[-2]  # offspring per generation (fixed shapes)
-    if mode is None:
-        mode = _evaluation_mode(fn, X_new, batched, evaluation)
-
-    ref = None
-    if ref_point is not None:
-        m = jax.eval_shape(lambda s: _population(algo, s, batched), state)[1].shape[-1]
-        ref = np.asarray(ref_point, np.float32)
-        if ref.shape != (m,) or not np.all(np.isfinite(ref)):
-            raise ValueError(f"ref_point must be {m} finite numbers (one per objective), got {ref_point!r}")
-        ref = jnp.asarray(ref)
+    n_new = X_new.shape[-2]  # offspring per generation (shapes are fixed)
+    mode = mode or _evaluation_mode(fn, X_new, evaluation)
+    ref = _reference(ref_point, algo, state, batched)
 
     hist, stopped, n_evals, done = [], False, n0, 0
     for g in range(g0 + 1, g0 + generations + 1):
         k = _fold(key, g, batched)
-        if mode == "jit":
+        if mode == "jit":  # dispatched asynchronously: nothing waits for it without callbacks
             state, (stats, X_new, F_new, metrics) = _step(algo, fn, state, k, ref, batched)
         else:
             X_new, asked = _ask(algo, k, state, batched)
             F_new, metrics = _evaluate_host(fn, X_new)
-            state = _tell(algo, asked, X_new, jnp.asarray(F_new, X_new.dtype), batched)
+            F_new = jnp.asarray(F_new, X_new.dtype)
+            state = _tell(algo, asked, X_new, F_new, batched)
             stats = _stats(algo, state, ref, batched)
-        n_evals += n_new
-        done += 1
+        n_evals, done = n_evals + n_new, done + 1
         hist.append(stats)
         if callbacks:
             X, F = _population(algo, state, batched)
@@ -196,9 +179,8 @@ def minimize(problem_or_evaluator: Callable, algorithm, *, key, generations: int
             stopped = any([_wants_stop(cb(info)) for cb in callbacks])  # every callback runs
             if stopped:
                 break
-    hist = {k: np.stack([np.asarray(h[k]) for h in hist], axis=1 if batched else 0) for k in hist[0]}
-    hist = {"generation": np.arange(g0 + 1, g0 + done + 1),
-            "n_evals": n0 + n_new * np.arange(1, done + 1), **hist}
+    hist = {"generation": np.arange(g0 + 1, g0 + done + 1), "n_evals": n0 + n_new * np.arange(1, done + 1),
+            **{k: np.stack([np.asarray(h[k]) for h in hist], axis=1 if batched else 0) for k in hist[0]}}
     X, F = _population(algo, state, batched)
     return MinimizeResult(X, F, state, _unwrap(algo), hist, g0 + done, int(n_evals), stopped)
 
@@ -223,6 +205,34 @@ def _check_callbacks(callbacks) -> tuple:
         if not callable(cb):
             raise TypeError(f"callbacks[{i}] must be callable (GenerationInfo -> bool | None), got {cb!r}")
     return callbacks
+
+
+def _counters(state, batch, **exclusive) -> tuple[int, int]:
+    """(generations, evaluations) a state to continue from has done; (0, 0) without one."""
+    if state is None:
+        return 0, 0
+    for name, v in exclusive.items():
+        if v is not None:
+            raise ValueError(f"{name} must be None when continuing from state=")
+    if not hasattr(state, "generation"):
+        raise ValueError("state: continuing needs a state with a `generation` field (tells so far)")
+    gen = np.asarray(state.generation)
+    if gen.shape != (() if batch is None else (batch,)):
+        raise ValueError(f"state: its generation counter has shape {gen.shape}; "
+                         + ("one key continues one state" if batch is None
+                            else f"a batch of {batch} keys continues a batch of {batch} states"))
+    return int(gen.max()), (int(np.asarray(state.n_evals).max()) if hasattr(state, "n_evals") else 0)
+
+
+def _reference(ref_point, algo, state, batched):
+    """ref_point as an (M,) float32 array, or None."""
+    if ref_point is None:
+        return None
+    m = jax.eval_shape(partial(_population, algo, batched=batched), state)[1].shape[-1]
+    ref = np.asarray(ref_point, np.float32)
+    if ref.shape != (m,) or not np.all(np.isfinite(ref)):
+        raise ValueError(f"ref_point must be {m} finite numbers (one per objective), got {ref_point!r}")
+    return jnp.asarray(ref)
 
 
 def _wants_stop(ret) -> bool:
@@ -272,7 +282,7 @@ def _initial_population(problem, key, batch, X0, pop_size, n_var) -> jax.Array:
     return jax.vmap(lambda k: jax.random.uniform(k, shape))(k_pop)
 
 
-def _evaluation_mode(fn, X, batched: bool, evaluation: str) -> str:
+def _evaluation_mode(fn, X, evaluation: str) -> str:
     if evaluation != "auto":
         return evaluation
     rows = jax.ShapeDtypeStruct((int(np.prod(X.shape[:-1])), X.shape[-1]), X.dtype)
