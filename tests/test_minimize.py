@@ -195,7 +195,9 @@ def test_registry_names_get_and_errors():
         moea.get("test-bad")
     with pytest.raises(TypeError, match="eta"):
         moea.get("nsga2", eta=1)
-    # an algorithm object registers as it is
+    # a class is a factory; an algorithm object registers as it is
+    moea.register("test-hill-class", Hill, override=True)
+    assert moea.get("test-hill-class") == Hill() and moea.get("test-hill-class", config=HillConfig(0.2)) != Hill()
     hill = Hill(HillConfig(sigma=0.3))
     moea.register("test-hill-03", hill, override=True)
     assert moea.get("test-hill-03") is hill

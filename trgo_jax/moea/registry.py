@@ -29,13 +29,14 @@ FACTORIES = MappingProxyType(_FACTORIES)  # name -> factory, read-only and alway
 def register(name: str, factory, *, override: bool = False) -> None:
     """Make `factory` available as `get(name, **config)`.
 
-    factory: a callable `(**config) -> algorithm`, or an algorithm object (anything with
-    init/ask/tell/population), which `get` then returns unchanged and without configuration.
+    factory: a callable `(**config) -> algorithm` (a class is one), or an algorithm object
+    (anything with init/ask/tell/population), which `get` then returns unchanged and without
+    configuration.
     A name already taken raises ValueError unless override is True.
     """
     if not isinstance(name, str) or not name.strip() or name != name.strip():
         raise ValueError(f"register: name must be a non-empty string without surrounding spaces, got {name!r}")
-    if all(callable(getattr(factory, m, None)) for m in PROTOCOL):
+    if not isinstance(factory, type) and all(callable(getattr(factory, m, None)) for m in PROTOCOL):
         factory = _Fixed(factory)
     elif not callable(factory):
         raise TypeError(f"register: factory for {name!r} must be a callable returning an algorithm "
