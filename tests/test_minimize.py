@@ -248,6 +248,25 @@ def test_given_X0_and_F0_legacy_keys_and_shared_X0_over_seeds():
     assert res.X.shape == (3, 8, 4) and not np.array_equal(np.asarray(res.X[0]), np.asarray(res.X[1]))
 
 
+def test_unhashable_problem_and_algorithm_objects_run():
+    class Problem:  # __eq__ without __hash__: unhashable, so not a static argument as it is
+        n_var = 4
+
+        def __eq__(self, other):
+            return self is other
+
+        def __call__(self, X):
+            return SMALL.fn(X)
+
+    class Algorithm(Problem):
+        init, ask, tell, population = Hill.init, Hill.ask, Hill.tell, Hill.population
+        config = HillConfig()
+
+    algo = Algorithm()
+    res = minimize(Problem(), algo, key=jax.random.key(0), generations=2, pop_size=8)
+    assert res.algorithm is algo and res.X.shape == (8, 4) and res.generations == 2
+
+
 # ---------------------------------------------------------------- argument errors
 
 

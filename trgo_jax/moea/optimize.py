@@ -296,12 +296,8 @@ def _evaluation_mode(fn, X, evaluation: str) -> str:
 # ---------------------------------------------------------------- keys
 
 
-def _fold_batch(keys, g):
-    return jax.vmap(lambda k: jax.random.fold_in(k, g))(keys)
-
-
 def _fold(key, g, batched: bool):
-    return _fold_batch(key, g) if batched else jax.random.fold_in(key, g)
+    return jax.vmap(lambda k: jax.random.fold_in(k, g))(key) if batched else jax.random.fold_in(key, g)
 
 
 def _split(key, batched: bool, which: int):
@@ -331,17 +327,17 @@ class _ById:
 def _static(obj):
     try:
         hash(obj)
-        return obj
     except TypeError:
         return _ById(obj)
+    return obj
 
 
 def _unwrap(obj):
     return obj.obj if isinstance(obj, _ById) else obj
 
 
-def _vmap_if(f, batched: bool, in_axes=0):
-    return jax.vmap(f, in_axes=in_axes) if batched else f
+def _vmap_if(f, batched: bool):
+    return jax.vmap(f) if batched else f
 
 
 def _checked(fn, X):
