@@ -3,7 +3,7 @@
 import os as _os
 
 # XLA-CPU can deadlock inside a vmapped mjx.step at large batch with the concurrency-optimised
-# scheduler (MJX-NOTES.md). The flag must be set before the XLA backend starts.
+# scheduler (jax 0.10; docs/parallel.md). The flag must be set before the XLA backend starts.
 _flag = "--xla_cpu_enable_concurrency_optimized_scheduler=false"
 if _flag not in _os.environ.get("XLA_FLAGS", ""):
     _os.environ["XLA_FLAGS"] = (_os.environ.get("XLA_FLAGS", "") + " " + _flag).strip()

@@ -1,4 +1,4 @@
-"""Multi-objective evolutionary algorithms as pure functional JAX transforms (SPEC §6, §10).
+"""Multi-objective evolutionary algorithms as pure functional JAX transforms.
 
     algo = nsga2()                       # or rmmeda(), mopso(generations=G)
     state = algo.init(key, X0, F0)       # X0 (N, D) in [0, 1], F0 (N, M), minimised
