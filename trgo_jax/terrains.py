@@ -60,14 +60,15 @@ to 0.25 m, beyond the reach. A starting value, to be tuned against the robot."""
 MIN_HFIELD_HEIGHT = 1e-3
 """Floor for ``Terrain.max_height`` (m): MuJoCo needs a positive hfield z-size even when flat."""
 def _terrain_dir() -> Path:
-    """``terrains/`` of the checkout (editable install), else the copy a wheel installs under
-    ``<prefix>/share/trgo_jax/terrains`` (pyproject ``data-files``)."""
-    import sys
+    """The folder of the named terrains' YAML files: the repository's ``terrains/``, installed
+    as the package ``trgo_jax.terrain_data`` (setup.py; in an editable install, the checkout's
+    folder itself), or that folder of a checkout on ``PYTHONPATH`` that was not installed."""
+    from importlib.resources import files
 
-    here = Path(__file__).resolve().parent.parent / "terrains"
-    if here.is_dir():
-        return here
-    return Path(sys.prefix) / "share" / "trgo_jax" / "terrains"
+    try:
+        return Path(str(files("trgo_jax.terrain_data")))
+    except ModuleNotFoundError:
+        return Path(__file__).resolve().parent.parent / "terrains"
 
 
 TERRAIN_DIR = _terrain_dir()

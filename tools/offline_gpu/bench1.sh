@@ -1,4 +1,6 @@
-# GPU call 1 (2026-12-12): TCA on the GPU, mjx tuning on E1, native on the host CPUs, mjx sweep smoke.
+# Benchmark job 1 (after job_env.sh): TCA on the GPU, the mjx batch scaling and model variants on E1,
+# native on the host's cores, an mjx sweep smoke test, float64. Writes its reports under $OUT.
+# Usage on the host: source tools/offline_gpu/job_env.sh && bash tools/offline_gpu/bench1.sh
 set -x
 python3 -m benchmarks.transfer --sections tca --out $OUT/transfer-gpu 2>&1 | tail -30
 python3 -m benchmarks.throughput --backends mjx --mjx-batches 1000,3000,9000,27000 --terrains E1 --solvers 8:16 --repeat 2 --no-reference --out $OUT/tp_batch 2>&1 | tail -12

@@ -1,13 +1,13 @@
-"""experiments/chunk_state.sh: which run state a device call of gpu_chunk.sh resumes. A warm
-machine can still hold an older carry; unpacked over the run it has gone on with, that carry
-put units back to older checkpoints (session 13), so it must be left alone."""
+"""tools/offline_gpu/chunk_state.sh: which run state a job of chunk.sh resumes. The host can
+still hold an older upload; unpacked over the run it has gone on with, that upload would put
+units back to older checkpoints, so it must be left alone."""
 import subprocess
 import tarfile
 from pathlib import Path
 
 import pytest
 
-SCRIPT = Path(__file__).resolve().parents[1] / "experiments" / "chunk_state.sh"
+SCRIPT = Path(__file__).resolve().parents[1] / "chunk_state.sh"
 
 
 def sh(cmd: str, cwd: Path) -> subprocess.CompletedProcess:
@@ -16,7 +16,7 @@ def sh(cmd: str, cwd: Path) -> subprocess.CompletedProcess:
 
 
 def write_state(run: Path, gen: int, seq: int | None) -> None:
-    """A run folder as a call leaves it: config, a checkpoint (its generation as its text)."""
+    """A run folder as a job leaves it: config, a checkpoint (its generation as its text)."""
     (run / "checkpoints").mkdir(parents=True, exist_ok=True)
     (run / "source").mkdir(exist_ok=True)
     (run / "config.yaml").write_text("name: x\n")
@@ -34,11 +34,11 @@ def pack(src: Path, dest: Path) -> None:
 
 
 @pytest.mark.parametrize("carried_seq, machine_seq, resumed_gen", [
-    (None, None, 5),  # a fresh machine takes the carry (one packed before states were numbered)
+    (None, None, 5),  # a fresh host takes the upload (one packed before states were numbered)
     (1, None, 5),
-    (2, 1, 5),        # a newer carry (unpacked here after the machine's last call) wins
+    (2, 1, 5),        # a newer upload (unpacked on the workstation after the host's last job) wins
     (1, 1, 5),        # the same state
-    (None, 1, 91),    # an older carry left on a warm machine: the machine's run is resumed
+    (None, 1, 91),    # an older upload left on the host: the host's run is resumed
     (1, 2, 91),
 ])
 def test_restore_takes_the_newer_state(tmp_path, carried_seq, machine_seq, resumed_gen):
@@ -50,7 +50,7 @@ def test_restore_takes_the_newer_state(tmp_path, carried_seq, machine_seq, resum
     r = sh(f"chunk_restore {run} carry", tmp_path)
     assert r.returncode == 0, r.stderr
     assert (run / "checkpoints" / "u.npz").read_text() == str(resumed_gen)
-    assert ("older than the run this machine holds" in r.stdout) == (resumed_gen == 91)
+    assert ("older than the run this host holds" in r.stdout) == (resumed_gen == 91)
 
 
 def test_pack_numbers_each_call_past_both(tmp_path):
@@ -63,10 +63,10 @@ def test_pack_numbers_each_call_past_both(tmp_path):
     with tarfile.open(out / "state.tgz") as t:
         assert t.extractfile("chunk_seq").read().decode().strip() == "4"
         assert t.extractfile("checkpoints/u.npz").read().decode() == "5"
-    # the next call, on the same warm machine with the stale carry still there, resumes call 4
+    # the next job, on the same host with the stale upload still there, resumes job 4
     (run / "checkpoints" / "u.npz").write_text("91")
     r = sh(f"chunk_restore {run} carry && chunk_pack {run} {out}", tmp_path)
-    assert "(call 3) is older than the run this machine holds (call 4)" in r.stdout
+    assert "(job 3) is older than the run this host holds (job 4)" in r.stdout
     assert (run / "checkpoints" / "u.npz").read_text() == "91"
     assert (run / "chunk_seq").read_text().strip() == "5"
 
@@ -84,4 +84,4 @@ def test_a_start_folder_and_nothing_carried(tmp_path):
     assert r.returncode == 1 and "nothing to run" in r.stderr
     (run / "chunk_seq").write_text("2\n")
     r = sh(f"chunk_restore {run} missing", tmp_path)
-    assert r.returncode == 0 and "resuming the run this machine holds (call 2)" in r.stdout
+    assert r.returncode == 0 and "resuming the run this host holds (job 2)" in r.stdout

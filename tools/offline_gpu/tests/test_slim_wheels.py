@@ -1,8 +1,14 @@
-"""benchmarks/slim_wheels.py: the wheels that travel to the GPU machine lose only what a study never loads."""
+"""tools/offline_gpu/slim_wheels.py: the wheels uploaded to the offline host lose only what a study
+never loads."""
 
+import importlib.util
 import zipfile
+from pathlib import Path
 
-from benchmarks.slim_wheels import slim
+_spec = importlib.util.spec_from_file_location("slim_wheels", Path(__file__).resolve().parents[1] / "slim_wheels.py")
+_mod = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(_mod)
+slim = _mod.slim
 
 FILES = {
     "mujoco/__init__.py": b"from mujoco import _structs\n",

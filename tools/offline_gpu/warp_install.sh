@@ -1,9 +1,9 @@
-# On the device machine, after benchmarks/device_env.sh: put warp-lang into /tmp/site from the
-# three parts benchmarks/warp_pack.sh made. A call's carried paths cannot be counted on in the
-# next call, so .warpA and .warpB come in calls of their own that copy them to /tmp/wp (which
-# stays while the machine is warm), and .warpC with the wheels in the call right after, which runs
-# this; each part is looked for in the repo, then in /tmp/wp (benchmarks/results/gpu/README.md).
-# On a machine kept warm since an earlier install, warp is still in /tmp/site: nothing to do.
+# On the offline host, after job_env.sh: put warp-lang into /tmp/site from the three parts
+# warp_pack.sh made. A job's uploaded paths cannot be counted on in the next job, so .warpA and
+# .warpB come in jobs of their own that copy them to /tmp/wp (which lasts while the host stays
+# up), and .warpC with the wheels in the job right after, which runs this; each part is looked
+# for in the repository copy, then in /tmp/wp (README.md here). On a host still up since an
+# earlier install, warp is still in /tmp/site: nothing to do.
 set -euo pipefail
 if python3 -c "import warp" 2>/dev/null; then
   python3 -c "import warp as wp; wp.init(); print('warp', wp.__version__, wp.get_cuda_devices(), '(installed before)')"; exit 0
@@ -13,7 +13,7 @@ for d in .warpA .warpB .warpC; do
   if [ -d $d ] && ls $d/warp.so.xz.part-* >/dev/null 2>&1; then dirs+=($d)
   elif [ -d /tmp/wp/$d ] && ls /tmp/wp/$d/warp.so.xz.part-* >/dev/null 2>&1; then dirs+=(/tmp/wp/$d)
   else
-    echo "warp part $d missing (carried in this call, or copied to /tmp/wp by a call before on this machine): the machine was not kept warm?" >&2
+    echo "warp part $d missing (uploaded with this job, or copied to /tmp/wp by an earlier job on this host): was the host restarted?" >&2
     exit 1
   fi
 done

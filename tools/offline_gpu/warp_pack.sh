@@ -1,14 +1,15 @@
-# Here (not on the device): pack warp-lang 1.18.0 (what mujoco-mjx[warp] 3.17 pins) for the lent
-# GPU machine. Its wheel is 149 MB, over the 64 MiB one call may carry beside the tracked files
-# (about 14 MB, more as results are committed), so it travels over three calls to the same warm
-# machine, in parts of at most 32 MB:
+# On a machine with network access (not the offline host): pack warp-lang 1.18.0 (what
+# mujoco-mjx[warp] 3.17 pins) for the offline GPU host. Its wheel is 149 MB, over the 64 MiB one
+# job may upload beside the tracked files, so it travels in three jobs to the same host, in parts
+# of at most 32 MB:
 #   .warpA/  the first 30 MiB of bin/warp.so, xz-compressed (78 MB in all), and the Python package
 #            (without bin/warp-clang.so: the CPU compiler, which Warp loads only if present and a
 #            GPU run does not need)
 #   .warpB/  the next 30 MiB of warp.so.xz
 #   .warpC/  the rest (about 18 MB) and warp.so's SHA-256: it comes with the wheels and a study's
-#            state in the call that runs benchmarks/warp_install.sh (benchmarks/results/gpu/README.md)
-# Usage: bash benchmarks/warp_pack.sh       (needs pip, xz, split; about 5 minutes on 2 cores)
+#            state in the job that runs warp_install.sh (README.md here)
+# Usage, from the repository root: bash tools/offline_gpu/warp_pack.sh   (needs pip, xz, split;
+# about 5 minutes on 2 cores)
 set -euo pipefail
 for d in A B C; do grep -qx "/.warp$d/" .git/info/exclude || echo "/.warp$d/" >> .git/info/exclude; done
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
