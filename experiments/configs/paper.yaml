@@ -1,4 +1,4 @@
-# The paper's protocol (Section IV; SPEC section 8), with 5 seeds instead of one run per condition.
+# The paper's protocol (Section IV), with 5 seeds instead of one run per condition.
 # Source: NSGA-II / RM-MEDA / MOPSO on flat ground E0, population 200, 100 generations from a
 # random population, POP_S = the best 100 by non-dominated sorting (each target algorithm uses
 # the source evolved by the same algorithm). Targets: E1, E2, E3 x 3 algorithms x 3 strategies,
