@@ -3,7 +3,7 @@
     python -m benchmarks.quality                     # the README table (several minutes on 2 cores)
     python -m benchmarks.quality --problems zdt1 --algorithms nsga2 --seeds 2
 
-Protocol (SPEC §6): population 100, 25 000 evaluations (the initial 100 + 249 generations of
+Protocol (the reference setting of docs/moea.md): population 100, 25 000 evaluations (the initial 100 + 249 generations of
 100), ZDT with 30 variables, DTLZ2 with 12 variables and 3 objectives, uniform random initial
 populations, seeds 0..S-1. Each (algorithm, problem) is one compiled `driver.run`, vmapped over
 the seeds. Indicators (ours, in JAX) on the non-dominated members of the final population: IGD
@@ -107,7 +107,7 @@ def main(argv=None):
         prob = problems.get(pname)
         for aname in args.algorithms.split(","):
             if aname != "nsga2" and pname in ("zdt2", "zdt3", "zdt6"):
-                continue  # the issue asks RM-MEDA and MOPSO for ZDT1 and DTLZ2 only
+                continue  # RM-MEDA and MOPSO are checked on ZDT1 and DTLZ2 only
             r = run_ours(aname, prob, args.seeds)
             rows.append({"problem": pname, "algorithm": aname, "hv_front": prob.hv_front, **r})
             print(pname, aname, np.mean(r["igd"]), np.mean(r["hv"]), flush=True)

@@ -1,4 +1,4 @@
-"""Sharding over local devices, sharding-invariant sums, and multi-host start-up (SPEC §5, issue 8).
+"""Sharding over local devices, sharding-invariant sums, and multi-host start-up (docs/parallel.md).
 
     m = parallel.mesh()                          # ("pop",) over all local devices
     X0, F0 = parallel.shard((X0, F0), m, "pop")  # X0 (N, D): rows split over the devices

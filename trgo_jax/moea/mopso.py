@@ -42,7 +42,7 @@ __all__ = ["MOPSOConfig", "MOPSOState", "MOPSO", "mopso"]
 
 @dataclasses.dataclass(frozen=True)
 class MOPSOConfig:
-    """MOPSO settings (SPEC §6). archive_size None means N; generations sets the mutation schedule."""
+    """MOPSO settings (Coello, Pulido and Lechuga 2004; docs/moea.md). archive_size None means N; generations sets the mutation schedule."""
 
     archive_size: int | None = None
     n_grid: int = 7
@@ -225,5 +225,5 @@ class MOPSO:
 
 
 def mopso(**config) -> MOPSO:
-    """MOPSO with the given MOPSOConfig fields (defaults: SPEC §6)."""
+    """MOPSO with the given MOPSOConfig fields (defaults: docs/moea.md)."""
     return MOPSO(MOPSOConfig(**config))

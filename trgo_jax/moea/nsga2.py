@@ -27,7 +27,7 @@ __all__ = ["NSGA2Config", "NSGA2State", "NSGA2", "nsga2"]
 
 @dataclasses.dataclass(frozen=True)
 class NSGA2Config:
-    """NSGA-II settings (SPEC §6). p_mutation_var None means 1/D; n_offspring None means N."""
+    """NSGA-II settings (Deb et al. 2002; docs/moea.md). p_mutation_var None means 1/D; n_offspring None means N."""
 
     eta_c: float = 20.0
     eta_m: float = 20.0
@@ -105,5 +105,5 @@ class NSGA2:
 
 
 def nsga2(**config) -> NSGA2:
-    """NSGA-II with the given NSGA2Config fields (defaults: SPEC §6)."""
+    """NSGA-II with the given NSGA2Config fields (defaults: docs/moea.md)."""
     return NSGA2(NSGA2Config(**config))

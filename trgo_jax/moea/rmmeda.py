@@ -34,7 +34,7 @@ __all__ = ["RMMEDAConfig", "RMMEDAState", "RMMEDA", "rmmeda", "local_pca", "sele
 
 @dataclasses.dataclass(frozen=True)
 class RMMEDAConfig:
-    """RM-MEDA settings (SPEC §6)."""
+    """RM-MEDA settings (Zhang, Zhou and Jin 2008; docs/moea.md)."""
 
     n_clusters: int = 5
     max_pca_iter: int = 50
@@ -234,5 +234,5 @@ class RMMEDA:
 
 
 def rmmeda(**config) -> RMMEDA:
-    """RM-MEDA with the given RMMEDAConfig fields (defaults: SPEC §6)."""
+    """RM-MEDA with the given RMMEDAConfig fields (defaults: docs/moea.md)."""
     return RMMEDA(RMMEDAConfig(**config))

@@ -1,4 +1,4 @@
-"""The three initial-population strategies compared throughout (SPEC §7-8): random, platdata, trgo.
+"""The three initial-population strategies compared throughout (paper Section III.D; docs/transfer.md): random, platdata, trgo.
 
 Each returns exactly ``n`` evaluated individuals in the unit box, with every target simulation it
 spent counted and the wall time of the whole strategy measured.
