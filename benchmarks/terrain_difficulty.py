@@ -73,6 +73,32 @@ def measure(terrain, X, args) -> dict:
     return row
 
 
+# The design the failure study needs, as shares of flat ground's reach (E0): the study's terrains
+# hard but walkable, rocks of 0.5 passable, 0.8 mostly blocked, 1.0 blocked, and hills of 11
+# octaves harder than of 6 at the same amplitude.
+CHECKS = (
+    ("E1, E2, E3 walkable (reach >= 0.4 x flat)", lambda r: all(r[n] >= 0.4 * r["E0"] for n in ("E1", "E2", "E3"))),
+    ("E1, E2, E3 harder than flat (reach < flat)", lambda r: all(r[n] < r["E0"] for n in ("E1", "E2", "E3"))),
+    ("rocks 0.5 passable (E2 reach >= 0.25 x flat)", lambda r: r["E2"] >= 0.25 * r["E0"]),
+    ("rocks 0.8 mostly blocked (E2_h0.8 reach <= 0.25 x flat)", lambda r: r["E2_h0.8"] <= 0.25 * r["E0"]),
+    ("rocks 1.0 blocked (E2_h1.0 reach <= 0.05 x flat)", lambda r: r["E2_h1.0"] <= 0.05 * r["E0"]),
+    ("hills: 11 octaves harder than 6 (E1_oct11 and E3_oct11 reach < their oct6)",
+     lambda r: r["E1_oct11"] < r["E1_oct6"] and r["E3_oct11"] < r["E3_oct6"]),
+)
+
+
+def verdict(result: dict) -> list[tuple[str, bool]]:
+    """Each of ``CHECKS`` on the named terrains' rows (empty without ``--named``)."""
+    reach = {r["label"]: r["success"] for r in result["rows"] if r["group"] == "named"}
+    out = []
+    for text, check in CHECKS:
+        try:
+            out.append((text, bool(check(reach))))
+        except KeyError:
+            pass
+    return out
+
+
 def markdown(result: dict) -> str:
     lines = [f"# Terrain difficulty ({result['device']})", "",
              f"`{result['command']}`, {result['date']}, backend {result['backend']}, "
@@ -86,6 +112,10 @@ def markdown(result: dict) -> str:
         lines.append(f"| {r['group']} | {r['label']} | {r['x']:g} | {r['relief_m']:.3f} | {r['fell']:.3f} | "
                      f"{r['reversed']:.3f} | {r['stuck']:.3f} | {r['success']:.3f} | {r['body_contact']:.3f} | "
                      f"{r['median_dx']:.3f} |")
+    checks = verdict(result)
+    if checks:
+        lines += ["", "## The named terrains against the study's design", "",
+                  "| check | holds |", "| --- | --- |"] + [f"| {t} | {'yes' if ok else 'no'} |" for t, ok in checks]
     return "\n".join(lines) + "\n"
 
 
@@ -110,7 +140,7 @@ def plot(result: dict, path: Path) -> None:
     ax.set(xlabel=f"rock height (paper units; x {result['height_scale']} m)", ylabel="share of gaits",
            title="rocks (E2-style)", ylim=(-0.02, 1.02))
     ax.legend(fontsize=8)
-    for ax, key, title in ((axes[1], "success", "hills: reach the target"), (axes[2], "fell", "hills: fall")):
+    for ax, key, title in ((axes[1], "success", "hills: reach the target"), (axes[2], "stuck", "hills: stuck")):
         for g in hills:
             rs = [r for r in rows if r["group"] == g]
             ax.plot([r["x"] for r in rs], [r[key] for r in rs], "-o", label=g.split(", ")[1])
