@@ -52,14 +52,25 @@ def make_run(terrain, episode, solver, timestep, physics, nthread=None, chunk=No
     pool = mj_rollout.Rollout(nthread=nthread)
     to_metrics = samples_to_metrics(episode)
     p0j = jnp.asarray(p0, jnp.float32)
+    # rollout writes the state and sensors of every step; its output buffers are kept between
+    # calls (allocated afresh, their pages would fault in again every call)
+    nstate = mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    buffers: dict[str, np.ndarray] = {}
+
+    def out(name: str, n: int, width: int) -> np.ndarray:
+        if name not in buffers or buffers[name].shape[0] < n:
+            buffers[name] = np.empty((n, steps, width))
+        return buffers[name][:n]
 
     def sensors(X: np.ndarray) -> np.ndarray:
         """Sensor samples ``(N, samples, N_SENSOR)`` at 100 Hz, float64."""
         sens = np.empty((X.shape[0], samples, robot.N_SENSOR))
         for i in range(0, X.shape[0], chunk):
             xb = X[i:i + chunk]
+            n = xb.shape[0]
             ctrl = controls(xb, episode.omega, steps, m.opt.timestep)
-            _, sd = pool.rollout(m, datas, np.tile(s0, (xb.shape[0], 1)), ctrl, nstep=steps)
+            _, sd = pool.rollout(m, datas, np.tile(s0, (n, 1)), ctrl, nstep=steps,
+                                 state=out("state", n, nstate), sensordata=out("sens", n, robot.N_SENSOR))
             # sensordata[k] is read after step k, i.e. at t = (k + 1) dt.
             sens[i:i + chunk] = sd[:, sub - 1::sub, :]
         return sens
