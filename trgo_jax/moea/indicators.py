@@ -1,4 +1,4 @@
-"""Quality indicators in JAX: exact hypervolume (2 and 3 objectives) and IGD.
+"""Quality indicators in JAX: exact hypervolume (2 and 3 objectives), IGD and IGD+.
 
 Objectives are minimised. Both accept an optional (N,) validity mask so that fixed-capacity
 archives (MOPSO's repository) can be measured without compaction.
@@ -11,7 +11,7 @@ import jax.numpy as jnp
 
 from trgo_jax.moea.operators import sanitize_objectives
 
-__all__ = ["hypervolume", "igd"]
+__all__ = ["hypervolume", "igd", "igd_plus"]
 
 
 def _hv2(F: jax.Array, ref: jax.Array) -> jax.Array:
@@ -79,6 +79,28 @@ def igd(F: jax.Array, front: jax.Array, mask: jax.Array | None = None) -> jax.Ar
     if F.ndim != 2 or front.ndim != 2 or F.shape[1] != front.shape[1]:
         raise ValueError(f"igd needs F (N, M) and front (R, M), got {F.shape} and {front.shape}")
     d2 = jnp.sum((front[:, None, :] - F[None, :, :]) ** 2, axis=-1)
+    if mask is not None:
+        d2 = jnp.where(jnp.asarray(mask, bool)[None, :], d2, jnp.inf)
+    return jnp.mean(jnp.sqrt(jnp.min(d2, axis=1)))
+
+
+@jax.jit
+def igd_plus(F: jax.Array, front: jax.Array, mask: jax.Array | None = None) -> jax.Array:
+    """IGD+ (Ishibuchi et al. 2015, "Modified distance calculation in generational distance and
+    inverted generational distance", EMO 2015, LNCS 9018): mean over the reference front of the
+    distance to the nearest point of F, where the distance from a reference point z to a solution
+    a counts only the objectives in which a is worse, d+(z, a) = ||max(a - z, 0)||.
+
+    Unlike IGD it is weakly Pareto compliant: a set that dominates another never scores worse.
+    It is at most IGD, and 0 when every front point is weakly dominated by a point of F.
+    F: (N, M), front: (R, M), mask: optional (N,) bool. Returns a scalar (inf when no point is
+    valid).
+    """
+    F = sanitize_objectives(F)
+    front = jnp.asarray(front, F.dtype)
+    if F.ndim != 2 or front.ndim != 2 or F.shape[1] != front.shape[1]:
+        raise ValueError(f"igd_plus needs F (N, M) and front (R, M), got {F.shape} and {front.shape}")
+    d2 = jnp.sum(jnp.maximum(F[None, :, :] - front[:, None, :], 0.0) ** 2, axis=-1)
     if mask is not None:
         d2 = jnp.where(jnp.asarray(mask, bool)[None, :], d2, jnp.inf)
     return jnp.mean(jnp.sqrt(jnp.min(d2, axis=1)))
