@@ -183,9 +183,9 @@ PEN = 100.0
 
 
 def test_walking_mask_and_pooled_front():
-    F1 = np.array([[1.0, 10.0], [3.0, 4.0], [PEN, 2.0], [4.0, 5.0]])  # reversed, dominated
+    F1 = np.array([[1.0, 10.0], [3.0, 4.0], [PEN, 2.0], [6.0, 11.0], [0.1, PEN]])
     F2 = np.array([[5.0, 2.0], [3.0, 4.0], [PEN, PEN], [0.5, math.nan]])  # duplicate, fell, NaN
-    assert stats.walking_mask(F1, PEN).tolist() == [True, True, False, True]
+    assert stats.walking_mask(F1, PEN).tolist() == [True, True, False, True, False]
     assert stats.walking_mask(F2, PEN).tolist() == [True, True, False, False]
     front = stats.pooled_front([F1, F2], PEN)
     assert front.tolist() == [[1.0, 10.0], [3.0, 4.0], [5.0, 2.0]]
