@@ -1,6 +1,7 @@
 """Algorithm-step timings: the NSGA-II survival step and whole generations, against pymoo 0.6.2.
 
-    python -m benchmarks.moea                         # CPU: N = 200, 1000, 5000 (a few minutes)
+    python -m benchmarks.moea                         # N = 200, 1000: about a minute on 2 CPU cores
+    python -m benchmarks.moea --sizes 200,1000,5000 --repeat 10 --out benchmarks/results/moea-cpu
     python -m benchmarks.moea --sizes 200,1000,5000,20000 --no-pymoo    # on a GPU
 
 Survival step: (mu + lambda) survival of NSGA-II on 2N merged points, i.e. non-dominated rank
@@ -15,21 +16,22 @@ pymoo, one `NSGA2(pop_size=N).next()` (its defaults, duplicate elimination inclu
 from a population evolved for 5 generations.
 
 Times are medians of --repeat calls after a warm-up call (compile time reported separately).
-Writes OUT.json and OUT.md (default benchmarks/results/moea-<cpu|gpu>).
+Writes OUT.json and OUT.md, each row as it finishes (default runs/benchmarks/moea-<cpu|gpu>;
+the committed tables under benchmarks/results/ only when --out names them). The pymoo rows need
+the bench extra (pip install -e ".[bench]").
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import time
-from pathlib import Path
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
+from benchmarks._out import Results, out_path, require
 from benchmarks.machine import device_name
 from trgo_jax import problems
 from trgo_jax.moea import ALGORITHMS, generation
@@ -127,16 +129,19 @@ def to_markdown(res: dict) -> str:
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--sizes", default="200,1000,5000")
+    ap.add_argument("--sizes", default="200,1000")
     ap.add_argument("--algorithms", default="nsga2,rmmeda,mopso")
-    ap.add_argument("--repeat", type=int, default=10)
+    ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--no-pymoo", action="store_true")
-    ap.add_argument("--out", default=None)
+    ap.add_argument("--out", default=None, help="results path without suffix (default runs/benchmarks/moea-<platform>)")
     args = ap.parse_args(argv)
+    if not args.no_pymoo:
+        require("pymoo", instead="--no-pymoo")
     plat = jax.devices()[0].platform
-    res = {"device": device_name(), "platform": plat, "jax": jax.__version__, "repeat": args.repeat,
-           "command": " ".join(["python -m benchmarks.moea", *(argv or [])]),
-           "loadavg": " ".join(f"{x:.1f}" for x in os.getloadavg()), "survival": [], "generation": []}
+    res = Results(out_path(args.out, f"moea-{plat}"), {
+        "device": device_name(), "platform": plat, "jax": jax.__version__, "repeat": args.repeat,
+        "command": " ".join(["python -m benchmarks.moea", *(argv or [])]),
+        "loadavg": " ".join(f"{x:.1f}" for x in os.getloadavg()), "survival": [], "generation": []}, to_markdown)
     for n in map(int, args.sizes.split(",")):
         rep = args.repeat if n <= 5000 else max(3, args.repeat // 3)
         F = data(n)
@@ -144,20 +149,16 @@ def main(argv=None):
         row = {"n": n, "ours_s": r["s"], "ours_compile_s": r["compile_s"]}
         if not args.no_pymoo:
             row["pymoo_s"] = survival_pymoo(F, rep)["s"]
-        res["survival"].append(row)
+        res.add("survival", row)
         print("survival", row, flush=True)
         row = {"n": n}
         for name in args.algorithms.split(","):
             row[f"{name}_s"] = generation_ours(name, n, max(2, rep // 2) if name == "rmmeda" else rep)["s"]
         if not args.no_pymoo:
             row["pymoo_s"] = generation_pymoo(n, max(2, rep // 2))["s"]
-        res["generation"].append(row)
+        res.add("generation", row)
         print("generation", row, flush=True)
-    out = Path(args.out or f"benchmarks/results/moea-{plat}")
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.with_suffix(".json").write_text(json.dumps(res, indent=1))
-    out.with_suffix(".md").write_text(to_markdown(res))
-    print(to_markdown(res))
+    res.done()
 
 
 if __name__ == "__main__":

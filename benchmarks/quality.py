@@ -1,7 +1,7 @@
 """Solution quality of the three algorithms on the analytic problems, over seeds, against pymoo.
 
-    python -m benchmarks.quality                     # the README table (several minutes on 2 cores)
-    python -m benchmarks.quality --problems zdt1 --algorithms nsga2 --seeds 2
+    python -m benchmarks.quality                     # ZDT1, 2 seeds: about a minute on 2 CPU cores
+    python -m benchmarks.quality --problems zdt1,zdt2,zdt3,zdt6,dtlz2 --seeds 5 --out benchmarks/results/quality
 
 Protocol (SPEC §6): population 100, 25 000 evaluations (the initial 100 + 249 generations of
 100), ZDT with 30 variables, DTLZ2 with 12 variables and 3 objectives, uniform random initial
@@ -10,21 +10,21 @@ the seeds. Indicators (ours, in JAX) on the non-dominated members of the final p
 against the problem's front sampled as pymoo samples it (100 points for ZDT, 136 for DTLZ2) and
 hypervolume w.r.t. (1.1, ..., 1.1). The pymoo 0.6.2 baseline (`--no-pymoo` to skip) is its NSGA2
 with its defaults (SBX eta 15, PM eta 20, duplicate elimination), pop_size 100, 250 generations,
-seeds 0..S-1, measured with the same indicator code. Writes OUT.json and OUT.md
-(default benchmarks/results/quality).
+seeds 0..S-1, measured with the same indicator code; it needs the bench extra (pip install -e
+".[bench]"). Writes OUT.json and OUT.md, each row as it finishes (default
+runs/benchmarks/quality; the committed table under benchmarks/results/ only when --out names it).
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import time
-from pathlib import Path
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
+from benchmarks._out import Results, out_path, require
 from trgo_jax import problems
 from trgo_jax.moea import ALGORITHMS, hypervolume, igd, non_dominated_mask, run
 
@@ -80,8 +80,8 @@ def _stats(x):
     return float(np.mean(x)), float(np.std(x))
 
 
-def to_markdown(results: dict, seeds: int) -> str:
-    lines = [f"# Solution quality: population {POP}, {EVALS} evaluations, {seeds} seeds",
+def to_markdown(results: dict) -> str:
+    lines = [f"# Solution quality: population {POP}, {EVALS} evaluations, {results['seeds']} seeds",
              "", f"Device: {results['device']}. Command: `{results['command']}`.", "",
              "IGD and hypervolume (reference point 1.1 in every objective) of the non-dominated "
              "members of the final population, mean ± std over seeds; HV* is the true front's.", "",
@@ -95,35 +95,33 @@ def to_markdown(results: dict, seeds: int) -> str:
 
 
 def main(argv=None):
+    from benchmarks.machine import device_name
+
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--problems", default="zdt1,zdt2,zdt3,zdt6,dtlz2")
+    ap.add_argument("--problems", default="zdt1")
     ap.add_argument("--algorithms", default="nsga2,rmmeda,mopso")
-    ap.add_argument("--seeds", type=int, default=5)
+    ap.add_argument("--seeds", type=int, default=2)
     ap.add_argument("--no-pymoo", action="store_true")
-    ap.add_argument("--out", default="benchmarks/results/quality")
+    ap.add_argument("--out", default=None, help="results path without suffix (default runs/benchmarks/quality)")
     args = ap.parse_args(argv)
-    rows = []
+    if not args.no_pymoo and "nsga2" in args.algorithms.split(","):
+        require("pymoo", instead="--no-pymoo")
+    res = Results(out_path(args.out, "quality"), {
+        "device": device_name(), "seeds": args.seeds, "population": POP, "evaluations": EVALS,
+        "command": " ".join(["python -m benchmarks.quality", *(argv or [])]), "rows": []}, to_markdown)
     for pname in args.problems.split(","):
         prob = problems.get(pname)
         for aname in args.algorithms.split(","):
             if aname != "nsga2" and pname in ("zdt2", "zdt3", "zdt6"):
-                continue  # the issue asks RM-MEDA and MOPSO for ZDT1 and DTLZ2 only
+                continue  # RM-MEDA and MOPSO are measured on ZDT1 and DTLZ2 only
             r = run_ours(aname, prob, args.seeds)
-            rows.append({"problem": pname, "algorithm": aname, "hv_front": prob.hv_front, **r})
+            res.add("rows", {"problem": pname, "algorithm": aname, "hv_front": prob.hv_front, **r})
             print(pname, aname, np.mean(r["igd"]), np.mean(r["hv"]), flush=True)
         if not args.no_pymoo and "nsga2" in args.algorithms.split(","):
             r = run_pymoo(prob, args.seeds)
-            rows.append({"problem": pname, "algorithm": "pymoo 0.6.2 NSGA2", "hv_front": prob.hv_front, **r})
+            res.add("rows", {"problem": pname, "algorithm": "pymoo 0.6.2 NSGA2", "hv_front": prob.hv_front, **r})
             print(pname, "pymoo", np.mean(r["igd"]), np.mean(r["hv"]), flush=True)
-    from benchmarks.moea import device_name
-    results = {"device": device_name(), "seeds": args.seeds, "population": POP,
-               "evaluations": EVALS, "command": " ".join(["python -m benchmarks.quality", *(argv or [])]),
-               "rows": rows}
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.with_suffix(".json").write_text(json.dumps(results, indent=1))
-    out.with_suffix(".md").write_text(to_markdown(results, args.seeds))
-    print(to_markdown(results, args.seeds))
+    res.done()
 
 
 if __name__ == "__main__":

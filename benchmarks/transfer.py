@@ -20,7 +20,9 @@ non-dominated sorting.
 ``sim``: source population = random tripod samples evaluated on E0 (a stand-in for an evolved
 POP_S), target ``--terrain``; reports the three strategies' simulations, wall time and success.
 
-Writes ``OUT.json`` and ``OUT.md`` (default ``benchmarks/results/transfer-<device>``).
+Writes ``OUT.json`` and ``OUT.md``, each section as it finishes (default
+``runs/benchmarks/transfer-<device>``; the committed results under ``benchmarks/results/`` only
+when ``--out`` names them).
 """
 
 from __future__ import annotations
@@ -29,12 +31,12 @@ import argparse
 import json
 import re
 import time
-from pathlib import Path
 
 import jax
 import numpy as np
 import scipy.linalg as sl
 
+from benchmarks._out import Results, out_path
 from trgo_jax.moea import hypervolume
 from trgo_jax.transfer import best_by_nds, initial_population, tca
 from trgo_jax.transfer.analytic import ShiftedZDT1
@@ -202,20 +204,18 @@ def main(argv=None):
     args = p.parse_args(argv)
     sections = [s.strip() for s in args.sections.split(",") if s.strip()]
     out = {"device": device_name(), "command": "python -m benchmarks.transfer " + " ".join(argv or __import__("sys").argv[1:])}
+    slug = re.sub(r"[^A-Za-z0-9]+", "-", out["device"]).strip("-").lower()
+    res = Results(out_path(args.out, f"transfer-{slug}"), out, markdown)
     if "tca" in sections:
         out["tca"] = section_tca()
         print(json.dumps(out["tca"], indent=1))
+        res.save()
     if "analytic" in sections:
         out["analytic"] = section_analytic(args.n_var, args.m, args.n, args.seeds, args.es_pop, args.es_gens, args.jittable)
+        res.save()
     if "sim" in sections:
         out["sim"] = section_sim(args.terrain, args.sim_n, args.sim_m, args.episode_s, args.backend, args.es_pop, args.es_gens)
-    slug = re.sub(r"[^A-Za-z0-9]+", "-", out["device"]).strip("-").lower()
-    path = Path(args.out or f"benchmarks/results/transfer-{slug}")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.with_suffix(".json").write_text(json.dumps(out, indent=1))
-    md = markdown(out)
-    path.with_suffix(".md").write_text(md)
-    print(md)
+    res.done()
 
 
 if __name__ == "__main__":

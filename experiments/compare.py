@@ -19,12 +19,12 @@ import argparse
 import csv
 import json
 import math
-import os
 import statistics
 import sys
 from pathlib import Path
 
 from experiments.report import ALG_LABEL, STRATEGY_LABEL, _md_table, rank_sum
+from trgo_jax.study import integrity
 
 # metrics compared, with how they read; target cells come from summary.csv, source runs from
 # their JSON history (which has no walking-only means)
@@ -53,13 +53,24 @@ def load_folder(root: Path) -> tuple[dict, dict]:
         raise FileNotFoundError(f"{summary} is missing: build it with "
                                 f"`python -m experiments.sweep --out {root} --report-only`")
     groups: dict = {}
-    with open(summary, newline="") as f:
-        for row in csv.DictReader(f):
-            key = ("target", row["terrain"], row["algorithm"], row["strategy"])
-            groups.setdefault(key, {})[int(row["seed"])] = {m: _float(row.get(m, "")) for m, _ in TARGET_METRICS}
+    try:
+        with open(summary, newline="") as f:
+            for row in csv.DictReader(f):
+                key = ("target", row["terrain"], row["algorithm"], row["strategy"])
+                groups.setdefault(key, {})[int(row["seed"])] = {m: _float(row.get(m, "")) for m, _ in TARGET_METRICS}
+    except (KeyError, TypeError, ValueError, UnicodeDecodeError, csv.Error) as err:
+        raise ValueError(f"{summary} cannot be read ({type(err).__name__}: {err}); rebuild it with "
+                         f"`python -m experiments.sweep --out {root} --report-only`") from None
     physics = set()
     for path in sorted((root / "source").glob("*.json")):
-        c = json.loads(path.read_text())
+        problem = integrity.verify(path, record=False)
+        if problem is None:
+            c = json.loads(path.read_text())
+            if not (isinstance(c, dict) and isinstance(c.get("history"), dict)):
+                problem = "is not a source run's summary (no history)"
+        if problem is not None:
+            print(f"compare: left out {path}, which {problem}", file=sys.stderr)
+            continue
         h = c["history"]
         key = ("source", c["terrain"], c["algorithm"], c["strategy"])
         groups.setdefault(key, {})[int(c["seed"])] = {m: float(h[m][-1]) for m, _ in SOURCE_METRICS}
@@ -140,9 +151,7 @@ def main(argv: list[str] | None = None) -> int:
         sys.stdout.write(text)
     else:
         out = Path(args.out)
-        tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp")
-        tmp.write_text(text)
-        os.replace(tmp, out)
+        integrity.write_text(out, text, record=False)
         low = sum(1 for r in rows if not math.isnan(r["p"]) and r["p"] < ALPHA)
         print(f"{out}: {len(rows)} comparisons, {low} at p < {ALPHA}", file=sys.stderr)
     return 0

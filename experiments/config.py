@@ -36,6 +36,7 @@ contributes exactly zero hypervolume and any walking gait with St < 10 contribut
 from __future__ import annotations
 
 import copy
+import dataclasses
 import inspect
 import math
 import os
@@ -181,8 +182,35 @@ def _check_terrain(key: str, name: str) -> None:
                           f"allowed: {names}, or a path to a terrain YAML") from None
 
 
+_TYPE_NAMES = {"int": "an integer", "float": "a number", "str": "a string", "bool": "true or false",
+               "dict": "a mapping"}
+
+
+def _is_type(value: Any, name: str) -> bool:
+    if name == "int":
+        return isinstance(value, int) and not isinstance(value, bool)
+    if name == "float":
+        return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    return isinstance(value, {"str": str, "bool": bool, "dict": dict}[name])
+
+
+def _check_type(field_name: str, value: Any, annotation: Any) -> None:
+    """`value` must have the simple type of `annotation` ("int", "float | None", "dict", ...; the
+    annotation of a keyword argument or a dataclass field), so that no later comparison meets a
+    string where it wants a number. Other annotations are not checked."""
+    text = annotation if isinstance(annotation, str) else getattr(annotation, "__name__", str(annotation))
+    names = [t.strip() for t in text.split("|")]
+    if not all(t in _TYPE_NAMES or t == "None" for t in names) or names == ["None"]:
+        return
+    if (value is None and "None" in names) or any(_is_type(value, t) for t in names if t != "None"):
+        return
+    allowed = " or ".join(_TYPE_NAMES[t] for t in names if t != "None")
+    _fail(field_name, value, allowed + (" (or null for the default)" if "None" in names else ""))
+
+
 def _check_kwargs(field_name: str, kwargs: Any, fn) -> dict:
-    """kwargs must be a mapping of keyword arguments that `fn` accepts."""
+    """kwargs must be a mapping of keyword arguments that `fn` accepts, each of the type its
+    annotation names."""
     if kwargs is None:
         return {}
     if not isinstance(kwargs, dict):
@@ -192,9 +220,10 @@ def _check_kwargs(field_name: str, kwargs: Any, fn) -> dict:
         return dict(kwargs)
     names = [n for n, p in params.items()
              if p.kind in (inspect.Parameter.KEYWORD_ONLY, inspect.Parameter.POSITIONAL_OR_KEYWORD)]
-    for key in kwargs:
+    for key, value in kwargs.items():
         if key not in names:
             _fail(f"{field_name}.{key}", key, ", ".join(names))
+        _check_type(f"{field_name}.{key}", value, params[key].annotation)
     return dict(kwargs)
 
 
@@ -370,6 +399,12 @@ def _check_modules(cfg: SweepConfig) -> None:
             have = ", ".join(a for a in ALGORITHMS if hasattr(moea, a)) or "none"
             raise ConfigError(f"config field 'algorithms': {alg!r} is not available in this build of "
                               f"trgo_jax.moea (available: {have})")
+        defaults = getattr(getattr(moea, alg)(), "config", None)
+        if dataclasses.is_dataclass(defaults):
+            types = {f.name: f.type for f in dataclasses.fields(defaults)}
+            for key, value in params.items():
+                if key in types:
+                    _check_type(f"algorithm_params.{alg}.{key}", value, types[key])
         try:
             getattr(moea, alg)(**params)
         except (TypeError, ValueError) as err:
@@ -392,5 +427,9 @@ def load(path: str | os.PathLike | None, *, check_modules: bool = True) -> Sweep
     try:
         raw = yaml.safe_load(p.read_text())
     except yaml.YAMLError as err:
-        raise ConfigError(f"config file {str(p)!r} is not valid YAML: {err}") from None
+        raise ConfigError(f"config file {str(p)!r} is not valid YAML: {' '.join(str(err).split())}") from None
+    except (OSError, UnicodeDecodeError) as err:
+        raise ConfigError(f"config file {str(p)!r} cannot be read ({type(err).__name__}: {err})") from None
+    if raw is not None and not isinstance(raw, dict):
+        raise ConfigError(f"config file {str(p)!r} must be a mapping of fields, got {type(raw).__name__}")
     return validate(raw, check_modules=check_modules)

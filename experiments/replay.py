@@ -18,17 +18,23 @@ episode of that stored gait is simulated with C MuJoCo (~0.2 s; ``--no-gait`` sk
 
 from __future__ import annotations
 
-import argparse
-import fnmatch
-import json
-import sys
-from dataclasses import dataclass
-from pathlib import Path
+from trgo_jax.study import stop
 
-import numpy as np
-import yaml
+if __name__ == "__main__":
+    stop.install("stopping after the current cell")  # before anything starts (trgo_jax.study.stop)
 
-from trgo_jax.viz.rerun_sink import DEFAULT_PENALTY, RerunSink, cell_path, parse_mode
+import argparse  # noqa: E402
+import fnmatch  # noqa: E402
+import json  # noqa: E402
+import sys  # noqa: E402
+from dataclasses import dataclass  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+import yaml  # noqa: E402
+
+from trgo_jax.study import integrity  # noqa: E402
+from trgo_jax.viz.rerun_sink import DEFAULT_PENALTY, RerunSink, ViewerUnavailable, cell_path, parse_mode  # noqa: E402
 
 
 @dataclass(frozen=True)
@@ -60,13 +66,23 @@ def read_cell(file: Path) -> Cell:
 
 
 def find_cells(run_dir: Path, patterns: list[str] | None = None) -> list[Cell]:
-    """The run's result files (source runs first), filtered by glob patterns on the cell path
-    or on the file stem."""
+    """The run's verified result files (source runs first), filtered by glob patterns on the
+    cell path or on the file stem; each file that fails verification is named on stderr and
+    left out."""
     run_dir = Path(run_dir)
     files = sorted((run_dir / "source").glob("*.npz")) + sorted((run_dir / "cells").glob("*.npz"))
     if not files:
         raise FileNotFoundError(f"no result files under {run_dir}/source or {run_dir}/cells "
                                 f"(is this a sweep run folder?)")
+    good = []
+    for f in files:
+        problem = integrity.verify(f, record=False)
+        if problem is None:
+            good.append(f)
+        else:
+            print(f"skipped {f.relative_to(run_dir)}, which {problem} (a sweep on this folder recomputes it)",
+                  file=sys.stderr)
+    files = good
     cells = [read_cell(f) for f in files]
     if patterns:
         cells = [c for c in cells if any(fnmatch.fnmatch(c.path, p) or fnmatch.fnmatch(c.file.stem, p)
@@ -124,7 +140,11 @@ def replay(run_dir: Path, sink: RerunSink, patterns: list[str] | None = None,
     cfg = yaml.safe_load(cfg_file.read_text()) if cfg_file.exists() else {}
     sim_kwargs = dict(cfg.get("simulation") or {})
     cells = find_cells(run_dir, patterns)
+    done = []
     for cell in cells:
+        if stop.requested():
+            break
+        done.append(cell)
         terrain = terrains.load(cell.info["terrain"])
         sink.log_terrain(cell.path, terrain)
         ref = cell.info.get("hv_ref")
@@ -149,7 +169,7 @@ def replay(run_dir: Path, sink: RerunSink, patterns: list[str] | None = None,
         else:
             continue
         sink.log_trajectory(cell.path, pos, quat, dt)
-    return cells
+    return done
 
 
 def _free_port() -> int:
@@ -255,18 +275,22 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    try:
-        kind, target = parse_mode(args.rerun)
-        if kind == "off":
-            raise ValueError("--rerun off would replay into nothing; use spawn, save:PATH or connect")
-        if args.screenshot and kind != "save":
-            raise ValueError("--screenshot needs --rerun save:PATH")
-        sink = RerunSink().open(args.rerun)
-        with sink:
-            cells = replay(Path(args.run_dir), sink, args.cell, simulate=not args.no_gait)
-    except (ValueError, FileNotFoundError) as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+    with stop.handling("stopping after the current cell"):
+        try:
+            kind, target = parse_mode(args.rerun)
+            if kind == "off":
+                raise ValueError("--rerun off would replay into nothing; use spawn, save:PATH or connect")
+            if args.screenshot and kind != "save":
+                raise ValueError("--screenshot needs --rerun save:PATH")
+            sink = RerunSink().open(args.rerun)
+            with sink:
+                cells = replay(Path(args.run_dir), sink, args.cell, simulate=not args.no_gait)
+        except (ValueError, FileNotFoundError, ViewerUnavailable) as err:
+            print(f"error: {err}", file=sys.stderr)
+            return 2
+        if stop.requested():
+            print(f"stopped after {len(cells)} cell(s)", file=sys.stderr)
+            return stop.EXIT_STATUS
     print(f"replayed {len(cells)} cell(s) from {args.run_dir}", file=sys.stderr)
     if args.screenshot:
         print(f"screenshot: {screenshot(Path(target), Path(args.screenshot))}", file=sys.stderr)

@@ -23,15 +23,18 @@ from __future__ import annotations
 
 import csv
 import datetime as _dt
+import io
 import json
 import math
 import os
 import platform
+import sys
 from pathlib import Path
 
 import numpy as np
 
 from experiments.config import terrain_name
+from trgo_jax.study import integrity
 
 OBJECTIVES = (("stability", "f2_mean", "St"), ("velocity", "f1_mean", "1/Wv"))
 STRATEGY_LABEL = {"random": "Random", "platdata": "PlatData", "trgo": "Tr-GO"}
@@ -40,17 +43,32 @@ ALG_LABEL = {"nsga2": "NSGA-II", "rmmeda": "RM-MEDA", "mopso": "MOPSO"}
 
 # --------------------------------------------------------------------------- loading
 
-def load_cells(root: Path, phase: str = "target") -> list[dict]:
+def load_cells(root: Path, phase: str = "target", skipped: list | None = None) -> list[dict]:
     """Finished cells of a run folder: info fields, history arrays, final X, F and metrics.
 
     A folder without any ``.npz`` (a committed results folder keeps only the ``.json``) is read
     from the JSON files, which hold the final population's objectives and the metrics the report
     needs (``final``; cells written before it was recorded cannot be read so). ``X`` is then
     None. Where ``.npz`` files exist, a JSON without one is a cell whose writing was cut off
-    (the ``.npz`` comes last and marks it finished) and is left out."""
-    folder = Path(root) / ("source" if phase == "source" else "cells")
+    (the ``.npz`` comes last and marks it finished) and is left out.
+
+    Every file read is verified first (trgo_jax.study.integrity); one that fails is left out,
+    and (path relative to ``root``, why: "fails its checksum ...") is appended to ``skipped``."""
+    root = Path(root)
+    folder = root / ("source" if phase == "source" else "cells")
+    skipped = [] if skipped is None else skipped
+
+    def usable(path: Path) -> bool:
+        problem = integrity.verify(path, record=False)
+        if problem is not None:
+            skipped.append((str(path.relative_to(root)), problem))
+        return problem is None
+
     cells = {}
-    for path in sorted(folder.glob("*.npz")):
+    npz = sorted(folder.glob("*.npz"))
+    for path in npz:
+        if not usable(path):
+            continue
         with np.load(path) as z:
             c = json.loads(str(z["info"]))
             c["history"] = {k[5:]: z[k] for k in z.files if k.startswith("hist_") and k != "hist_F"}
@@ -58,8 +76,10 @@ def load_cells(root: Path, phase: str = "target") -> list[dict]:
             c["pop"] = {k[4:]: z[k] for k in z.files if k.startswith("pop_") and not k.startswith("pop_s_")}
         cells[path.stem] = c
     old = []
-    json_only = [] if cells else sorted(folder.glob("*.json"))
+    json_only = [] if npz else sorted(folder.glob("*.json"))
     for path in json_only:
+        if not usable(path):
+            continue
         c = json.loads(path.read_text())
         final = c.pop("final", None)
         if final is None:  # a JSON summary from before `final` was written: not enough for a report
@@ -285,16 +305,15 @@ def write_summary_csv(path: Path, cells: list[dict], rows: list[dict], penalty: 
             reach.setdefault((r["terrain"], r["algorithm"], r["strategy"], seed), {}).update({
                 f"benchmark_{short}": r["benchmark"][i], f"gens_to_{short}": r["gens"][i],
                 f"evals_to_{short}": r["evals"][i], f"wall_to_{short}": r["wall_s"][i]})
-    tmp = Path(path).with_name(f".{Path(path).name}.{os.getpid()}.tmp")
-    with open(tmp, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=SUMMARY_FIELDS)
-        w.writeheader()
-        for c in sorted(cells, key=lambda c: (c["terrain"], c["algorithm"], c["strategy"], c["seed"])):
-            row = {"terrain": c["terrain"], "algorithm": c["algorithm"], "strategy": c["strategy"],
-                   "seed": c["seed"], **final_stats(c, penalty)}
-            row.update(reach.get((c["terrain"], c["algorithm"], c["strategy"], c["seed"]), {}))
-            w.writerow({k: row.get(k, "") for k in SUMMARY_FIELDS})
-    os.replace(tmp, path)
+    f = io.StringIO(newline="")
+    w = csv.DictWriter(f, fieldnames=SUMMARY_FIELDS)
+    w.writeheader()
+    for c in sorted(cells, key=lambda c: (c["terrain"], c["algorithm"], c["strategy"], c["seed"])):
+        row = {"terrain": c["terrain"], "algorithm": c["algorithm"], "strategy": c["strategy"],
+               "seed": c["seed"], **final_stats(c, penalty)}
+        row.update(reach.get((c["terrain"], c["algorithm"], c["strategy"], c["seed"]), {}))
+        w.writerow({k: row.get(k, "") for k in SUMMARY_FIELDS})
+    integrity.write_text(path, f.getvalue(), record=False)  # atomic: shards may write it at once
 
 
 def _machine() -> str:
@@ -390,7 +409,7 @@ def beside_the_paper(cells: list[dict], rows: list[dict], penalty: float) -> lis
 
 
 def write_report(root: Path, cfg, cells: list[dict], sources: list[dict], rows: list[dict],
-                 plots: dict) -> Path:
+                 plots: dict, skipped: list | None = None) -> Path:
     root = Path(root)
     expected = len(cfg.targets) * len(cfg.algorithms) * len(cfg.strategies) * len(cfg.seeds)
     penalty = 100.0
@@ -416,6 +435,10 @@ def write_report(root: Path, cfg, cells: list[dict], sources: list[dict], rows: 
         f"{json.dumps(cfg.hv_ref)}",
         "",
     ]
+    if skipped:
+        lines += ["## Files left out", "", "These files fail verification (trgo_jax.study.integrity) and are not in "
+                  "this report; a sweep on this folder moves them into `quarantine/` and recomputes them:", ""]
+        lines += [f"- `{name}` {why}" for name, why in skipped] + [""]
     errors = sorted((root / "checkpoints").glob("*.error.txt"))
     if errors:
         lines += ["## Failed units", "", "These units raised an error (a rerun retries them):", ""]
@@ -525,9 +548,7 @@ def write_report(root: Path, cfg, cells: list[dict], sources: list[dict], rows: 
                 if p is not None:
                     lines += [f"![{ALG_LABEL.get(a, a)} {title}](plots/{p.name})", ""]
     path = root / "report.md"
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")  # atomic: shards may write it at once
-    tmp.write_text("\n".join(lines) + "\n")
-    os.replace(tmp, path)
+    integrity.write_text(path, "\n".join(lines) + "\n", record=False)  # atomic: shards may write it at once
     return path
 
 
@@ -560,9 +581,12 @@ def make_plots(root: Path, cells: list[dict], benchmark_generation: int, penalty
 def write_all(root: Path, cfg) -> Path:
     """Rebuild summary.csv, plots/ and report.md from the finished cells of a run folder."""
     root = Path(root)
-    cells = load_cells(root, "target")
-    sources = load_cells(root, "source")
+    skipped: list = []
+    cells = load_cells(root, "target", skipped)
+    sources = load_cells(root, "source", skipped)
+    for name, why in skipped:
+        print(f"report: left out {name}, which {why}", file=sys.stderr)
     rows = table3(cells, cfg.benchmark_generation)
     write_summary_csv(root / "summary.csv", cells, rows, 100.0)
     plots = make_plots(root, cells, cfg.benchmark_generation) if cells else {}
-    return write_report(root, cfg, cells, sources, rows, plots)
+    return write_report(root, cfg, cells, sources, rows, plots, skipped)

@@ -34,27 +34,33 @@ time of the lost generations after the last checkpoint is not charged.
 
 from __future__ import annotations
 
-import argparse
-import dataclasses
-import json
-import os
-import shutil
-import signal
-import sys
-import threading
-import time
-import zlib
-from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any
+from trgo_jax.study import stop
 
-import jax
-import jax.numpy as jnp
-import numpy as np
-import yaml
+if __name__ == "__main__":
+    stop.install()  # before JAX starts: a signal while it starts would be lost (trgo_jax.study.stop)
 
-from experiments import config as config_mod
-from experiments.config import ConfigError, SweepConfig, terrain_name
+import argparse  # noqa: E402
+import dataclasses  # noqa: E402
+import json  # noqa: E402
+import os  # noqa: E402
+import shutil  # noqa: E402
+import sys  # noqa: E402
+import threading  # noqa: E402
+import time  # noqa: E402
+import zlib  # noqa: E402
+from dataclasses import dataclass, field  # noqa: E402
+from pathlib import Path  # noqa: E402
+from typing import Any  # noqa: E402
+
+import jax  # noqa: E402
+import jax.numpy as jnp  # noqa: E402
+import numpy as np  # noqa: E402
+import yaml  # noqa: E402
+
+from experiments import config as config_mod  # noqa: E402
+from experiments.config import ConfigError, SweepConfig, terrain_name  # noqa: E402
+from trgo_jax.study import integrity  # noqa: E402
+from trgo_jax.study.lock import RunFolderLocked, RunLock, holders  # noqa: E402
 
 HISTORY_KEYS = ("gen", "evals", "wall_s", "f1_mean", "f2_mean", "f1_min", "f2_min", "hv",
                 "success_rate", "offspring_success_rate", "front_size", "F")  # F: (N, 2) population objectives
@@ -175,50 +181,13 @@ def code_version() -> str:
 
 # --------------------------------------------------------------------------- graceful stop
 
-_STOP = threading.Event()
-
-
 class Stopped(Exception):
     """Raised by a unit that checkpointed and returned early because a stop was requested."""
 
 
-def request_stop() -> None:
-    """Ask every running unit to checkpoint after its current generation and return (what the
-    first SIGINT / SIGTERM does)."""
-    _STOP.set()
-
-
-def stop_requested() -> bool:
-    return _STOP.is_set()
-
-
-class graceful_stop:
-    """Context manager for the sweep's main thread: the first SIGINT or SIGTERM calls
-    :func:`request_stop`; a second one raises KeyboardInterrupt at once. Restores the handlers
-    and clears the request on exit. Outside the main thread (signals cannot be caught there) it
-    only clears the request."""
-
-    def __enter__(self):
-        _STOP.clear()
-        self._old = {}
-        if threading.current_thread() is threading.main_thread():
-            for sig in (signal.SIGINT, signal.SIGTERM):
-                self._old[sig] = signal.signal(sig, self._handle)
-        return self
-
-    def _handle(self, signum, frame):
-        if _STOP.is_set():
-            raise KeyboardInterrupt
-        request_stop()
-        say(f"{signal.Signals(signum).name}: stopping after the current generation of every running unit "
-            "(each checkpoints; the same command resumes; a unit still computing its initial population, "
-            "Tr-GIGP's say, finishes that first); send it again to abort at once")
-
-    def __exit__(self, *exc):
-        for sig, handler in self._old.items():
-            signal.signal(sig, handler)
-        _STOP.clear()
-        return False
+STOP_MESSAGE = ("stopping after the current generation of every running unit (each checkpoints; the same "
+                "command resumes; a unit still computing its initial population, Tr-GIGP's say, finishes that "
+                "first)")
 
 
 def machine_name() -> str:
@@ -239,25 +208,6 @@ def say(msg: str) -> None:
 
 # --------------------------------------------------------------------------- files
 
-def atomic_savez(path: Path, **arrays) -> None:
-    """np.savez_compressed to a temporary file in the same folder, fsync, then rename over `path`."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    with open(tmp, "wb") as f:
-        np.savez_compressed(f, **arrays)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
-
-
-def atomic_write_text(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    with open(tmp, "w") as f:
-        f.write(text)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
-
-
 class RunFolder:
     """Layout of a run folder.
 
@@ -266,10 +216,17 @@ class RunFolder:
     cells/ID.npz, ID.json  one target cell: final population X, F and its metrics (pop_*), the
                          per-generation history (hist_*, hist_F: (G + 1, N, 2) objectives)
     checkpoints/UID.npz    the latest checkpoint of an unfinished unit
+    SHA256SUMS             in the folder and in source/, cells/, checkpoints/: the SHA-256 of
+                         every file written there (trgo_jax.study.integrity)
+    quarantine/            files that failed verification, moved aside (their units recompute)
+    locks/HOST__PID.json   one per running sweep (trgo_jax.study.lock)
     summary.csv, report.md, plots/*.png
     finished_elsewhere.txt optional: target cell ids, one a line, finished and kept in another
                          folder; they count as finished here (a long study that moves between
                          machines which cannot carry every result: experiments/gpu_chunk.sh)
+
+    A result counts as finished when its .npz and .json are verified: :meth:`repair` checks every
+    file before a sweep computes, and moves any that fails into quarantine/.
     """
 
     ELSEWHERE = "finished_elsewhere.txt"
@@ -281,6 +238,15 @@ class RunFolder:
         self.cells = self.root / "cells"
         self.checkpoints = self.root / "checkpoints"
         self.plots = self.root / "plots"
+
+    def repair(self) -> list[Path]:
+        """Verify the folder's results and checkpoints; quarantine (and name) each that fails.
+        Returns the paths moved."""
+        return integrity.repair(self.root, [self.source, self.cells, self.checkpoints], ("*.npz", "*.json"), say)
+
+    def compact(self) -> None:
+        for folder in (self.root, self.source, self.cells, self.checkpoints):
+            integrity.compact(folder)
 
     def finished_elsewhere(self) -> set[str]:
         path = self.root / self.ELSEWHERE
@@ -297,10 +263,13 @@ class RunFolder:
         return self.checkpoints / f"{unit.uid}.npz"
 
     def done(self, unit: Unit) -> bool:
-        """Every cell of the unit has its result file (or, for target cells, is listed in
-        finished_elsewhere.txt; source runs are always needed here, by the targets)."""
+        """Every cell of the unit has its result files, .npz and .json (or, for target cells, is
+        listed in finished_elsewhere.txt; source runs are always needed here, by the targets).
+        Files are verified once, by :meth:`repair`, before the sweep computes."""
         elsewhere = self.finished_elsewhere() if unit.phase != "source" else set()
-        return all(c in elsewhere or self.result_path(unit.phase, c).exists() for c in unit.cell_ids())
+        return all(c in elsewhere or (self.result_path(unit.phase, c).exists()
+                                      and self.result_path(unit.phase, c).with_suffix(".json").exists())
+                   for c in unit.cell_ids())
 
 
 def check_writable(root: Path) -> None:
@@ -317,36 +286,68 @@ def check_writable(root: Path) -> None:
 GRID_FIELDS = ("targets", "algorithms", "strategies", "seeds")
 
 
-def prepare_run_folder(run: RunFolder, cfg: SweepConfig, fresh: bool) -> None:
-    """Record the resolved config; refuse to mix two configs in one folder.
+def recorded_config(run: RunFolder) -> tuple[dict | None, str | None]:
+    """(the config recorded in the folder, or None; why it cannot be read, or None). Read only."""
+    path = run.root / RunFolder.CONFIG
+    if not path.exists():
+        return None, None
+    problem = integrity.verify(path, record=False)
+    if problem is None:
+        old = yaml.safe_load(path.read_text())
+        if isinstance(old, dict):
+            return old, None
+        problem = f"is not a mapping of config fields (a {type(old).__name__})"
+    return None, problem
+
+
+def config_must_be_written(run: RunFolder, cfg: SweepConfig) -> bool:
+    """Whether the folder's config.yaml must be (re)written for `cfg`. Raises ConfigError when
+    the folder holds another config's results. Read only.
 
     A config that only adds to the grid (more targets, algorithms, strategies or seeds, every
     other field equal) may reuse the folder: finished cells keep their numbers, because keys
     depend on a cell's identity only, and the recorded config becomes the larger one.
     """
-    check_writable(run.root)
+    old, _ = recorded_config(run)
     resolved = cfg.to_dict()
+    if old is None or old == resolved:
+        return old is None
+    diff = sorted(k for k in set(old) | set(resolved) if old.get(k) != resolved.get(k))
+    grows = all(k in GRID_FIELDS + ("name", "description") for k in diff) and all(
+        isinstance(old.get(k, []), list) and set(map(str, old.get(k, []))) <= set(map(str, resolved[k]))
+        for k in GRID_FIELDS)
+    if not grows:
+        raise ConfigError(
+            f"run folder {str(run.root)!r} holds results of another config (fields differ: "
+            f"{', '.join(diff)}); pass --fresh to discard them or --out for another folder")
+    return True
+
+
+def prepare_run_folder(run: RunFolder, cfg: SweepConfig, fresh: bool) -> None:
+    """Record the resolved config; refuse to mix two configs in one folder
+    (:func:`config_must_be_written`). --fresh first deletes every earlier result.
+
+    A config.yaml that cannot be read is named, moved into quarantine/ and replaced by this
+    run's: the results kept beside it are still verified file by file, and their physics is
+    checked against this run's (check_same_simulation).
+    """
+    check_writable(run.root)
     path = run.root / RunFolder.CONFIG
     if fresh:
-        for d in (run.source, run.cells, run.checkpoints, run.plots):
+        for d in (run.source, run.cells, run.checkpoints, run.plots, run.root / integrity.QUARANTINE):
             if d.exists():
                 shutil.rmtree(d)
-        for f in ("summary.csv", "report.md", RunFolder.ELSEWHERE):
+        for f in ("summary.csv", "report.md", RunFolder.ELSEWHERE, RunFolder.CONFIG, integrity.SUMS):
             (run.root / f).unlink(missing_ok=True)
-    elif path.exists():
-        old = yaml.safe_load(path.read_text())
-        if old != resolved:
-            diff = sorted(k for k in set(old) | set(resolved) if old.get(k) != resolved.get(k))
-            grows = all(k in GRID_FIELDS + ("name", "description") for k in diff) and all(
-                set(old.get(k, [])) <= set(resolved[k]) for k in GRID_FIELDS)
-            if not grows:
-                raise ConfigError(
-                    f"run folder {str(run.root)!r} holds results of another config (fields differ: "
-                    f"{', '.join(diff)}); pass --fresh to discard them or --out for another folder")
-            fresh = True  # record the grown config
+    write = config_must_be_written(run, cfg)
+    _, problem = recorded_config(run)
+    if problem is not None:
+        dest = integrity.quarantine(path, run.root)
+        say(f"{RunFolder.CONFIG} {problem}; moved to {dest.relative_to(run.root)} and replaced by this "
+            "run's config (the results beside it are verified one by one)")
     run.create()
-    if not path.exists() or fresh:
-        atomic_write_text(path, yaml.safe_dump(resolved, sort_keys=False))
+    if write:
+        integrity.write_text(path, yaml.safe_dump(cfg.to_dict(), sort_keys=False))
 
 
 # --------------------------------------------------------------------------- evaluation
@@ -358,22 +359,24 @@ def simulation_of(ev) -> dict:
 
 
 def recorded_simulations(run: RunFolder) -> dict[tuple, str]:
-    """(backend, impl, solver) of the results and checkpoints in a run folder, each with one
-    file that has it. Cells and checkpoints from before these were recorded say nothing."""
+    """(backend, impl, solver) of the verified results and checkpoints in a run folder, each with
+    one file that has it. Cells and checkpoints from before these were recorded say nothing; files
+    that fail verification are left out (the sweep quarantines them). Read only."""
     seen: dict[tuple, str] = {}
     for folder in (run.source, run.cells):
         for path in sorted(folder.glob("*.json")):
-            try:
-                info = json.loads(path.read_text())
-            except (OSError, ValueError):
+            if integrity.verify(path, record=False) is not None:
                 continue
-            if "backend" in info and "solver" in info:
+            info = json.loads(path.read_text())
+            if isinstance(info, dict) and "backend" in info and "solver" in info:
                 seen.setdefault((info["backend"], info.get("impl", "jax"), info["solver"]), path.name)
     for path in sorted(run.checkpoints.glob("*.npz")):
+        if integrity.verify(path, record=False) is not None:
+            continue
         try:
             with np.load(path) as z:
                 segments = json.loads(str(z["meta"])).get("segments") or []
-        except (OSError, ValueError, KeyError):
+        except (ValueError, KeyError, AttributeError):
             continue
         for seg in segments:
             if "backend" in seg:
@@ -652,14 +655,14 @@ class Engine:
             if max(us.init_evals) > N:  # a transfer strategy's: worth a line in long logs
                 say(f"{unit.uid}: initial population ready, {sum(us.init_evals):,} simulations "
                     f"({time.perf_counter() - t_unit:.0f} s)")
-            if stop_requested():  # the initial population (Tr-GIGP's inner solver, say) is kept
+            if stop.requested():  # the initial population (Tr-GIGP's inner solver, say) is kept
                 raise Stopped(unit.uid)
         else:
             states, us = restored
             us.segments.append(self._segment(us.gen, us.gen))
             say(f"resumed {unit.uid} at generation {us.gen}")
         if self.sink is not None:
-            self._log_sink(unit, states, alg, us, terrain=True)
+            self._stream(self._log_sink, unit, states, alg, us, True)
 
         kind, step, pop = self.step_fns(unit, alg, states, keys)
         if self.progress is not None:
@@ -696,18 +699,29 @@ class Engine:
             us.gen = g
             us.segments[-1]["to"] = g
             if self.sink is not None:
-                self._log_sink(unit, states, alg, us)
+                self._stream(self._log_sink, unit, states, alg, us)
             if self.progress is not None:
                 self.progress.update(1)
-            stop = g < G and stop_requested()  # read once: a signal between two reads would skip the save
-            if stop or (g < G and g % cfg.checkpoint_every == 0):
+            halt = g < G and stop.requested()  # read once: a signal between two reads would skip the save
+            if halt or (g < G and g % cfg.checkpoint_every == 0):
                 self._save_checkpoint(ck, unit, states, us)
-            if stop:
+            if halt:
                 raise Stopped(unit.uid)
         self._write_results(unit, states, pop, us)
         ck.unlink(missing_ok=True)
         if self.sink is not None:
-            self._log_best_gaits(unit)
+            self._stream(self._log_best_gaits, unit)
+
+    def _stream(self, log, *args) -> None:
+        """Call a sink logger; a sink that fails is named once and dropped: the results never
+        depend on the viewer."""
+        try:
+            log(*args)
+        except Exception as err:  # noqa: BLE001 - whatever the viewer does, the sweep goes on
+            sink, self.sink = self.sink, None
+            if sink is not None:
+                say(f"--rerun: logging failed ({type(err).__name__}: {err}); the sweep goes on without it")
+                sink.close()
 
     @staticmethod
     def _record(h: dict, gen: int, evals: int, wall: float, F_all: np.ndarray, valid: np.ndarray,
@@ -753,22 +767,26 @@ class Engine:
         arrays["init_wall_s"] = np.array(us.init_wall_s)
         arrays["meta"] = np.array(json.dumps({"version": CKPT_VERSION, "uid": unit.uid, "gen": us.gen,
                                               "n_leaves": len(leaves), "segments": _nonempty(us.segments)}))
-        atomic_savez(path, **arrays)
+        integrity.savez(path, arrays)
 
     def _load_checkpoint(self, path: Path, unit: Unit, alg, N: int):
-        """(states, UnitState) from a checkpoint, or None if it belongs to something else."""
+        """(states, UnitState) from a checkpoint, or None if it belongs to something else (then
+        it is quarantined, named, and the unit starts over)."""
         S = len(unit.seeds)
         with np.load(path) as z:
             meta = json.loads(str(z["meta"]))
-            if meta.get("version") != CKPT_VERSION or meta.get("uid") != unit.uid:
-                return None
             # the pytree structure comes from tracing init on shapes only (no compute)
             template = jax.eval_shape(jax.vmap(alg.init), jax.ShapeDtypeStruct((S, 2), jnp.uint32),
                                       jax.ShapeDtypeStruct((S, N, 54), jnp.float32),
                                       jax.ShapeDtypeStruct((S, N, 2), jnp.float32))
             tleaves, treedef = jax.tree_util.tree_flatten(template)
-            if meta["n_leaves"] != len(tleaves):
-                raise RuntimeError(f"checkpoint {path} does not match the algorithm state; delete it")
+            if (meta.get("version") != CKPT_VERSION or meta.get("uid") != unit.uid
+                    or meta.get("n_leaves") != len(tleaves)):
+                z.close()
+                dest = integrity.quarantine(path, self.run.root)
+                say(f"{path.relative_to(self.run.root)}: a checkpoint of another unit, version or algorithm "
+                    f"state; moved to {dest.relative_to(self.run.root)}, and {unit.uid} starts over")
+                return None
             leaves = [jnp.asarray(z[f"leaf_{i}"], dtype=t.dtype) for i, t in enumerate(tleaves)]
             us = UnitState(
                 gen=int(meta["gen"]),
@@ -809,8 +827,8 @@ class Engine:
             # population's objectives and metrics (a committed results folder keeps no .npz)
             final = report_mod.final_to_json(arrays["F"], {k: arrays[f"pop_{k}"] for k in report_mod.FINAL_METRICS})
             summary = dict(info, history={k: us.hist[i][k] for k in HISTORY_KEYS if k != "F"}, final=final)
-            atomic_write_text(path.with_suffix(".json"), json.dumps(summary, indent=1))
-            atomic_savez(path, **arrays)  # last: its existence marks the cell finished
+            integrity.write_text(path.with_suffix(".json"), json.dumps(summary, indent=1))
+            integrity.savez(path, arrays)  # last: with the JSON, it marks the cell finished
 
     def _log_best_gaits(self, unit: Unit) -> None:
         """Stream each finished cell's best gait (torso line strip and pose over simulated time),
@@ -901,27 +919,41 @@ def run_concurrently(units: list[Unit], fn, pool) -> None:
 STOPPED = "<stopped>"  # the key in run_sweep's result when a stop was requested
 
 
-def run_sweep(cfg: SweepConfig, run: RunFolder, k: int, n: int, rerun_mode: str = "off",
-              progress: bool = True, concurrent: bool = True, max_batch: int | None = None) -> dict[str, str] | None:
-    """Run shard k of n into `run`. Returns {unit id: error} of failed units (empty: all
-    done; the key STOPPED when a stop was requested, see graceful_stop), or None when the
-    evaluator options are invalid (nothing was simulated).
+def check_evaluators(engine: Engine) -> None:
+    """Build every terrain's evaluator (still before any episode): invalid simulation options
+    raise ConfigError naming the field."""
+    cfg = engine.cfg
+    try:
+        for name in (cfg.source.terrain,) + cfg.targets:
+            engine.evaluator(name)
+    except (TypeError, ValueError) as err:
+        raise ConfigError(f"config field 'simulation': {err}") from None
+
+
+def open_sink(mode: str):
+    """The Rerun sink for --rerun MODE, or None (said in one line) where no viewer can open:
+    the sweep's results and report never wait on the viewer."""
+    from trgo_jax.viz.rerun_sink import RerunSink, ViewerUnavailable
+
+    try:
+        sink = RerunSink().open(mode)
+    except ViewerUnavailable as err:
+        say(f"--rerun {mode}: {err}; the sweep goes on without a viewer")
+        return None
+    sink.send_blueprint()
+    return sink
+
+
+def run_sweep(engine: Engine, k: int, n: int, rerun_mode: str = "off", progress: bool = True,
+              concurrent: bool = True, max_batch: int | None = None) -> dict[str, str]:
+    """Run shard k of n of the engine's config into its run folder (checked and prepared:
+    see main). Returns {unit id: error} of failed units (empty: all done; the key STOPPED when a
+    stop was requested, trgo_jax.study.stop).
 
     concurrent (jittable backends): run the units of a phase in threads whose simulations are
     batched together, at most `max_batch` gaits per program (None: sim.pool.default_max_batch of
     the physics); otherwise one unit after another."""
-    engine = Engine(cfg, run, cfg.backend)
-    try:  # evaluator options are checked by building the evaluators, still before any episode
-        for name in (cfg.source.terrain,) + cfg.targets:
-            engine.evaluator(name)
-    except (TypeError, ValueError) as err:
-        print(f"error: config field 'simulation': {err}", file=sys.stderr)
-        return None
-    try:
-        check_same_simulation(run, engine.simulation())
-    except ConfigError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return None
+    cfg, run = engine.cfg, engine.run
     sources, targets = expand(cfg, engine.jittable())
     mine = shard(targets, k, n)
     needed = [s for s in sources
@@ -931,11 +963,8 @@ def run_sweep(cfg: SweepConfig, run: RunFolder, k: int, n: int, rerun_mode: str 
     total = sum(cfg.source.generations if u.phase == "source" else cfg.generations for u in todo)
     failed: dict[str, str] = {}
     stopped: list[str] = []
-    if rerun_mode != "off":
-        from trgo_jax.viz.rerun_sink import RerunSink
-
-        engine.sink = RerunSink().open(rerun_mode)
-        engine.sink.send_blueprint()
+    if rerun_mode != "off" and todo and not stop.requested():
+        engine.sink = open_sink(rerun_mode)
     from tqdm import tqdm
 
     def run_one(u: Unit) -> None:
@@ -943,7 +972,7 @@ def run_sweep(cfg: SweepConfig, run: RunFolder, k: int, n: int, rerun_mode: str 
         if needs_source(u) and any(uid in failed for uid in src):
             failed[u.uid] = "its source run failed"
             return
-        if stop_requested():
+        if stop.requested():
             return  # not started
         err_file = run.checkpoints / f"{u.uid}.error.txt"
         try:
@@ -955,7 +984,7 @@ def run_sweep(cfg: SweepConfig, run: RunFolder, k: int, n: int, rerun_mode: str 
             import traceback
 
             failed[u.uid] = f"{type(err).__name__}: {err}"
-            atomic_write_text(err_file, traceback.format_exc())
+            integrity.write_text(err_file, traceback.format_exc(), record=False)
             say(f"unit {u.uid} failed: {failed[u.uid]} (traceback in {err_file}; a rerun retries it)")
 
     t_start = time.perf_counter()
@@ -968,7 +997,7 @@ def run_sweep(cfg: SweepConfig, run: RunFolder, k: int, n: int, rerun_mode: str 
             # source runs and the target units that do not need them (Random); phase 2: the rest.
             for phase in ("source", "target"):
                 units = [u for u in todo if needs_source(u) == (phase == "target")]
-                if not units or stop_requested():
+                if not units or stop.requested():
                     continue
                 engine.start_pool(sorted({u.terrain for u in units}, key=str), max_batch)
                 run_concurrently(units, run_one, engine.pool)
@@ -987,26 +1016,44 @@ def run_sweep(cfg: SweepConfig, run: RunFolder, k: int, n: int, rerun_mode: str 
                 run_one(u)
     if engine.sink is not None:
         engine.sink.close()
+    run.compact()
     finished = sum(run.done(u) for u in todo)
     say(f"{finished} of {len(todo)} unit(s) finished in {time.perf_counter() - t_start:.1f} s "
         f"({len(needed) + len(mine) - len(todo)} done before, {len(failed)} failed)")
-    if stop_requested() and finished + len(failed) < len(todo):  # something is left to resume
+    if stop.requested() and finished + len(failed) < len(todo):  # something is left to resume
         unstarted = len(todo) - finished - len(stopped) - len(failed)
         failed = {**failed, STOPPED: f"{len(stopped)} unit(s) checkpointed, {unstarted} not started"}
     return failed
 
 
+def _stopped_before_work() -> int:
+    print("stopped before any work; run the same command to start", file=sys.stderr)
+    return stop.EXIT_STATUS
+
+
 def main(argv: list[str] | None = None) -> int:
+    """The command line. Everything is validated before the run folder is touched; then the
+    folder is locked (trgo_jax.study.lock), verified (RunFolder.repair), computed into, reported."""
+    with stop.handling(STOP_MESSAGE, say):
+        return _main(argv)
+
+
+def _main(argv: list[str] | None) -> int:
     from trgo_jax import parallel
 
     args = build_parser().parse_args(argv)
     # under a cluster launcher (srun, mpirun, JAX_COORDINATOR_ADDRESS): one JAX process per task,
     # each with its local GPUs; without --shard, task i of n runs shard i/n
     distributed = parallel.initialize_distributed()
+    fresh = args.fresh and not args.report_only
     try:
-        stored = Path(args.out) / RunFolder.CONFIG if args.out else None
-        if args.report_only and args.config is None and stored is not None and stored.exists():
-            cfg = config_mod.load(str(stored))  # report on the folder as it was run
+        run = RunFolder(Path(args.out)) if args.out else None
+        if args.report_only and args.config is None and run is not None and (run.root / RunFolder.CONFIG).exists():
+            old, problem = recorded_config(run)  # report on the folder as it was run
+            if problem is not None:
+                raise ConfigError(f"{run.root / RunFolder.CONFIG} {problem}; pass --config to report with a "
+                                  "config of your choice")
+            cfg = config_mod.validate(old)
         else:
             cfg = config_mod.load(args.config)
         if args.backend is not None:
@@ -1026,25 +1073,53 @@ def main(argv: list[str] | None = None) -> int:
         rerun_mode = _check_rerun(args.rerun)
         if args.max_batch is not None and args.max_batch < 1:
             raise ConfigError(f"--max-batch: got {args.max_batch}; allowed: a positive number of gaits")
-        run = RunFolder(Path(args.out) if args.out else Path("runs") / cfg.name)
-        prepare_run_folder(run, cfg, fresh=args.fresh and not args.report_only)
+        run = run or RunFolder(Path("runs") / cfg.name)
+        if not fresh:
+            config_must_be_written(run, cfg)  # read only: another config's folder is refused here
+        engine = None
+        if not args.report_only:
+            engine = Engine(run_cfg, run, run_cfg.backend)
+            check_evaluators(engine)
+            if not fresh:
+                check_same_simulation(run, engine.simulation())
+        if stop.requested():
+            return _stopped_before_work()
+        check_writable(run.root)
     except ConfigError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
-
-    from experiments import report
-
-    failed: dict[str, str] = {}
-    if not args.report_only:
-        with graceful_stop():
-            failed = run_sweep(run_cfg, run, k, n, rerun_mode, progress=not args.no_progress,
-                               concurrent=not args.sequential, max_batch=args.max_batch)
-        if failed is None:
-            return 2
+    if args.report_only:
+        prepare_run_folder(run, cfg, fresh=False)
+        return _report(run, cfg, failed={})
+    lock = RunLock(run.root, (k, n), fresh=fresh)
+    try:
+        lock.acquire(note=say)
+    except RunFolderLocked as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    forget = stop.on_abort(lock.release)
+    try:
+        if len(holders(run.root)) == 1:  # no other sweep writes here: a dead one's temporaries can go
+            integrity.remove_stale_temporaries([run.root, run.source, run.cells, run.checkpoints])
+        prepare_run_folder(run, cfg, fresh=fresh)
+        run.repair()
+        if stop.requested():
+            return _stopped_before_work()
+        failed = run_sweep(engine, k, n, rerun_mode, progress=not args.no_progress,
+                           concurrent=not args.sequential, max_batch=args.max_batch)
         if STOPPED in failed:
             print(f"stopped: {failed[STOPPED]}; run the same command to resume (no report written)",
                   file=sys.stderr)
-            return 130
+            return stop.EXIT_STATUS
+        return _report(run, cfg, failed)
+    finally:
+        forget()
+        lock.release()
+
+
+def _report(run: RunFolder, cfg: SweepConfig, failed: dict) -> int:
+    from experiments import report
+
     try:
         path = report.write_all(run.root, cfg)
     except ValueError as err:

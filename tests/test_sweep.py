@@ -167,14 +167,6 @@ def test_lookup_rows_tracks_metrics_through_selection():
     assert np.isnan(stranger["wv"][0]) and not stranger["success"][0]
 
 
-def test_atomic_savez_leaves_no_temporary(tmp_path):
-    p = tmp_path / "a.npz"
-    sweep.atomic_savez(p, x=np.arange(3))
-    sweep.atomic_savez(p, x=np.arange(4))
-    assert np.array_equal(np.load(p)["x"], np.arange(4))
-    assert [q.name for q in Path(tmp_path).iterdir()] == ["a.npz"]
-
-
 def test_the_sweep_sets_xlas_cpu_flag_before_jax_starts():
     """The XLA-CPU scheduler flag (MJX-NOTES.md: a vmapped mjx.step can hang) only counts if it is
     in XLA_FLAGS when JAX starts its backend, which the sweep's engine does before it imports

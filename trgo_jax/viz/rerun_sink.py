@@ -28,6 +28,9 @@ the blueprint has one front tab and one 3-D tab per key.
 from __future__ import annotations
 
 import math
+import os
+import sys
+import threading
 import uuid
 import zlib
 from pathlib import Path
@@ -46,6 +49,22 @@ TORSO_HALF_SIZES = (0.36, 0.21, 0.05)
 """Half extents of the torso box drawn at the pose, m (SPEC §1: 0.72 x 0.42 x 0.10)."""
 STRATEGY_COLORS = {"random": (230, 75, 60), "platdata": (130, 130, 130), "trgo": (50, 170, 80)}
 """viz.plots' red / black / green, with PlatData grey (visible on light and dark themes)."""
+CLOSE_TIMEOUT_S = 10.0
+"""Longest wait for a viewer or server to take what is still buffered when the sink closes."""
+
+
+class ViewerUnavailable(RuntimeError):
+    """No viewer can be spawned here (no display, or no viewer executable); the message says
+    what to use instead."""
+
+
+def display_missing() -> str | None:
+    """Why a native viewer window cannot open on this machine (None: it may). Linux needs an X11
+    or Wayland display; other systems are assumed to have one."""
+    if sys.platform.startswith("linux") and not any(
+            os.environ.get(v) for v in ("DISPLAY", "WAYLAND_DISPLAY", "WAYLAND_SOCKET")):
+        return "no display here (neither DISPLAY nor WAYLAND_DISPLAY is set)"
+    return None
 
 
 def cell_path(terrain: str, algorithm: str, strategy: str, seed: int) -> str:
@@ -128,9 +147,17 @@ class RerunSink:
         self.mode = mode
         if kind == "off":
             return self
+        if kind == "spawn" and display_missing():
+            raise ViewerUnavailable(f"{display_missing()}, so no viewer window can open; record to a file "
+                                    "instead with save:PATH (e.g. --rerun save:run.rrd) and open it where there "
+                                    "is a display (rerun run.rrd)")
         rec = rr.RecordingStream(self.application_id, recording_id=self.recording_id)
         if kind == "spawn":
-            rec.spawn()
+            try:
+                rec.spawn()
+            except RuntimeError as err:  # no viewer executable on PATH, say
+                raise ViewerUnavailable(f"the viewer could not be started ({str(err).strip().splitlines()[0]}); "
+                                        "use save:PATH to record to a file instead") from None
         elif kind == "save":
             path = Path(arg).expanduser()
             path.parent.mkdir(parents=True, exist_ok=True)
@@ -301,15 +328,40 @@ class RerunSink:
         if isinstance(self._blueprint_sent, tuple) and self._layout() != self._blueprint_sent:
             self.send_blueprint()
 
-    def close(self) -> None:
-        """Send the blueprint if it was never sent, flush, and finish the file or stream."""
+    def close(self, timeout_s: float = CLOSE_TIMEOUT_S) -> bool:
+        """Send the blueprint if it was never sent, flush, and finish the file or stream, waiting
+        at most ``timeout_s`` for a viewer or server that does not take the data (what is left
+        is dropped, with a line on stderr). Returns whether everything was delivered."""
         if self.rec is None:
-            return
+            return True
+        rec, self.rec = self.rec, None
         if self._blueprint_sent is None:
-            self.send_blueprint()
-        self.rec.flush()
-        self.rec.disconnect()
-        self.rec = None
+            self._blueprint_sent = True
+            rec.send_blueprint(self.blueprint())
+        outcome: list = []
+
+        def finish():
+            try:
+                rec.flush(timeout_sec=timeout_s)
+                outcome.append(None)
+            except Exception as err:  # noqa: BLE001 - reported below
+                outcome.append(err)
+            try:
+                rec.disconnect()
+            except Exception:  # noqa: BLE001 - nothing more to deliver
+                pass
+
+        # in a daemon thread: a sink that never drains must not keep the caller (or the
+        # process, at exit) waiting, and the caller's signal handlers keep running meanwhile
+        worker = threading.Thread(target=finish, name="rerun-close", daemon=True)
+        worker.start()
+        worker.join(timeout_s + 2.0)
+        if outcome and outcome[0] is None:
+            return True
+        why = f"{type(outcome[0]).__name__}: {outcome[0]}" if outcome else "timed out"
+        print(f"rerun {self.mode}: the recording was not delivered within {timeout_s:g} s ({why}); "
+              "what was not sent is dropped", file=sys.stderr)
+        return False
 
 
 def terrain_mesh(terrain) -> rr.Mesh3D:

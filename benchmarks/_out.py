@@ -1,0 +1,62 @@
+"""Where a benchmark writes its results, and how.
+
+- By default into ``runs/benchmarks/NAME.{json,md}``: a run never overwrites the result files
+  committed under ``benchmarks/results/`` (which the docs quote) unless ``--out`` names them.
+- Every row is saved as it finishes (:class:`Results`), atomically, so an interrupted run keeps
+  what it measured.
+- A missing optional dependency stops the run before any work with one line naming the extra
+  that brings it (:func:`require`).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import sys
+from pathlib import Path
+
+from trgo_jax.study.integrity import write_text
+
+DEFAULT_DIR = Path("runs") / "benchmarks"
+
+
+def out_path(out: str | None, name: str) -> Path:
+    """The results path without suffix: ``--out`` as given, else ``runs/benchmarks/NAME``."""
+    return Path(out) if out else DEFAULT_DIR / name
+
+
+def require(module: str, extra: str = "bench", instead: str | None = None) -> None:
+    """Exit (status 2) with one line when ``module`` cannot be imported: it comes with the
+    ``[extra]`` extra; ``instead`` names an option that runs without it."""
+    if importlib.util.find_spec(module) is None:
+        alt = f", or pass {instead} to run without it" if instead else ""
+        sys.exit(f'error: {module} is not installed; it comes with the {extra} extra: pip install -e ".[{extra}]"{alt}')
+
+
+class Results:
+    """A benchmark's results: a JSON record plus its Markdown rendering, both rewritten
+    (atomically) each time a row is added.
+
+    ``record``: the JSON object (device, command, and a list per section of rows);
+    ``to_markdown(record) -> str``.
+    """
+
+    def __init__(self, path: Path, record: dict, to_markdown):
+        self.path = Path(path)
+        self.record = record
+        self.to_markdown = to_markdown
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+
+    def add(self, section: str, row: dict) -> None:
+        self.record.setdefault(section, []).append(row)
+        self.save()
+
+    def save(self) -> None:
+        write_text(self.path.with_suffix(".json"), json.dumps(self.record, indent=1) + "\n", record=False)
+        write_text(self.path.with_suffix(".md"), self.to_markdown(self.record), record=False)
+
+    def done(self) -> None:
+        """Print the Markdown and where the files are."""
+        self.save()
+        print(self.to_markdown(self.record))
+        print(f"wrote {self.path.with_suffix('.json')} and {self.path.with_suffix('.md')}", file=sys.stderr)
