@@ -10,7 +10,7 @@
 
 from __future__ import annotations
 
-import importlib.util
+import importlib
 import json
 import sys
 from pathlib import Path
@@ -28,7 +28,9 @@ def out_path(out: str | None, name: str) -> Path:
 def require(module: str, extra: str = "bench", instead: str | None = None) -> None:
     """Exit (status 2) with one line when ``module`` cannot be imported: it comes with the
     ``[extra]`` extra; ``instead`` names an option that runs without it."""
-    if importlib.util.find_spec(module) is None:
+    try:
+        importlib.import_module(module)
+    except ImportError:
         alt = f", or pass {instead} to run without it" if instead else ""
         sys.exit(f'error: {module} is not installed; it comes with the {extra} extra: pip install -e ".[{extra}]"{alt}')
 

@@ -20,10 +20,14 @@ Reproducibility: every key is derived from (seed, unit identity) by `fold_in` of
 of the names, generation g uses fold_in(cell_key, g), never the order of execution, so that
 --shard, resume and a single uninterrupted run give the same numbers. A unit checkpoints its
 full state (algorithm pytree, counters, per-generation metrics) every `checkpoint_every`
-generations, written to a temporary file and renamed (atomic); finished cells are skipped.
-Interrupting (SIGINT, e.g. Ctrl-C, or SIGTERM) stops gracefully: every running unit finishes its
-generation, checkpoints it and returns, and the sweep exits with status 130 without a report; the
-same command resumes with nothing lost. A second signal aborts at once (back to the last checkpoint).
+generations, written to a temporary file and renamed (atomic), its SHA-256 recorded; finished
+cells are skipped. Before it computes, a sweep verifies every file of its folder and moves one
+that fails into quarantine/, to be computed again (trgo_jax.study.integrity); it locks the
+folder against a second sweep (trgo_jax.study.lock). Interrupting (SIGINT, e.g. Ctrl-C, or
+SIGTERM, from the first line on) stops gracefully: every running unit finishes its generation,
+checkpoints it and returns, and the sweep exits with status 130 without a report; the same
+command resumes with nothing lost. A second signal exits at once (back to the last checkpoint).
+docs/reliability.md lists the faults a run folder survives.
 
 Costs: `evals` counts every simulated episode (initial population included: random samples,
 re-evaluating POP_S on the target, TCA target samples and the inner solver of Tr-GIGP), `wall_s`
@@ -1074,8 +1078,11 @@ def _main(argv: list[str] | None) -> int:
         if args.max_batch is not None and args.max_batch < 1:
             raise ConfigError(f"--max-batch: got {args.max_batch}; allowed: a positive number of gaits")
         run = run or RunFolder(Path("runs") / cfg.name)
+        lock = RunLock(run.root, (k, n), fresh=fresh)
+        if not args.report_only:
+            lock.check()  # read only, as every check here: nothing is written before all pass
         if not fresh:
-            config_must_be_written(run, cfg)  # read only: another config's folder is refused here
+            config_must_be_written(run, cfg)  # another config's folder is refused here
         engine = None
         if not args.report_only:
             engine = Engine(run_cfg, run, run_cfg.backend)
@@ -1085,13 +1092,12 @@ def _main(argv: list[str] | None) -> int:
         if stop.requested():
             return _stopped_before_work()
         check_writable(run.root)
-    except ConfigError as err:
+    except (ConfigError, RunFolderLocked) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
     if args.report_only:
         prepare_run_folder(run, cfg, fresh=False)
         return _report(run, cfg, failed={})
-    lock = RunLock(run.root, (k, n), fresh=fresh)
     try:
         lock.acquire(note=say)
     except RunFolderLocked as err:

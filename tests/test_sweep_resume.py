@@ -306,9 +306,11 @@ def test_report_from_the_json_alone(runs, tmp_path):
     body = lambda p: [l for l in p.read_text().splitlines() if not l.startswith(drop)]
     assert body(f / "report.md") == body(runs["A"] / "report.md")
     assert (f / "plots" / "E1__nsga2__fronts.png").stat().st_size > 5000
-    # a JSON written before it kept the final population: refused, and the report is kept
+    # a JSON written before it kept the final population (and before the folder kept checksums):
+    # refused, and the report is kept
     cell = f / "cells" / f"{CELLS[0]}.json"
     cell.write_text(json.dumps({k: v for k, v in json.loads(cell.read_text()).items() if k != "final"}))
+    (f / "cells" / "SHA256SUMS").unlink()
     before = (f / "report.md").read_text()
     out = subprocess.run([sys.executable, "-m", "experiments.sweep", "--out", str(f), "--report-only"],
                          cwd=REPO, env=_env(tmp_path / "cache"), capture_output=True, text=True, timeout=240)

@@ -101,6 +101,13 @@ class RunLock:
             return True
         return other.shard[1] != self.shard[1] or other.shard[0] == self.shard[0]
 
+    def check(self) -> None:
+        """Raise RunFolderLocked if a live holder conflicts, touching nothing (a quick refusal
+        before the work of starting; :meth:`acquire` checks again under the mutex)."""
+        for other in holders(self.root):
+            if other.file != self.file and self._conflicts(other) and other.alive():
+                raise RunFolderLocked(self._refusal(other))
+
     def acquire(self, note=print) -> RunLock:
         folder = self.root / FOLDER
         folder.mkdir(parents=True, exist_ok=True)
