@@ -23,18 +23,18 @@ from trgo_jax.study import stop
 if __name__ == "__main__":
     stop.install("stopping after the current cell")  # before anything starts (trgo_jax.study.stop)
 
-import argparse  # noqa: E402
-import fnmatch  # noqa: E402
-import json  # noqa: E402
-import sys  # noqa: E402
-from dataclasses import dataclass  # noqa: E402
-from pathlib import Path  # noqa: E402
+import argparse
+import fnmatch
+import json
+import sys
+from dataclasses import dataclass
+from pathlib import Path
 
-import numpy as np  # noqa: E402
-import yaml  # noqa: E402
+import numpy as np
+import yaml
 
-from trgo_jax.study import integrity  # noqa: E402
-from trgo_jax.viz.rerun_sink import DEFAULT_PENALTY, RerunSink, ViewerUnavailable, cell_path, parse_mode  # noqa: E402
+from trgo_jax.study import integrity
+from trgo_jax.viz.rerun_sink import DEFAULT_PENALTY, RerunSink, ViewerUnavailable, cell_path, parse_mode
 
 
 @dataclass(frozen=True)

@@ -43,28 +43,28 @@ from trgo_jax.study import stop
 if __name__ == "__main__":
     stop.install()  # before JAX starts: a signal while it starts would be lost (trgo_jax.study.stop)
 
-import argparse  # noqa: E402
-import dataclasses  # noqa: E402
-import json  # noqa: E402
-import os  # noqa: E402
-import shutil  # noqa: E402
-import sys  # noqa: E402
-import threading  # noqa: E402
-import time  # noqa: E402
-import zlib  # noqa: E402
-from dataclasses import dataclass, field  # noqa: E402
-from pathlib import Path  # noqa: E402
-from typing import Any  # noqa: E402
+import argparse
+import dataclasses
+import json
+import os
+import shutil
+import sys
+import threading
+import time
+import zlib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
 
-import jax  # noqa: E402
-import jax.numpy as jnp  # noqa: E402
-import numpy as np  # noqa: E402
-import yaml  # noqa: E402
+import jax
+import jax.numpy as jnp
+import numpy as np
+import yaml
 
-from experiments import config as config_mod  # noqa: E402
-from experiments.config import ConfigError, SweepConfig, terrain_name  # noqa: E402
-from trgo_jax.study import integrity  # noqa: E402
-from trgo_jax.study.lock import RunFolderLocked, RunLock, holders  # noqa: E402
+from experiments import config as config_mod
+from experiments.config import ConfigError, SweepConfig, terrain_name
+from trgo_jax.study import integrity
+from trgo_jax.study.lock import RunFolderLocked, RunLock, holders
 
 HISTORY_KEYS = ("gen", "evals", "wall_s", "f1_mean", "f2_mean", "f1_min", "f2_min", "hv",
                 "success_rate", "offspring_success_rate", "front_size", "F")  # F: (N, 2) population objectives

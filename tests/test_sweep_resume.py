@@ -59,6 +59,7 @@ def _drop_segments(path):
     assert meta.pop("segments")[0]["from"] == -1
     arrays["meta"] = np.array(json.dumps(meta))
     np.savez(path, **arrays)
+    (path.parent / "SHA256SUMS").unlink()  # as a folder written before it kept checksums
 
 
 @pytest.fixture(scope="module")

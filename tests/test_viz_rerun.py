@@ -5,6 +5,7 @@ import json
 import time
 import uuid
 from collections import defaultdict
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,6 +20,7 @@ from trgo_jax.viz import rerun_sink
 from trgo_jax.viz.rerun_sink import RerunSink, cell_path, parse_mode
 
 PENALTY = 100.0
+REPO = Path(__file__).resolve().parents[1]
 
 
 # --------------------------------------------------------------------------- reading back
@@ -408,3 +410,26 @@ def test_sweep_streams_to_a_recording_that_matches_its_result_files(tmp_path):
                     assert redo[key]["generation"] == d["generation"]
                     assert np.allclose(np.concatenate([np.ravel(v) for v in redo[key][col]]),
                                        np.concatenate([np.ravel(v) for v in d[col]]))
+
+
+def test_closing_a_sink_nobody_receives_is_bounded(tmp_path):
+    """A viewer or server that never takes the data (here: nothing listens on the port) must not
+    hold the caller up: close() gives up after its timeout, says so, and the process exits."""
+    import socket
+    import subprocess
+    import sys
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    code = (
+        "import numpy as np\n"
+        "from trgo_jax.viz.rerun_sink import RerunSink\n"
+        f"sink = RerunSink().open('connect:rerun+http://127.0.0.1:{port}/proxy')\n"
+        "sink.log_generation('E1/nsga2/trgo/s0', 0, np.ones((4, 2)), None, {'hv': 1.0})\n"
+        "print('delivered' if sink.close(timeout_s=1.0) else 'dropped', flush=True)\n"
+        "import os; os._exit(0)\n")  # the exit's own wait for the server is rerun's, and bounded too
+    out = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip() == "dropped"
+    assert f"rerun connect:rerun+http://127.0.0.1:{port}/proxy: the recording was not delivered within 1 s" in out.stderr
