@@ -9,20 +9,20 @@ terrains x R rows each (steady state: best of ``--repeat`` calls after the compi
     python -m benchmarks.pool_throughput --terrains failure --rows 1000,3000 --impls jax,warp --out F
 
 ``--terrains``: ``paper`` (E1, E2, E3), ``failure`` (the nine terrains of ``failure.yaml``) or a
-comma-separated list. Writes ``OUT.json`` and ``OUT.md`` when ``--out`` is given.
+comma-separated list. Writes ``OUT.json`` and ``OUT.md``, each row as it finishes (default
+``runs/benchmarks/pool_throughput``).
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import time
-from pathlib import Path
 
 import jax
 import numpy as np
 
+from benchmarks._out import Results, out_path
 from benchmarks.machine import device_name
 from trgo_jax import gait
 from trgo_jax.sim import make_evaluator, mjx_backend
@@ -80,26 +80,23 @@ def main(argv: list[str] | None = None) -> dict:
     p.add_argument("--impls", default="jax,warp")
     p.add_argument("--episode", type=float, default=1.0)
     p.add_argument("--repeat", type=int, default=2)
-    p.add_argument("--out", default=None, help="output path without extension")
+    p.add_argument("--out", default=None,
+                   help="output path without extension (default runs/benchmarks/pool_throughput)")
     args = p.parse_args(argv)
     names = PRESETS.get(args.terrains) or [t.strip() for t in args.terrains.split(",") if t.strip()]
     result = {"device": device_name(), "jax": jax.__version__, "date": time.strftime("%Y-%m-%d %H:%M"),
               "command": "python -m benchmarks.pool_throughput " + " ".join(argv if argv is not None else os.sys.argv[1:]),
               "terrains": names, "rows": []}
+    res = Results(out_path(args.out, "pool_throughput"), result, markdown)
     for impl in [i.strip() for i in args.impls.split(",") if i.strip()]:
         for rows in [int(r) for r in args.rows.split(",")]:
             try:
                 r = time_pool(names, rows, impl, args.episode, args.repeat)
             except Exception as e:  # out of memory, a missing warp: record and go on
                 r = {"impl": impl, "terrains": len(names), "rows": rows, "error": f"{type(e).__name__}: {e}"[:300]}
-            result["rows"].append(r)
+            res.add("rows", r)
             print(r, flush=True)
-    if args.out:
-        out = Path(args.out)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        out.with_suffix(".json").write_text(json.dumps(result, indent=2))
-        out.with_suffix(".md").write_text(markdown(result))
-    print(markdown(result))
+    res.done()
     return result
 
 
