@@ -788,7 +788,7 @@ class Engine:
                     or meta.get("n_leaves") != len(tleaves)):
                 z.close()
                 dest = integrity.quarantine(path, self.run.root)
-                say(f"{path.relative_to(self.run.root)}: a checkpoint of another unit, version or algorithm "
+                say(f"{path.relative_to(self.run.root)} is a checkpoint of another unit, version or algorithm "
                     f"state; moved to {dest.relative_to(self.run.root)}, and {unit.uid} starts over")
                 return None
             leaves = [jnp.asarray(z[f"leaf_{i}"], dtype=t.dtype) for i, t in enumerate(tleaves)]
