@@ -191,8 +191,9 @@ def _handles_sigterm(pid: int) -> bool:
 
 @pytest.mark.parametrize("signals", [1, 2])
 def test_sigint_while_the_sweep_starts(base, tmp_path, signals):
-    """One SIGINT while JAX starts stops the sweep before any work (it used to be swallowed and the
-    sweep ran to the end); a second one exits at once; neither prints a traceback."""
+    """One SIGINT while JAX starts stops the sweep before any work (a KeyboardInterrupt raised in one
+    of JAX's callbacks would be dropped, and the sweep run to the end); a second one exits at once;
+    neither prints a traceback."""
     run = _copy(base, tmp_path / "run")
     for suffix in (".npz", ".json"):
         (run / "cells" / f"{CELL.format('random')}{suffix}").unlink()  # work it would do
