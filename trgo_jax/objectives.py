@@ -6,7 +6,8 @@ backend, so that the objectives themselves cannot differ between backends:
 - ``pos (S, 3)``: torso (IMU site) position, world frame, metres;
 - ``quat (S, 4)``: torso orientation (w, x, y, z);
 - ``acc (S, 3)``: accelerometer reading in the IMU frame, m/s^2 (gravity included, as a real IMU);
-- ``touch (S, 7)``: contact counts (``trgo_jax.robot.SENSOR_TOUCH``);
+- ``touch (S, 1 + feet)``: contact counts, every robot-terrain contact, then each foot's (a
+  robot's ``sensors.touch``, :class:`trgo_jax.robots.SensorLayout`);
 - ``p0 (3,)``: the torso position at t = 0.
 
 Definitions:
@@ -24,16 +25,15 @@ Definitions:
   ``FALL_TILT_DEG`` = 60 deg) from upright at any sample, or a blow-up: a non-finite sample, or a
   torso jump of more than ``MAX_SAMPLE_JUMP`` between two samples (C MuJoCo resets a simulation
   that becomes unstable instead of returning NaN). Every robot geom collides with the terrain
-  (:mod:`trgo_jax.robot`), so a torso resting on a rock is physics, not a fall: a high-centred
+  (:mod:`trgo_jax.robots`), so a torso resting on a rock is physics, not a fall: a high-centred
   robot simply makes no progress.
 - ``reached``: ``dX . V* >= target_distance`` (default ``TARGET_SPEED * T`` = 0.5 m in 5 s), the
   paper's target point ahead; ``success`` = reached, not fallen and not reversed ("navigating
   through the terrain to the target point").
 - ``stuck``: progress along ``V*`` over the last ``STUCK_WINDOW`` of the episode below
   ``STUCK_SPEED`` times that window's length (a robot caught on a rock or in a hollow).
-- ``body_contact``: the fraction of samples at which a torso, coxa, femur or tibia geom touched
-  the terrain (the robot's contact sensors, ``trgo_jax.robot.SENSOR_TOUCH``: all robot contacts
-  minus the feet's).
+- ``body_contact``: the fraction of samples at which a part other than a foot (torso, leg
+  segments) touched the terrain (the robot's contact sensors: all robot contacts minus the feet's).
 
 Everything is ``jax.numpy`` and vmaps over individuals; non-finite samples are replaced by zeros
 before any arithmetic, so no NaN reaches the objectives.
@@ -41,19 +41,18 @@ before any arithmetic, so no NaN reaches the objectives.
 
 from __future__ import annotations
 
-from typing import NamedTuple
+import dataclasses
+from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-from trgo_jax import robot
-
 ZETA_S = 0.5
 ZETA_Q = 0.5
 ST_SCALING = 50.0
 DEFAULT_PENALTY = 100.0
-FALL_TILT_DEG = robot.FALL_TILT_DEG
+FALL_TILT_DEG = 60.0  # deg, the default roll-over tilt (a robot may set its own)
 TARGET_SPEED = 0.1  # m/s, default success distance per second of episode
 # Progress along V* below this (m) counts as not walking forward: it keeps a robot that stands
 # still from flipping between "forward" and "reversed" on round-off (the paper's dX . V* > 0).
@@ -89,6 +88,45 @@ class Metrics(NamedTuple):
 BOOL_METRICS = ("fell", "reversed", "reached", "success", "stuck")
 """The flags among :class:`Metrics`' fields (the others are floats)."""
 
+OBJECTIVES = ("f1", "f2")
+"""The objectives, in the column order of :attr:`Evaluation.F`."""
+
+
+@jax.tree_util.register_dataclass
+@dataclasses.dataclass(frozen=True)
+class Evaluation:
+    """What an evaluator returns for gaits ``X (N, D)``: objectives ``F (N, 2)`` (``f1, f2``,
+    minimised) and ``metrics``, a dict of ``(N,)`` arrays (the other fields of :class:`Metrics`).
+
+    One type for both paths: jax arrays from a traced evaluation (``Evaluator.fn``, a pytree that
+    passes through ``jit``/``vmap``/``scan``), numpy from a host call (``Evaluator.__call__``; ``F``
+    float64). ``F, metrics = evaluation`` unpacks it; ``evaluation.f1``, ``evaluation.fell``, ...
+    read one objective column or metric."""
+
+    F: Any
+    metrics: dict
+
+    @classmethod
+    def of(cls, m: Metrics) -> "Evaluation":
+        """The evaluation of per-individual :class:`Metrics` (traceable)."""
+        d = m._asdict()
+        return cls(jnp.stack([d.pop(k) for k in OBJECTIVES], axis=-1), d)
+
+    def to_numpy(self) -> "Evaluation":
+        """The same evaluation on the host: ``F`` float64, metrics numpy arrays."""
+        return Evaluation(np.asarray(self.F, np.float64), {k: np.asarray(v) for k, v in self.metrics.items()})
+
+    def __iter__(self):
+        return iter((self.F, self.metrics))
+
+    def __getattr__(self, name: str):
+        fields = self.__dict__
+        if name in OBJECTIVES and "F" in fields:
+            return fields["F"][..., OBJECTIVES.index(name)]
+        if name in fields.get("metrics", ()):
+            return fields["metrics"][name]
+        raise AttributeError(f"{type(self).__name__!r} has no field, objective or metric {name!r}")
+
 
 def roll_pitch(quat: jax.Array) -> tuple[jax.Array, jax.Array]:
     """Roll (about x) and pitch (about y) in radians from (w, x, y, z) quaternions (ZYX Euler)."""
@@ -112,8 +150,8 @@ def evaluate_samples(
 ) -> Metrics:
     """Objectives and metrics of one episode (vmap it over individuals).
 
-    ``pos (S, 3)``, ``quat (S, 4)``, ``acc (S, 3)`` as in the module doc; ``touch (S, 7)``: the
-    contact counts of ``trgo_jax.robot.SENSOR_TOUCH`` (all robot contacts, then each foot's)."""
+    ``pos (S, 3)``, ``quat (S, 4)``, ``acc (S, 3)`` as in the module doc; ``touch (S, 1 + feet)``:
+    the contact counts (all robot contacts, then each foot's)."""
     finite = (jnp.all(jnp.isfinite(pos)) & jnp.all(jnp.isfinite(quat)) & jnp.all(jnp.isfinite(acc))
               & jnp.all(jnp.isfinite(touch)))
     pos = jnp.where(jnp.isfinite(pos), pos, 0.0)

@@ -12,7 +12,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from trgo_jax import gait, objectives, robot
+from trgo_jax import objectives
+from trgo_jax.objectives import Evaluation
+from trgo_jax.robots import DEFAULT_ROBOT, Robot, get_robot
 
 BACKENDS = ("auto", "mjx", "native")
 IMPLS = ("auto", "jax", "warp")  # MJX's implementations (backend mjx); see pick_impl
@@ -71,22 +73,16 @@ def pick_impl(impl: str = "auto", backend: str = "mjx", device_kind: str | None 
     return "warp" if warp_installed and "nvidia" in device_kind.lower() else "jax"
 
 
-def metrics_to_numpy(m: objectives.Metrics) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-    F = np.stack([np.asarray(m.f1, np.float64), np.asarray(m.f2, np.float64)], axis=-1)
-    out = {k: np.asarray(v) for k, v in m._asdict().items() if k not in ("f1", "f2")}
-    return F, out
-
-
 @dataclasses.dataclass
 class Evaluator:
-    """``F, metrics = ev(X)``.
+    """``F, metrics = ev(X)``: an :class:`~trgo_jax.objectives.Evaluation` of gaits of ``robot``.
 
-    ``X``: ``(N, 54)`` in ``[0, 1]``. ``F``: ``(N, 2)`` float64, ``(f1, f2)`` minimised.
+    ``X``: ``(N, n_params)`` in ``[0, 1]``. ``F``: ``(N, 2)`` float64, ``(f1, f2)`` minimised.
     ``metrics``: dict of ``(N,)`` arrays ``wv, fs, dtheta, dx, dy, displacement, st, fell,
     reversed, reached, success, stuck, body_contact`` (see :mod:`trgo_jax.objectives`).
 
-    ``jittable``: when true, ``fn`` is a pure JAX function ``X -> Metrics`` of the same physics
-    that can be used inside ``jit``/``scan`` (a whole generation as one program).
+    ``jittable``: when true, ``fn`` is a pure JAX function ``X -> Evaluation`` (jax arrays) of the
+    same physics that can be used inside ``jit``/``scan`` (a whole generation as one program).
     ``n_evals`` counts the simulations run through ``__call__``; ``sim_seconds`` their wall time.
     """
 
@@ -96,11 +92,11 @@ class Evaluator:
     omega: float
     penalty: float
     solver: tuple[int, int]
-    _run: Callable[[np.ndarray], objectives.Metrics]
-    fn: Callable[[jax.Array], objectives.Metrics] | None = None
+    _run: Callable[[np.ndarray], Evaluation]
+    fn: Callable[[jax.Array], Evaluation] | None = None
     _trajectory: Callable[[np.ndarray], np.ndarray] | None = None
     model: Any = None  # the compiled mujoco.MjModel
-    n_params: int = gait.N_PARAMS
+    robot: Robot = dataclasses.field(default_factory=get_robot)
     n_evals: int = 0
     sim_seconds: float = 0.0
     steps_per_episode: int = 0
@@ -110,6 +106,11 @@ class Evaluator:
     @property
     def jittable(self) -> bool:
         return self.fn is not None
+
+    @property
+    def n_params(self) -> int:
+        """Decision vector length of the robot's gaits."""
+        return self.robot.n_params
 
     def validate(self, X) -> np.ndarray:
         X = np.asarray(X, dtype=np.float64)
@@ -126,26 +127,22 @@ class Evaluator:
         return X
 
     def trajectory(self, X) -> dict[str, np.ndarray]:
-        """Torso samples of gaits ``X (N, 54)`` at 100 Hz: ``t (S,)`` s, ``pos (N, S, 3)`` m,
+        """Torso samples of gaits ``X (N, n_params)`` at 100 Hz: ``t (S,)`` s, ``pos (N, S, 3)`` m,
         ``quat (N, S, 4)`` (w, x, y, z), ``acc (N, S, 3)`` m/s^2. Not counted in ``n_evals``
         (used for replay, plots and backend parity)."""
         X = self.validate(X)
         s = self._trajectory(X)
         t = (np.arange(s.shape[1]) + 1) / SAMPLE_HZ
-        return {"t": t, "pos": s[..., robot.SENSOR_POS], "quat": s[..., robot.SENSOR_QUAT],
-                "acc": s[..., robot.SENSOR_ACC]}
+        layout = self.robot.sensors
+        return {"t": t, "pos": s[..., layout.pos], "quat": s[..., layout.quat], "acc": s[..., layout.acc]}
 
-    def __call__(self, X) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    def __call__(self, X) -> Evaluation:
         X = self.validate(X)
         t0 = time.perf_counter()
-        m = self._run(X)
-        F, metrics = metrics_to_numpy(m)
+        out = self._run(X).to_numpy()
         self.sim_seconds += time.perf_counter() - t0
         self.n_evals += X.shape[0]
-        return F, metrics
-
-
-PHYSICS_OPTIONS = ("solver", "cone", "joint_limits", "foot_radius", "max_contacts", "contact")
+        return out
 
 
 def _positive(name: str, value, unit: str) -> float:
@@ -167,24 +164,30 @@ def make_evaluator(
     target_distance: float | None = None,
     nthread: int | None = None,
     chunk: int | None = None,
-    timestep: float = robot.TIMESTEP,
+    timestep: float | None = None,
     physics: dict | None = None,
     unroll: int = 1,
     impl: str = "auto",
-    fall_tilt_deg: float = objectives.FALL_TILT_DEG,
+    fall_tilt_deg: float | None = None,
+    robot: str | Robot = DEFAULT_ROBOT,
 ) -> Evaluator:
-    """An evaluator of gaits on ``terrain`` (a name, a path or a :class:`Terrain`).
+    """An evaluator of ``robot``'s gaits on ``terrain`` (a name, a path or a :class:`Terrain`).
+
+    ``robot``: a registered name (:func:`trgo_jax.robots.robot_names`, default the hexapod) or a
+    :class:`trgo_jax.robots.Robot`; the decision vectors are its (``Evaluator.n_params``).
 
     ``episode_s``: episode length T (s); ``omega``: gait frequency (rad/s, default 1 Hz);
     ``penalty``: objectives of failed individuals. Solver iterations default to MuJoCo's
     (100, 50) for ``native`` and on CPU, and to ``MJX_GPU_SOLVER`` for ``mjx`` on an accelerator.
     ``target_distance``: m along +x that counts as reaching the target (default 0.1 m/s x T).
-    ``fall_tilt_deg``: torso tilt (deg) that counts as rolled over (default 60).
+    ``fall_tilt_deg``: torso tilt (deg) that counts as rolled over (default: the robot's, 60 for
+    the hexapod).
     ``nthread`` (native): threads of ``mujoco.rollout`` (default: all cores).
-    ``chunk``: individuals per rollout call (bounds memory). ``timestep``: physics step (s); it
-    must divide the 10 ms sampling period. ``physics``: extra :func:`trgo_jax.robot.build_model`
-    options (``contact`` "body" or "feet", ``solver``, ``cone``, ``joint_limits``, ``foot_radius``,
-    ``max_contacts``) for speed and fidelity studies. ``unroll`` (``mjx``): loop unrolling of the
+    ``chunk``: individuals per rollout call (bounds memory). ``timestep``: physics step (s,
+    default the robot's); it must divide the 10 ms sampling period. ``physics``: extra options of
+    the robot's ``build_model`` (its ``physics_options``; the hexapod's: ``contact`` "body" or
+    "feet", ``solver``, ``cone``, ``joint_limits``, ``foot_radius``, ``max_contacts``) for speed
+    and fidelity studies. ``unroll`` (``mjx``): loop unrolling of the
     rollout, a speed study.
     ``impl`` (``mjx``): MJX's implementation, ``"jax"``, ``"warp"`` (MuJoCo Warp through MJX:
     NVIDIA GPUs or the CPU; needs ``warp-lang``, the ``warp`` extra) or ``"auto"`` (default: Warp
@@ -198,7 +201,10 @@ def make_evaluator(
     if not (hasattr(terrain, "heights") and hasattr(terrain, "half_size")):
         raise ValueError("terrain must be a terrain name, a path to a terrain YAML file or a "
                          f"trgo_jax.terrains.Terrain, got {terrain!r}")
+    robot = get_robot(robot)
     backend = pick_backend(backend)
+    timestep = robot.timestep if timestep is None else timestep
+    fall_tilt_deg = robot.fall_tilt_deg if fall_tilt_deg is None else fall_tilt_deg
     episode_s = _positive("episode_s", episode_s, "seconds")
     omega = _positive("omega", omega, "rad/s")
     penalty = _positive("penalty", penalty, "objective units")
@@ -221,14 +227,15 @@ def make_evaluator(
     if not (isinstance(unroll, int) and unroll >= 1) or (backend == "native" and unroll != 1):
         raise ValueError(f"unroll (mjx only) must be a positive integer, got {unroll!r} for backend {backend!r}")
     physics = dict(physics or {})
-    unknown = set(physics) - set(PHYSICS_OPTIONS)
+    unknown = set(physics) - set(robot.physics_options)
     if unknown:
-        raise ValueError(f"unknown physics options {sorted(unknown)}; allowed: {', '.join(PHYSICS_OPTIONS)}")
+        raise ValueError(f"unknown physics options {sorted(unknown)} for robot {robot.name!r}; "
+                         f"allowed: {', '.join(robot.physics_options)}")
     from trgo_jax.sim.mjx_backend import Episode
 
     episode = Episode(samples=int(round(episode_s * SAMPLE_HZ)), sub=int(round(1.0 / (SAMPLE_HZ * timestep))),
                       omega=omega, episode_s=episode_s, penalty=penalty, target_distance=target_distance,
-                      fall_tilt_deg=fall_tilt_deg, unroll=int(unroll))
+                      robot=robot, fall_tilt_deg=fall_tilt_deg, unroll=int(unroll))
     common = dict(terrain=terrain, episode=episode, solver=solver, timestep=timestep, physics=physics,
                   chunk=chunk)
     if backend == "native":
@@ -242,11 +249,11 @@ def make_evaluator(
         run, fn, traj, steps = mjx_backend.make_run(impl=impl, **common)
     return Evaluator(terrain=terrain, backend=backend, episode_s=episode_s, omega=omega, penalty=penalty,
                      solver=solver, _run=run, fn=fn, _trajectory=traj, steps_per_episode=steps,
-                     model=run.model, impl=impl, episode=episode)
+                     model=run.model, robot=robot, impl=impl, episode=episode)
 
 
 def samples_to_metrics(episode):
-    """A jitted ``sens (N, S, N_SENSOR), p0 (3,) -> Metrics`` for host-simulated samples."""
+    """A jitted ``sens (N, S, n_sensor), p0 (3,) -> Evaluation`` for host-simulated samples."""
     from trgo_jax.sim import mjx_backend
 
     return jax.jit(functools.partial(mjx_backend.metrics_of, episode=episode))

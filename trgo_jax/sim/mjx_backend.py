@@ -4,7 +4,7 @@ The sinusoidal controller runs inside the scan, so the whole evaluation is one p
 ``X`` (``Evaluator.fn``) that composes with an algorithm's ask/tell into one compiled generation.
 The scene (MJX model with its heightfield, initial state: :class:`Scene`) is an *argument* of the
 compiled rollout, not a constant, so
-switching terrain (same grid, same placement: :mod:`trgo_jax.robot`) reuses the compiled program.
+switching terrain (same grid, same placement: :mod:`trgo_jax.robots.arena`) reuses the compiled program.
 The population axis is sharded over all local devices (``jax.sharding``), padded to a multiple
 of the device count.
 """
@@ -21,7 +21,9 @@ import numpy as np
 from jax.sharding import Mesh, NamedSharding, PartitionSpec as P
 from mujoco import mjx
 
-from trgo_jax import gait, objectives, robot
+from trgo_jax import objectives
+from trgo_jax.objectives import Evaluation
+from trgo_jax.robots import DEFAULT_ROBOT, Robot, arena, get_robot
 
 
 def _device_mesh() -> Mesh:
@@ -35,8 +37,8 @@ class Episode:
 
     samples: IMU samples per episode (100 Hz); sub: physics steps per sample; omega: gait
     frequency (rad/s); episode_s: T (s); penalty: objectives of a failed gait; target_distance:
-    m, or None for the default; fall_tilt_deg: tilt that counts as rolled over; unroll: loop
-    unrolling (a speed study)."""
+    m, or None for the default; robot: whose controller and sensor layout; fall_tilt_deg: tilt
+    that counts as rolled over; unroll: loop unrolling (a speed study)."""
 
     samples: int
     sub: int
@@ -44,6 +46,7 @@ class Episode:
     episode_s: float
     penalty: float
     target_distance: float | None
+    robot: Robot = dataclasses.field(default_factory=get_robot)
     fall_tilt_deg: float = objectives.FALL_TILT_DEG
     unroll: int = 1
 
@@ -64,41 +67,43 @@ class Scene:
 
 @functools.partial(jax.jit, static_argnames=("episode",))
 def rollout_metrics(scene: Scene, X, *, episode: Episode):
-    """Metrics of gaits ``X (N, 54)``: one compiled program for every terrain of the grid."""
+    """Evaluation of gaits ``X (N, D)``: one compiled program for every terrain of the grid."""
     sens = rollout_sensors(scene.mx, scene.d0, X, samples=episode.samples, sub=episode.sub,
-                           omega=episode.omega, unroll=episode.unroll)
+                           omega=episode.omega, unroll=episode.unroll, robot=episode.robot)
     return metrics_of(sens, scene.p0, episode)
 
 
-def metrics_of(sens, p0, episode: Episode) -> objectives.Metrics:
-    """:class:`objectives.Metrics` of sensor samples ``sens (N, S, N_SENSOR)`` (traceable)."""
-    return jax.vmap(
+def metrics_of(sens, p0, episode: Episode) -> Evaluation:
+    """:class:`~trgo_jax.objectives.Evaluation` of sensor samples ``sens (N, S, n_sensor)`` laid
+    out as ``episode.robot.sensors`` (traceable)."""
+    layout = episode.robot.sensors
+    return Evaluation.of(jax.vmap(
         lambda s: objectives.evaluate_samples(
-            s[:, robot.SENSOR_POS], s[:, robot.SENSOR_QUAT], s[:, robot.SENSOR_ACC],
-            s[:, robot.SENSOR_TOUCH], p0, episode.episode_s, episode.penalty,
-            target_distance=episode.target_distance, fall_tilt_deg=episode.fall_tilt_deg)
-    )(sens)
+            s[:, layout.pos], s[:, layout.quat], s[:, layout.acc], s[:, layout.touch], p0,
+            episode.episode_s, episode.penalty, target_distance=episode.target_distance,
+            fall_tilt_deg=episode.fall_tilt_deg)
+    )(sens))
 
 
-@functools.partial(jax.jit, static_argnames=("samples", "sub", "omega", "unroll"))
-def rollout_sensors_jit(mx, d0, X, *, samples, sub, omega, unroll=1):
-    return rollout_sensors(mx, d0, X, samples=samples, sub=sub, omega=omega, unroll=unroll)
+@functools.partial(jax.jit, static_argnames=("samples", "sub", "omega", "unroll", "robot"))
+def rollout_sensors_jit(mx, d0, X, *, samples, sub, omega, unroll=1, robot: str | Robot = DEFAULT_ROBOT):
+    return rollout_sensors(mx, d0, X, samples=samples, sub=sub, omega=omega, unroll=unroll, robot=robot)
 
 
-def rollout_sensors(mx, d0, X, *, samples, sub, omega, unroll=1):
-    """Sensor samples ``(N, samples, N_SENSOR)`` at 100 Hz (traceable; vmapped over ``X``).
+def rollout_sensors(mx, d0, X, *, samples, sub, omega, unroll=1, robot: str | Robot = DEFAULT_ROBOT):
+    """Sensor samples ``(N, samples, n_sensor)`` at 100 Hz of ``robot``'s gaits ``X (N, D)``
+    (traceable; vmapped over ``X``).
 
     ``unroll`` > 1 (a speed study): the substeps of a sample are unrolled and the scan over
     samples is unrolled ``unroll`` times; the physics is the same."""
     dt = mx.opt.timestep
+    targets = get_robot(robot).targets
 
     def one(u):
-        amp, phase, offset = gait.decode(u)
-
         def sample(d, s):
             def substep(i, d):
                 t = (s * sub + i) * dt
-                d = d.replace(ctrl=gait.targets(amp, phase, offset, omega, t))
+                d = d.replace(ctrl=targets(u, t, omega))
                 return mjx.step(mx, d)
 
             d = jax.lax.fori_loop(0, sub, substep, d, unroll=unroll > 1)
@@ -110,8 +115,8 @@ def rollout_sensors(mx, d0, X, *, samples, sub, omega, unroll=1):
     return jax.vmap(one)(X)
 
 
-# Contact caps. Every robot geom collides with the terrain (robot.CONTACTS "body"): 1 box and 18
-# capsules besides the 6 sphere feet.
+# Contact caps. Every robot geom collides with the terrain (contact "body"; the hexapod: 1 box and
+# 18 capsules besides the 6 sphere feet).
 # - MJX-JAX emits exactly 4 contact slots per heightfield pair (100 for 25 geoms) and keeps the
 #   MJX_MAX_CONTACTS deepest (MuJoCo's `max_contact_points`); the constraint solver sees only those.
 # - MuJoCo Warp sizes its contact buffer over all worlds (WARP_CONTACTS_PER_WORLD a world) and its
@@ -138,14 +143,15 @@ def _check_warp() -> None:
 
 
 def make_run(terrain, episode: Episode, solver, timestep, physics, chunk=None, impl="jax"):
-    """The backend's ``run(X) -> Metrics``, pure ``fn``, ``trajectory`` and steps per episode."""
+    """The backend's ``run(X) -> Evaluation``, pure ``fn``, ``trajectory`` and steps per episode."""
+    robot = episode.robot
     physics = dict(physics)
     if impl == "jax" and physics.get("contact", "body") == "body":
         physics.setdefault("max_contacts", MJX_MAX_CONTACTS)
     m = robot.build_model(terrain, solver_iterations=solver[0], ls_iterations=solver[1], timestep=timestep,
                           **physics)
     d = robot.initial_data(m)
-    p0 = jnp.asarray(d.sensordata[robot.SENSOR_POS], jnp.float32)
+    p0 = jnp.asarray(d.sensordata[robot.sensors.pos], jnp.float32)
     if impl == "warp":
         _check_warp()
         build = dict(solver_iterations=solver[0], ls_iterations=solver[1], timestep=timestep, **physics)
@@ -159,7 +165,7 @@ def make_run(terrain, episode: Episode, solver, timestep, physics, chunk=None, i
                            NamedSharding(mesh, P()))
 
     def fn(X):
-        """Pure JAX ``X (N, 54) -> Metrics`` (usable inside jit/scan)."""
+        """Pure JAX ``X (N, D) -> Evaluation`` (usable inside jit/scan)."""
         return rollout_metrics(scene, jnp.asarray(X, jnp.float32), episode=episode)
 
     def run(X: np.ndarray):
@@ -177,9 +183,9 @@ def make_run(terrain, episode: Episode, solver, timestep, physics, chunk=None, i
         return jax.tree.map(lambda *a: np.concatenate(a), *parts)
 
     def trajectory(X: np.ndarray) -> np.ndarray:
-        """Sensor samples ``(N, samples, N_SENSOR)`` at 100 Hz."""
+        """Sensor samples ``(N, samples, n_sensor)`` at 100 Hz."""
         out = rollout_sensors_jit(scene.mx, scene.d0, jnp.asarray(X, jnp.float32), samples=episode.samples,
-                                  sub=episode.sub, omega=episode.omega, unroll=episode.unroll)
+                                  sub=episode.sub, omega=episode.omega, unroll=episode.unroll, robot=robot)
         return np.asarray(out, np.float64)
 
     run.model = m
@@ -217,7 +223,7 @@ def _make_run_warp(m, d, p0, episode: Episode, chunk, build):
         X = jnp.asarray(X, jnp.float32)
         sc = scene_for(X.shape[0])
         out = rollout_sensors_jit(sc.mx, sc.d0, X, samples=episode.samples, sub=episode.sub,
-                                  omega=episode.omega, unroll=episode.unroll)
+                                  omega=episode.omega, unroll=episode.unroll, robot=episode.robot)
         return np.asarray(out, np.float64)
 
     run.model = m
@@ -235,7 +241,7 @@ def warp_data(m, d, worlds: int):
 
 
 def stack_terrains(runs) -> "StackedTerrains":
-    """One pure function for several terrains of one grid: ``(X (T, R, 54), idx (T,)) -> Metrics
+    """One pure function for several terrains of one grid: ``(X (T, R, D), idx (T,)) -> Evaluation
     (T, R)``, block ``t`` simulated on terrain ``runs[idx[t]]``.
 
     The terrains' MJX models may differ in ``hfield_data`` only (same grid, placement and
@@ -309,10 +315,10 @@ class StackedTerrains:
 class WarpTerrains:
     """:func:`stack_terrains` for ``impl='warp'``. MuJoCo Warp cannot vary ``hfield_data`` over
     worlds, but it can vary ``geom_pos``: one model holds every terrain of the pool as its own
-    heightfield (:func:`trgo_jax.robot.mjcf` with ``terrains``), and each world moves its terrain's
-    heightfield into place and parks the others far below (:func:`trgo_jax.robot.terrain_slots`).
-    So gaits of different terrains run in one program, as in the JAX pool: ``(X (T, R, 54),
-    idx (T,)) -> Metrics (T, R)``, and the model and terrains are arguments of the program."""
+    heightfield (the robot's ``build_model`` with ``terrains``), and each world moves its terrain's
+    heightfield into place and parks the others far below (:func:`trgo_jax.robots.arena.terrain_slots`).
+    So gaits of different terrains run in one program, as in the JAX pool: ``(X (T, R, D),
+    idx (T,)) -> Evaluation (T, R)``, and the model and terrains are arguments of the program."""
 
     n_devices = 1
     args = ()  # the pool calls compiled(X, idx)[0](*args, X, idx): the state is sized per batch
@@ -324,13 +330,14 @@ class WarpTerrains:
                 (mm.hfield_nrow[0], mm.hfield_ncol[0]) != (models[0].hfield_nrow[0], models[0].hfield_ncol[0])
                 or not np.array_equal(mm.hfield_size, models[0].hfield_size) for mm in models):
             raise ValueError("stack_terrains: the terrains' models differ in grid, placement or physics")
+        robot = runs[0].episode.robot
         m = robot.build_model(terrain, terrains=len(runs), **build)
         for k, mm in enumerate(models):
-            robot.set_slot_heights(m, k, mm.hfield_data)
+            arena.set_slot_heights(m, k, mm.hfield_data)
         self.model = m
         self.mx = mjx.put_model(m, impl="warp")
         self.d = robot.initial_data(m)
-        pos = robot.terrain_slots(m)
+        pos = arena.terrain_slots(m)
         xpos = np.repeat(self.d.geom_xpos[None], len(runs), axis=0)  # world geoms: geom_xpos = geom_pos
         static = np.asarray(m.geom_bodyid) == 0
         xpos[:, static] = pos[:, static]
@@ -348,7 +355,7 @@ class WarpTerrains:
         return self._states[worlds]
 
     def compiled(self, X, idx):
-        """(callable ``(X, idx) -> Metrics``, seconds spent compiling now: 0 if compiled before)."""
+        """(callable ``(X, idx) -> Evaluation``, seconds spent compiling now: 0 if compiled before)."""
         import time
 
         shape = (tuple(X.shape), tuple(np.shape(idx)))

@@ -1,7 +1,7 @@
 """``native`` backend: C MuJoCo through ``mujoco.rollout``, multithreaded.
 
-The gait is open-loop, so the whole control sequence ``(N, steps, 18)`` is computed in advance
-with the same formula and time grid as the MJX controller (``t_k = k * dt``, control ``k`` held
+The gait is open-loop, so the whole control sequence ``(N, steps, nu)`` is computed in advance
+with the robot's controller and the same time grid as the MJX rollout (``t_k = k * dt``, control ``k`` held
 during step ``k``), and rolled out in chunks by a persistent thread pool.
 """
 
@@ -14,7 +14,7 @@ import mujoco
 import numpy as np
 from mujoco import rollout as mj_rollout
 
-from trgo_jax import gait, robot
+from trgo_jax.robots import DEFAULT_ROBOT, Robot, get_robot
 from trgo_jax.sim.evaluator import SAMPLE_HZ, samples_to_metrics
 
 
@@ -25,40 +25,42 @@ def episode_steps(m: mujoco.MjModel, episode_s: float) -> tuple[int, int]:
     return samples, sub
 
 
-def initial_state(m: mujoco.MjModel) -> np.ndarray:
+def initial_state(m: mujoco.MjModel, robot: str | Robot = DEFAULT_ROBOT) -> tuple[np.ndarray, np.ndarray]:
+    """``(full physics state, torso position (3,))`` of ``robot`` at its start on ``m``."""
+    robot = get_robot(robot)
     d = robot.initial_data(m)
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     s = np.empty(mujoco.mj_stateSize(m, spec))
     mujoco.mj_getState(m, d, s, spec)
-    return s, np.array(d.sensordata[robot.SENSOR_POS])
+    return s, np.array(d.sensordata[robot.sensors.pos])
 
 
-def controls(X: np.ndarray, omega: float, steps: int, dt: float) -> np.ndarray:
-    """Servo targets ``(N, steps, 18)`` for unit-box gaits ``X (N, 54)``."""
-    amp, phase, offset = gait.decode(X)
-    t = (np.arange(steps) * dt)[None, :, None]
-    return gait.targets(amp[:, None, :], phase[:, None, :], offset[:, None, :], omega, t, xp=np)
+def controls(X: np.ndarray, omega: float, steps: int, dt: float, robot: str | Robot = DEFAULT_ROBOT) -> np.ndarray:
+    """Servo targets ``(N, steps, nu)`` for ``robot``'s unit-box gaits ``X (N, D)``; control ``k``
+    is the target at ``t_k = k * dt``."""
+    return get_robot(robot).targets(np.asarray(X)[:, None, :], np.arange(steps) * dt, omega, xp=np)
 
 
 def make_run(terrain, episode, solver, timestep, physics, nthread=None, chunk=None):
+    robot = episode.robot
     m = robot.build_model(terrain, solver_iterations=solver[0], ls_iterations=solver[1], timestep=timestep,
                           **physics)
     samples, sub = episode.samples, episode.sub
     steps = samples * sub
     nthread = nthread or os.cpu_count() or 1
     chunk = chunk or 256
-    s0, p0 = initial_state(m)
+    s0, p0 = initial_state(m, robot)
     datas = [mujoco.MjData(m) for _ in range(nthread)]
     pool = mj_rollout.Rollout(nthread=nthread)
     to_metrics = samples_to_metrics(episode)
     p0j = jnp.asarray(p0, jnp.float32)
 
     def sensors(X: np.ndarray) -> np.ndarray:
-        """Sensor samples ``(N, samples, N_SENSOR)`` at 100 Hz, float64."""
-        sens = np.empty((X.shape[0], samples, robot.N_SENSOR))
+        """Sensor samples ``(N, samples, n_sensor)`` at 100 Hz, float64."""
+        sens = np.empty((X.shape[0], samples, robot.sensors.n_sensor))
         for i in range(0, X.shape[0], chunk):
             xb = X[i:i + chunk]
-            ctrl = controls(xb, episode.omega, steps, m.opt.timestep)
+            ctrl = controls(xb, episode.omega, steps, m.opt.timestep, robot)
             _, sd = pool.rollout(m, datas, np.tile(s0, (xb.shape[0], 1)), ctrl, nstep=steps)
             # sensordata[k] is read after step k, i.e. at t = (k + 1) dt.
             sens[i:i + chunk] = sd[:, sub - 1::sub, :]

@@ -35,8 +35,6 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from trgo_jax.sim.evaluator import metrics_to_numpy
-
 
 def bucket(n: int, minimum: int = 64, multiple: int = 1) -> int:
     """The padded size for ``n`` rows: ``minimum`` or more, then quarter-octave steps (at most
@@ -282,7 +280,7 @@ class EvaluationPool:
             lo = 0
             for r in per[t]:
                 n = r.X.shape[0]
-                r.result = metrics_to_numpy(jax.tree.map(lambda a: a[lo:lo + n], mt))
+                r.result = jax.tree.map(lambda a: a[lo:lo + n], mt).to_numpy()
                 r.share_s = dt * n / total
                 lo += n
         self.batches += 1
@@ -305,9 +303,9 @@ class PooledEvaluator:
 
     def __call__(self, X):
         X = self.ev.validate(X)
-        F, metrics = self.pool.submit(self.name, X)
+        out = self.pool.submit(self.name, X)  # an Evaluation, as the wrapped evaluator's
         self.ev.n_evals += X.shape[0]
-        return F, metrics
+        return out
 
     def __getattr__(self, attr):  # terrain, penalty, backend, trajectory, validate, ...
         return getattr(self.ev, attr)

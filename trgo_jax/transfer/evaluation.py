@@ -7,9 +7,6 @@ jitted ``es`` path, the static number of rows its compiled loop evaluates; see `
 
 from __future__ import annotations
 
-from functools import lru_cache
-
-import jax.numpy as jnp
 import numpy as np
 
 OUTLIER_KEYS = ("fell", "reversed")
@@ -34,8 +31,9 @@ class CountedEvaluator:
 
     @property
     def fn(self):
-        """The evaluator's pure JAX function as ``X -> (F (N, k), metrics dict)``."""
-        return pure_fn(self.evaluate.fn)
+        """The evaluator's pure JAX function ``X -> (F (N, k), metrics dict)`` (a pair, or an
+        :class:`trgo_jax.objectives.Evaluation`, which unpacks as one)."""
+        return self.evaluate.fn
 
     def add(self, n: int) -> None:
         """Charge ``n`` evaluations done through ``fn`` inside compiled code."""
@@ -76,23 +74,6 @@ class CountedEvaluator:
             if v.shape[:1] != (n,):
                 raise ValueError(f"metric {k!r} has shape {v.shape}, expected ({n},)")
         return F, metrics
-
-
-@lru_cache(maxsize=16)
-def pure_fn(fn):
-    """Adapt ``fn`` to ``X -> (F, metrics)``: it may return that pair already, or a NamedTuple with
-    ``f1``, ``f2`` and the other metrics as fields (``trgo_jax.objectives.Metrics``, what
-    ``trgo_jax.sim`` evaluators' ``.fn`` return). Cached so compiled searches are reused."""
-
-    def adapted(X):
-        out = fn(X)
-        if hasattr(out, "_asdict") and hasattr(out, "f1"):
-            d = dict(out._asdict())
-            F = jnp.stack([d.pop("f1"), d.pop("f2")], axis=-1)
-            return F, d
-        return out
-
-    return adapted
 
 
 def outliers(metrics: dict) -> np.ndarray:

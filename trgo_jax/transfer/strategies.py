@@ -78,10 +78,13 @@ def _order(F):
     return idx[jnp.lexsort((-crowd, rank))]
 
 
-def _default_sample_fn(key, n):
-    from trgo_jax import gait
+def _default_sample_fn(evaluate):
+    """The random gaits of the evaluator's robot (``trgo_jax.sim`` evaluators carry one), else
+    the default robot's."""
+    from trgo_jax.robots import get_robot
 
-    return gait.sample(key, n)
+    robot = getattr(evaluate, "robot", None)
+    return get_robot().sample if robot is None else robot.sample
 
 
 def _sample(sample_fn, key, n: int, n_dim: int | None) -> np.ndarray:
@@ -123,7 +126,8 @@ def initial_population(
       X_source, F_source: the final source population ``(M, D)`` and its source objectives
         ``(M, k)``; ``POP_S`` is its best ``n_source`` (paper: 100) by non-dominated sorting.
         Needed by ``platdata`` and ``trgo``.
-      sample_fn: ``(key, count) -> (count, D)`` in the unit box; default ``trgo_jax.gait.sample``.
+      sample_fn: ``(key, count) -> (count, D)`` in the unit box; default the ``sample`` of
+        ``evaluate.robot`` (a :class:`trgo_jax.robots.Robot`), or the hexapod's.
       n_target_samples: ``trgo`` only; default ``n - m``.
       solver, solver_options, dim, mu, gamma, scale: ``trgo`` only, passed to ``tr_gigp``.
     """
@@ -131,7 +135,7 @@ def initial_population(
         raise ValueError(f"unknown strategy {strategy!r}; allowed: {STRATEGIES}")
     if not (isinstance(n, (int, np.integer)) and n >= 1):
         raise ValueError(f"n must be a positive integer, got {n!r}")
-    sample_fn = _default_sample_fn if sample_fn is None else sample_fn
+    sample_fn = _default_sample_fn(evaluate) if sample_fn is None else sample_fn
     t0 = time.perf_counter()
     k_sample, k_fill, k_inner = jax.random.split(key, 3)
 
