@@ -53,7 +53,8 @@ def trajectories(random_gaits):
             ev = make_evaluator(ter, backend=b, episode_s=5.0, physics=FEET)
             m = ev_metrics(ev)(ev._trajectory(X).astype(np.float32))
             tr = ev.trajectory(X)
-            out[name, b] = tr, {k: np.asarray(v) for k, v in m._asdict().items()}
+            out[name, b] = tr, {"f1": np.asarray(m.f1), "f2": np.asarray(m.f2),
+                                **{k: np.asarray(v) for k, v in m.metrics.items()}}
             if b == "mjx":
                 sizes.append(mjx_backend.rollout_sensors_jit._cache_size())
     return out, sizes
@@ -161,12 +162,12 @@ def test_non_finite_physics_marks_only_that_individual_fallen():
     np.testing.assert_array_equal(fell, [False, True, False])
     assert f1[1] == f2[1] == objectives.DEFAULT_PENALTY
     np.testing.assert_allclose(np.stack([f1, f2], 1)[[0, 2]], F_ok[[0, 2]], rtol=1e-5)
-    for v in m:
+    for v in [m.F, *m.metrics.values()]:
         assert np.all(np.isfinite(np.asarray(v, np.float64)))
 
 
 def ev_metrics(ev):
-    """Sensor samples ``(N, S, N_SENSOR)`` -> Metrics, as the evaluator computes them."""
+    """Sensor samples ``(N, S, n_sensor)`` -> Evaluation, as the evaluator computes them."""
     from trgo_jax.sim.evaluator import samples_to_metrics
     import jax.numpy as jnp
 

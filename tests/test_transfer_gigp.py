@@ -142,27 +142,20 @@ def test_bad_input_errors(problem):
         tr_gigp(key, ev, Xs, Fs, Xt, solver="es", solver_options=dict(population_size=1), dim=DIM)
 
 
-def test_sim_style_fn_returning_named_metrics_is_adapted():
-    """trgo_jax.sim evaluators' .fn return objectives.Metrics (f1, f2 and flags as fields)."""
-    from typing import NamedTuple
-
+def test_sim_style_fn_returning_an_evaluation_is_unpacked():
+    """trgo_jax.sim evaluators' .fn return an objectives.Evaluation (F and a metrics dict)."""
+    from trgo_jax.objectives import Evaluation
     from trgo_jax.transfer.evaluation import CountedEvaluator
 
-    class Metrics(NamedTuple):
-        f1: jax.Array
-        f2: jax.Array
-        fell: jax.Array
-        reversed: jax.Array
-
-    class NamedZDT(ShiftedZDT1):
+    class EvaluationZDT(ShiftedZDT1):
         def fn(self, X):
             F, met = super().fn(X)
-            return Metrics(F[:, 0], F[:, 1], met["fell"], met["reversed"])
+            return Evaluation(F, {"fell": met["fell"], "reversed": met["reversed"]})
 
     X = np.asarray(jax.random.uniform(jax.random.key(1), (9, D)))
-    ev = CountedEvaluator(NamedZDT(0.5, n_var=D, jittable=True))
+    ev = CountedEvaluator(EvaluationZDT(0.5, n_var=D, jittable=True))
     F, met = jax.jit(ev.fn)(X)
     F_ref, met_ref = shifted_zdt1(X, 0.5)
     np.testing.assert_allclose(np.asarray(F), F_ref, rtol=1e-6)
     np.testing.assert_array_equal(np.asarray(met["fell"]), met_ref["fell"])
-    assert ev.fn is ev.fn  # one adapted function, so compiled searches are reused
+    assert ev.fn == ev.fn  # the same function each time, so compiled searches are reused

@@ -173,7 +173,7 @@ def initial_qpos(m: mujoco.MjModel) -> np.ndarray:
     return arena.lifted_keyframe(m, START_FOOTPRINT)
 
 
-def trot(hip_amp_deg: float = 18.0, knee_amp_deg: float = 20.0, hip_deg: float = 20.0,
+def trot(hip_amp_deg: float = 10.0, knee_amp_deg: float = 5.0, hip_deg: float = 20.0,
          knee_deg: float = -40.0) -> np.ndarray:
     """The trot template as a unit-box vector ``(24,)``: legs 1 and 4 at phase 0, 2 and 3 at pi.
 
