@@ -306,3 +306,21 @@ def test_evaluator_arguments_get_errors_that_name_them(kwargs, field):
 def test_evaluator_refuses_what_is_not_a_terrain(terrain):
     with pytest.raises(ValueError, match="terrain must be a terrain name"):
         make_evaluator(terrain, backend="native")
+
+
+def test_a_second_robot_runs_on_mjx_like_on_native():
+    """The quadruped through MJX: ``ev.fn`` is a pure function returning the same Evaluation type
+    (jax arrays) as a host call (numpy), and the first 0.5 s track C MuJoCo's."""
+    import jax.numpy as jnp
+
+    from trgo_jax.robots import quadruped
+
+    X = np.stack([quadruped.trot(), quadruped.standing()])
+    ev = make_evaluator("E0", backend="mjx", episode_s=0.5, robot="quadruped", physics=FEET)
+    host = ev(X)
+    traced = jax.jit(ev.fn)(jnp.asarray(X, jnp.float32))
+    assert type(host) is type(traced) is objectives.Evaluation and isinstance(traced.F, jax.Array)
+    np.testing.assert_array_equal(np.asarray(traced.F, np.float64), host.F)
+    assert ev.n_params == 24 and ev.trajectory(X)["pos"].shape == (2, 50, 3)
+    ref = make_evaluator("E0", backend="native", episode_s=0.5, robot="quadruped", physics=FEET)
+    np.testing.assert_allclose(ev.trajectory(X)["pos"], ref.trajectory(X)["pos"], atol=2e-3)

@@ -1,4 +1,5 @@
-"""trgo_jax: evolutionary gait transfer (Tr-GO) for an 18-DOF hexapod in JAX and MuJoCo MJX."""
+"""trgo_jax: evolutionary gait transfer (Tr-GO) for legged robots (the paper's 18-DOF hexapod by
+default, any :class:`trgo_jax.robots.Robot`) in JAX and MuJoCo MJX."""
 
 import os as _os
 
@@ -14,9 +15,9 @@ __version__ = "0.1.0"
 # XLA_FLAGS above is set before anything imports JAX.
 _LAZY = {"minimize": "trgo_jax.moea.optimize", "MinimizeResult": "trgo_jax.moea.optimize",
          "GenerationInfo": "trgo_jax.moea.optimize"}
-_SUBMODULES = ("moea", "problems")
+_SUBMODULES = ("moea", "problems", "robots")
 
-__all__ = ["minimize", "MinimizeResult", "GenerationInfo", "moea", "problems", "__version__"]
+__all__ = ["minimize", "MinimizeResult", "GenerationInfo", "moea", "problems", "robots", "__version__"]
 
 
 def __getattr__(name):

@@ -100,8 +100,8 @@ class Evaluation:
 
     One type for both paths: jax arrays from a traced evaluation (``Evaluator.fn``, a pytree that
     passes through ``jit``/``vmap``/``scan``), numpy from a host call (``Evaluator.__call__``; ``F``
-    float64). ``F, metrics = evaluation`` unpacks it; ``evaluation.f1``, ``evaluation.fell``, ...
-    read one objective column or metric."""
+    float64). It unpacks and indexes as the pair ``(F, metrics)``; ``evaluation.f1``,
+    ``evaluation.fell``, ... read one objective column or metric."""
 
     F: Any
     metrics: dict
@@ -116,8 +116,15 @@ class Evaluation:
         """The same evaluation on the host: ``F`` float64, metrics numpy arrays."""
         return Evaluation(np.asarray(self.F, np.float64), {k: np.asarray(v) for k, v in self.metrics.items()})
 
+    # the pair (F, metrics): unpacks and indexes like one
     def __iter__(self):
         return iter((self.F, self.metrics))
+
+    def __len__(self) -> int:
+        return 2
+
+    def __getitem__(self, i):
+        return (self.F, self.metrics)[i]
 
     def __getattr__(self, name: str):
         fields = self.__dict__

@@ -19,6 +19,8 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from trgo_jax.robots.base import SensorLayout
+
 HFIELD_Z = 1.6  # m, elevation range of the heightfield
 HFIELD_OFFSET = 0.6  # m, how far below z = 0 the heightfield's zero lies
 HFIELD_BASE = 0.1  # m, thickness of the heightfield's base box
@@ -67,6 +69,68 @@ def terrain_xml(half_size: float, grid: int, friction: float, terrains: int = 1)
         f'\n    <geom name="terrain_{k}" type="hfield" hfield="terrain_{k}" '
         f'pos="0 0 {-HFIELD_OFFSET - PARK_DEPTH}" {ground}/>' for k in parked)
     return assets, geoms
+
+
+def sensor_layout(n_feet: int) -> SensorLayout:
+    """The ``sensordata`` layout of :func:`mjcf_document`'s sensors: accelerometer (3), framequat
+    w x y z (4), torso position (3), then contact counts: every robot-terrain contact (1) and each
+    foot's (``n_feet``)."""
+    return SensorLayout(acc=slice(0, 3), quat=slice(3, 7), pos=slice(7, 10), touch=slice(10, 11 + n_feet),
+                        n_sensor=11 + n_feet)
+
+
+def torso_box(size: tuple[float, float, float], mass: float, contact: str, friction: float, rgba: str) -> str:
+    """The torso's box geom ``torso_geom`` (full extents ``size`` m), colliding with the terrain
+    unless ``contact`` is ``"feet"``."""
+    sx, sy, sz = (s / 2.0 for s in size)
+    return f"""<geom name="torso_geom" type="box" size="{sx} {sy} {sz}" mass="{mass}"
+            contype="{1 if contact == 'body' else 0}" conaffinity="0" condim="3"
+            friction="{friction} 0.005 0.0001" rgba="{rgba}"/>"""
+
+
+def mjcf_document(model: str, *, options: str, joint_defaults: str, terrain: tuple[str, str], torso_z: float,
+                  torso_geom: str, legs: str, actuators: str, home: np.ndarray, feet: list[str]) -> str:
+    """The MJCF of a robot on the arena: a free torso at ``(0, 0, torso_z)`` carrying the IMU
+    site ``imu``, its ``torso_geom`` and ``legs``; ``actuators``; keyframe ``home`` (the hinge
+    angles ``home`` after the free joint); and the sensors of :func:`sensor_layout` (``feet``: the
+    foot geoms' names). ``terrain``: :func:`terrain_xml`'s ``(assets, geoms)``."""
+    assets, ground = terrain
+    touch = "\n    ".join(f'<contact name="touch_foot{k}" geom1="{g}" data="found" num="1"/>'
+                          for k, g in enumerate(feet, start=1))
+    return f"""
+<mujoco model="{model}">
+  <compiler angle="degree" autolimits="true"/>
+  {options}
+  <default>
+    <joint {joint_defaults}/>
+  </default>
+  <asset>
+    {assets}
+  </asset>
+  <worldbody>
+    <light pos="0 0 4" dir="0 0 -1" directional="true"/>
+    {ground}
+    <body name="torso" pos="0 0 {torso_z}">
+      <freejoint name="root"/>
+      {torso_geom}
+      <site name="imu" pos="0 0 0"/>{legs}
+    </body>
+  </worldbody>
+  <actuator>
+    {actuators}
+  </actuator>
+  <keyframe>
+    <key name="home" qpos="0 0 {torso_z} 1 0 0 0 {' '.join(f'{q:.9f}' for q in home)}"/>
+  </keyframe>
+  <sensor>
+    <accelerometer name="imu_acc" site="imu"/>
+    <framequat name="imu_quat" objtype="site" objname="imu"/>
+    <framepos name="torso_pos" objtype="site" objname="imu"/>
+    <contact name="touch_robot" data="found" num="1"/>
+    {touch}
+  </sensor>
+</mujoco>
+"""
 
 
 def terrain_heights(terrain) -> tuple[np.ndarray, float]:

@@ -49,7 +49,7 @@ import mujoco
 import numpy as np
 
 from trgo_jax.robots import arena
-from trgo_jax.robots.base import Robot, SensorLayout
+from trgo_jax.robots.base import Robot
 from trgo_jax.robots.sinusoid import SinusoidalGait
 
 TORSO_SIZE = (0.72, 0.42, 0.10)  # m, Table I
@@ -67,7 +67,7 @@ ARMATURE = 0.02  # kg m^2
 TIMESTEP = 0.005  # s
 FRICTION = 1.0
 
-# Tilt beyond which the torso counts as rolled over (the default of objectives.evaluate_samples).
+# Tilt beyond which the torso counts as rolled over (ROBOT.fall_tilt_deg).
 FALL_TILT_DEG = 60.0
 
 
@@ -222,56 +222,23 @@ def mjcf(half_size: float, grid: int, torso_z: float = 0.3, solver_iterations: i
     others parked out of reach (:mod:`trgo_jax.robots.arena`)."""
     arena.check_options(solver, cone, max_contacts, terrains, contact)
     legs = "".join(_leg_xml(leg, foot_radius, contact) for leg in range(1, N_LEGS + 1))
-    sx, sy, sz = (s / 2.0 for s in TORSO_SIZE)
-    assets, ground = arena.terrain_xml(half_size, grid, FRICTION, terrains)
-    feet_sensors = "\n    ".join(f'<contact name="touch_foot{leg}" geom1="leg{leg}_foot" data="found" num="1"/>'
-                                  for leg in range(1, N_LEGS + 1))
-    return f"""
-<mujoco model="trgo_hexapod">
-  <compiler angle="degree" autolimits="true"/>
-  {arena.options_xml(timestep, solver, cone, solver_iterations, ls_iterations, max_contacts)}
-  <default>
-    <joint damping="{DAMPING}" armature="{ARMATURE}" limited="{'true' if joint_limits else 'false'}"/>
-  </default>
-  <asset>
-    {assets}
-  </asset>
-  <worldbody>
-    <light pos="0 0 4" dir="0 0 -1" directional="true"/>
-    {ground}
-    <body name="torso" pos="0 0 {torso_z}">
-      <freejoint name="root"/>
-      <geom name="torso_geom" type="box" size="{sx} {sy} {sz}" mass="{TORSO_MASS}"
-            contype="{1 if contact == 'body' else 0}" conaffinity="0" condim="3"
-            friction="{FRICTION} 0.005 0.0001" rgba="0.2 0.35 0.6 1"/>
-      <site name="imu" pos="0 0 0"/>{legs}
-    </body>
-  </worldbody>
-  <actuator>
-    {_actuators_xml()}
-  </actuator>
-  <keyframe>
-    <key name="home" qpos="0 0 {torso_z} 1 0 0 0 {' '.join(f'{q:.9f}' for q in INITIAL_POSTURE)}"/>
-  </keyframe>
-  <sensor>
-    <accelerometer name="imu_acc" site="imu"/>
-    <framequat name="imu_quat" objtype="site" objname="imu"/>
-    <framepos name="torso_pos" objtype="site" objname="imu"/>
-    <contact name="touch_robot" data="found" num="1"/>
-    {feet_sensors}
-  </sensor>
-</mujoco>
-"""
+    limited = "true" if joint_limits else "false"
+    return arena.mjcf_document(
+        "trgo_hexapod",
+        options=arena.options_xml(timestep, solver, cone, solver_iterations, ls_iterations, max_contacts),
+        joint_defaults=f'damping="{DAMPING}" armature="{ARMATURE}" limited="{limited}"',
+        terrain=arena.terrain_xml(half_size, grid, FRICTION, terrains), torso_z=torso_z,
+        torso_geom=arena.torso_box(TORSO_SIZE, TORSO_MASS, contact, FRICTION, "0.2 0.35 0.6 1"),
+        legs=legs, actuators=_actuators_xml(), home=INITIAL_POSTURE,
+        feet=[f"leg{leg}_foot" for leg in range(1, N_LEGS + 1)])
 
 
-# Sensor layout in sensordata: accelerometer (3), framequat wxyz (4), torso position (3), then
-# contact counts: every robot-terrain contact (1), each foot's (6). Their difference counts the
-# contacts of the torso, coxa, femur and tibia geoms (objectives.body_contact).
-SENSOR_ACC = slice(0, 3)
-SENSOR_QUAT = slice(3, 7)
-SENSOR_POS = slice(7, 10)
-SENSOR_TOUCH = slice(10, 17)
-N_SENSOR = 17
+# Sensor layout in sensordata (arena.sensor_layout): accelerometer (3), framequat wxyz (4), torso
+# position (3), then contact counts: every robot-terrain contact (1), each foot's (6). Their
+# difference counts the contacts of the torso, coxa, femur and tibia geoms (objectives.body_contact).
+SENSORS = arena.sensor_layout(N_LEGS)
+SENSOR_ACC, SENSOR_QUAT, SENSOR_POS, SENSOR_TOUCH = SENSORS.acc, SENSORS.quat, SENSORS.pos, SENSORS.touch
+N_SENSOR = SENSORS.n_sensor  # 17
 
 
 @functools.lru_cache(maxsize=4)
@@ -342,10 +309,6 @@ def actuator_order_ok(m: mujoco.MjModel) -> bool:
             return False
     return True
 
-
-# Sensor layout in sensordata: accelerometer (3), framequat wxyz (4), torso position (3), then
-# contact counts: every robot-terrain contact (1), each foot's (6).
-SENSORS = SensorLayout(acc=SENSOR_ACC, quat=SENSOR_QUAT, pos=SENSOR_POS, touch=SENSOR_TOUCH, n_sensor=N_SENSOR)
 
 ROBOT = Robot(
     name="hexapod", n_params=N_PARAMS, n_actuators=N_JOINTS, build_model=build_model, targets=GAIT.targets,

@@ -34,7 +34,7 @@ import mujoco
 import numpy as np
 
 from trgo_jax.robots import arena
-from trgo_jax.robots.base import Robot, SensorLayout
+from trgo_jax.robots.base import Robot
 from trgo_jax.robots.sinusoid import SinusoidalGait
 
 TORSO_SIZE = (0.50, 0.30, 0.08)  # m
@@ -101,49 +101,16 @@ def mjcf(half_size: float, grid: int, torso_z: float = 0.35, solver_iterations: 
         f'<position name="leg{leg}_{part}_servo" joint="leg{leg}_{part}" kp="{KP}" '
         f'ctrlrange="{JOINT_LO[k]:.6f} {JOINT_HI[k]:.6f}" forcerange="{-FORCE_LIMIT} {FORCE_LIMIT}"/>'
         for leg in range(1, N_LEGS + 1) for k, part in enumerate(("hip", "knee")))
-    touch = "\n    ".join(f'<contact name="touch_foot{leg}" geom1="leg{leg}_foot" data="found" num="1"/>'
-                          for leg in range(1, N_LEGS + 1))
-    sx, sy, sz = (s / 2.0 for s in TORSO_SIZE)
-    return f"""
-<mujoco model="trgo_quadruped">
-  <compiler angle="degree" autolimits="true"/>
-  {arena.options_xml(timestep, solver, cone, solver_iterations, ls_iterations, max_contacts)}
-  <default>
-    <joint damping="{DAMPING}" armature="{ARMATURE}"/>
-  </default>
-  <asset>
-    {assets}
-  </asset>
-  <worldbody>
-    <light pos="0 0 4" dir="0 0 -1" directional="true"/>
-    {ground}
-    <body name="torso" pos="0 0 {torso_z}">
-      <freejoint name="root"/>
-      <geom name="torso_geom" type="box" size="{sx} {sy} {sz}" mass="{TORSO_MASS}"
-            contype="{1 if contact == 'body' else 0}" conaffinity="0" condim="3"
-            friction="{FRICTION} 0.005 0.0001" rgba="0.6 0.3 0.2 1"/>
-      <site name="imu" pos="0 0 0"/>{legs}
-    </body>
-  </worldbody>
-  <actuator>
-    {servos}
-  </actuator>
-  <keyframe>
-    <key name="home" qpos="0 0 {torso_z} 1 0 0 0 {' '.join(f'{q:.9f}' for q in INITIAL_POSTURE)}"/>
-  </keyframe>
-  <sensor>
-    <accelerometer name="imu_acc" site="imu"/>
-    <framequat name="imu_quat" objtype="site" objname="imu"/>
-    <framepos name="torso_pos" objtype="site" objname="imu"/>
-    <contact name="touch_robot" data="found" num="1"/>
-    {touch}
-  </sensor>
-</mujoco>
-"""
+    return arena.mjcf_document(
+        "trgo_quadruped",
+        options=arena.options_xml(timestep, solver, cone, solver_iterations, ls_iterations, max_contacts),
+        joint_defaults=f'damping="{DAMPING}" armature="{ARMATURE}"', terrain=(assets, ground), torso_z=torso_z,
+        torso_geom=arena.torso_box(TORSO_SIZE, TORSO_MASS, contact, FRICTION, "0.6 0.3 0.2 1"),
+        legs=legs, actuators=servos, home=INITIAL_POSTURE, feet=[f"leg{leg}_foot" for leg in range(1, N_LEGS + 1)])
 
 
 # sensordata: accelerometer (3), framequat (4), torso position (3), contacts: all (1), each foot (4)
-SENSORS = SensorLayout(acc=slice(0, 3), quat=slice(3, 7), pos=slice(7, 10), touch=slice(10, 15), n_sensor=15)
+SENSORS = arena.sensor_layout(N_LEGS)
 
 
 @functools.lru_cache(maxsize=4)
