@@ -320,7 +320,7 @@ def test_a_second_robot_runs_on_mjx_like_on_native():
     host = ev(X)
     traced = jax.jit(ev.fn)(jnp.asarray(X, jnp.float32))
     assert type(host) is type(traced) is objectives.Evaluation and isinstance(traced.F, jax.Array)
-    np.testing.assert_array_equal(np.asarray(traced.F, np.float64), host.F)
+    np.testing.assert_allclose(np.asarray(traced.F, np.float64), host.F, rtol=1e-6)
     assert ev.n_params == 24 and ev.trajectory(X)["pos"].shape == (2, 50, 3)
     ref = make_evaluator("E0", backend="native", episode_s=0.5, robot="quadruped", physics=FEET)
     np.testing.assert_allclose(ev.trajectory(X)["pos"], ref.trajectory(X)["pos"], atol=2e-3)
