@@ -11,7 +11,7 @@ import pytest
 
 from trgo_jax import gait, robots, sim, terrains
 from trgo_jax.objectives import Evaluation
-from trgo_jax.robots import Robot, SensorLayout, get_robot, hexapod, quadruped, register_robot, robot_names
+from trgo_jax.robots import SensorLayout, get_robot, hexapod, quadruped, register_robot, robot_names
 
 # 8 random tripod gaits (gait.sample(key(0), 8)) on E1, native, 5 s, default physics: F and metrics
 # recorded before the backends took a robot (pinned mujoco, C MuJoCo on CPU).

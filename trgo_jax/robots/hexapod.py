@@ -48,7 +48,7 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 
-from trgo_jax.robots import arena
+import trgo_jax.robots.arena as arena
 from trgo_jax.robots.base import Robot
 from trgo_jax.robots.sinusoid import SinusoidalGait
 
