@@ -141,3 +141,14 @@ def test_hexapod_numbers_are_unchanged():
     for k, idx in HEXAPOD_E1_FLAGS.items():
         assert np.flatnonzero(m[k]).tolist() == idx, k
     assert robots.get_robot().sample is gait.sample
+
+
+def test_the_quadruped_evolves_through_minimize():
+    """The algorithms read the decision vector length from the evaluator: 24 for the quadruped."""
+    import trgo_jax
+
+    ev = sim.make_evaluator("E0", backend="native", episode_s=1.0, robot="quadruped")
+    res = trgo_jax.minimize(ev, "nsga2", key=jax.random.key(0), generations=2,
+                            X0=quadruped.sample(jax.random.key(1), 8))
+    assert np.shape(res.X) == (8, 24) and np.shape(res.F) == (8, 2) and np.all(np.isfinite(res.F))
+    assert ev.n_evals == 24  # the initial population and 2 generations of 8 offspring
