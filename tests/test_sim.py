@@ -53,7 +53,8 @@ def trajectories(random_gaits):
             ev = make_evaluator(ter, backend=b, episode_s=5.0, physics=FEET)
             m = ev_metrics(ev)(ev._trajectory(X).astype(np.float32))
             tr = ev.trajectory(X)
-            out[name, b] = tr, {k: np.asarray(v) for k, v in m._asdict().items()}
+            out[name, b] = tr, {"f1": np.asarray(m.f1), "f2": np.asarray(m.f2),
+                                **{k: np.asarray(v) for k, v in m.metrics.items()}}
             if b == "mjx":
                 sizes.append(mjx_backend.rollout_sensors_jit._cache_size())
     return out, sizes
@@ -161,12 +162,12 @@ def test_non_finite_physics_marks_only_that_individual_fallen():
     np.testing.assert_array_equal(fell, [False, True, False])
     assert f1[1] == f2[1] == objectives.DEFAULT_PENALTY
     np.testing.assert_allclose(np.stack([f1, f2], 1)[[0, 2]], F_ok[[0, 2]], rtol=1e-5)
-    for v in m:
+    for v in [m.F, *m.metrics.values()]:
         assert np.all(np.isfinite(np.asarray(v, np.float64)))
 
 
 def ev_metrics(ev):
-    """Sensor samples ``(N, S, N_SENSOR)`` -> Metrics, as the evaluator computes them."""
+    """Sensor samples ``(N, S, n_sensor)`` -> Evaluation, as the evaluator computes them."""
     from trgo_jax.sim.evaluator import samples_to_metrics
     import jax.numpy as jnp
 
@@ -305,3 +306,21 @@ def test_evaluator_arguments_get_errors_that_name_them(kwargs, field):
 def test_evaluator_refuses_what_is_not_a_terrain(terrain):
     with pytest.raises(ValueError, match="terrain must be a terrain name"):
         make_evaluator(terrain, backend="native")
+
+
+def test_a_second_robot_runs_on_mjx_like_on_native():
+    """The quadruped through MJX: ``ev.fn`` is a pure function returning the same Evaluation type
+    (jax arrays) as a host call (numpy), and the first 0.5 s track C MuJoCo's."""
+    import jax.numpy as jnp
+
+    from trgo_jax.robots import quadruped
+
+    X = np.stack([quadruped.trot(), quadruped.standing()])
+    ev = make_evaluator("E0", backend="mjx", episode_s=0.5, robot="quadruped", physics=FEET)
+    host = ev(X)
+    traced = jax.jit(ev.fn)(jnp.asarray(X, jnp.float32))
+    assert type(host) is type(traced) is objectives.Evaluation and isinstance(traced.F, jax.Array)
+    np.testing.assert_allclose(np.asarray(traced.F, np.float64), host.F, rtol=1e-6)
+    assert ev.n_params == 24 and ev.trajectory(X)["pos"].shape == (2, 50, 3)
+    ref = make_evaluator("E0", backend="native", episode_s=0.5, robot="quadruped", physics=FEET)
+    np.testing.assert_allclose(ev.trajectory(X)["pos"], ref.trajectory(X)["pos"], atol=2e-3)
