@@ -49,14 +49,13 @@ import yaml
 ALGORITHMS = ("nsga2", "rmmeda", "mopso")
 STRATEGIES = ("random", "platdata", "trgo")
 BACKENDS = ("auto", "mjx", "native")
-SAMPLING = ("tripod", "uniform")
 DEFAULT_HV_REF = (25.0, 10.0)
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
 
 _TOP_KEYS = {
     "name", "seeds", "backend", "simulation", "source", "targets", "algorithms", "strategies",
     "pop_size", "generations", "benchmark_generation", "checkpoint_every", "hv_ref",
-    "algorithm_params", "transfer", "description", "sampling",
+    "algorithm_params", "transfer", "description", "sampling", "robot",
 }
 _SOURCE_KEYS = {"terrain", "algorithm", "pop_size", "generations", "pop_s"}
 # initial_population arguments the sweep itself sets
@@ -92,6 +91,7 @@ class SweepConfig:
     seeds: tuple[int, ...] = (0,)
     backend: str = "native"
     sampling: str = "tripod"
+    robot: str = "hexapod"
     simulation: dict = field(default_factory=lambda: {"episode_s": 5.0})
     source: SourceConfig = SourceConfig()
     targets: tuple[str, ...] = ("E1", "E2", "E3")
@@ -120,6 +120,7 @@ class SweepConfig:
             "seeds": list(self.seeds),
             "backend": self.backend,
             "sampling": self.sampling,
+            "robot": self.robot,
             "simulation": copy.deepcopy(self.simulation),
             "source": dict(vars(self.source)),
             "targets": list(self.targets),
@@ -288,9 +289,17 @@ def validate(raw: dict, *, check_modules: bool = True) -> SweepConfig:
     src_alg = rs.get("algorithm", "same")
     if src_alg not in ("same",) + ALGORITHMS:
         _fail("source.algorithm", src_alg, "same, " + ", ".join(ALGORITHMS))
-    sampling = raw.get("sampling", "tripod")
-    if sampling not in SAMPLING:
-        _fail("sampling", sampling, ", ".join(SAMPLING))
+    from trgo_jax import robots
+
+    robot = raw.get("robot", "hexapod")
+    if robot not in robots.robot_names():
+        _fail("robot", robot, ", ".join(robots.robot_names()))
+    modes = robots.get_robot(robot).sample_modes
+    sampling = raw.get("sampling", "tripod" if robot == "hexapod" else "template")
+    if sampling not in modes:
+        _fail("sampling", sampling, ", ".join(modes))
+    if "robot" in simulation:
+        _fail("simulation.robot", simulation["robot"], "the top-level field robot instead")
     source = SourceConfig(
         terrain=src_terrain,
         algorithm=src_alg,
@@ -350,7 +359,7 @@ def validate(raw: dict, *, check_modules: bool = True) -> SweepConfig:
                   + ", ".join(sorted(_TRANSFER_RESERVED)) + " (the sweep sets those)")
 
     cfg = SweepConfig(
-        name=name, description=description, seeds=tuple(seeds), backend=backend, sampling=sampling,
+        name=name, description=description, seeds=tuple(seeds), backend=backend, sampling=sampling, robot=robot,
         simulation=dict(simulation), source=source, targets=targets, algorithms=algorithms,
         strategies=strategies, pop_size=pop_size, generations=generations,
         benchmark_generation=bench, checkpoint_every=ckpt, hv_ref=hv_ref,
@@ -411,19 +420,18 @@ def _check_modules(cfg: SweepConfig) -> None:
             raise ConfigError(f"config field 'algorithm_params.{alg}': {err}") from None
 
 
-def load(path: str | os.PathLike | None, *, check_modules: bool = True) -> SweepConfig:
-    """Load and validate a YAML config; None loads the built-in demo (configs/demo.yaml).
-
-    A bare name (no suffix, not a file) is looked up in experiments/configs/NAME.yaml.
-    """
-    if path is None:
-        path = CONFIG_DIR / "demo.yaml"
+def _find(path) -> Path:
+    """A config file: a path, or a bare name looked up in experiments/configs/NAME.yaml."""
     p = Path(path)
     if not p.exists() and p.suffix == "" and (CONFIG_DIR / f"{p.name}.yaml").exists():
         p = CONFIG_DIR / f"{p.name}.yaml"
     if not p.exists():
         available = ", ".join(sorted(q.stem for q in CONFIG_DIR.glob("*.yaml")))
         raise ConfigError(f"config file {str(path)!r} not found; built-in configs: {available}")
+    return p
+
+
+def _read(p: Path) -> dict:
     try:
         raw = yaml.safe_load(p.read_text())
     except yaml.YAMLError as err:
@@ -432,4 +440,39 @@ def load(path: str | os.PathLike | None, *, check_modules: bool = True) -> Sweep
         raise ConfigError(f"config file {str(p)!r} cannot be read ({type(err).__name__}: {err})") from None
     if raw is not None and not isinstance(raw, dict):
         raise ConfigError(f"config file {str(p)!r} must be a mapping of fields, got {type(raw).__name__}")
-    return validate(raw, check_modules=check_modules)
+    return raw or {}
+
+
+def merge(base: dict, over: dict) -> dict:
+    """``over`` on top of ``base``: mappings merge key by key, anything else replaces."""
+    out = copy.deepcopy(base)
+    for k, v in over.items():
+        out[k] = merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else copy.deepcopy(v)
+    return out
+
+
+def resolve(p: Path, _seen: tuple = ()) -> dict:
+    """The mapping of config file ``p`` with its ``extends:`` chain applied: ``extends: NAME``
+    (a built-in name or a path relative to the file) loads that config first and lays this
+    file's fields over it (mappings merge, lists and values replace)."""
+    raw = _read(p)
+    parent = raw.pop("extends", None)
+    if parent is None:
+        return raw
+    if not isinstance(parent, str):
+        raise ConfigError(f"config file {str(p)!r}: 'extends' must be a config name or path, got {parent!r}")
+    q = Path(parent)
+    q = _find(p.parent / q if not q.is_absolute() and (p.parent / q).exists() else parent)
+    if q.resolve() in _seen + (p.resolve(),):
+        raise ConfigError(f"config file {str(p)!r}: 'extends' loops back to {str(q)!r}")
+    return merge(resolve(q, _seen + (p.resolve(),)), raw)
+
+
+def load(path: str | os.PathLike | None, *, check_modules: bool = True) -> SweepConfig:
+    """Load and validate a YAML config; None loads the built-in demo (configs/demo.yaml).
+
+    A bare name (no suffix, not a file) is looked up in experiments/configs/NAME.yaml; a config
+    may build on another with ``extends:`` (:func:`resolve`).
+    """
+    p = _find(CONFIG_DIR / "demo.yaml" if path is None else path)
+    return validate(resolve(p), check_modules=check_modules)

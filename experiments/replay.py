@@ -106,28 +106,22 @@ def best_index(cell: Cell) -> int | None:
     return int(np.flatnonzero(pool)[np.argmin(F[pool, 0])])
 
 
-def gait_trajectory(terrain, x: np.ndarray, episode_s: float = 5.0, omega: float = 2 * np.pi,
-                    solver_iterations: int | None = None, ls_iterations: int | None = None, **_):
-    """One episode of gait ``x (54,)`` on ``terrain`` in C MuJoCo: torso positions (T, 3) m,
-    orientations (T, 4) wxyz and the sample interval dt (s), from the IMU sensors at 100 Hz,
-    with the same model, start state and controls as the ``native`` evaluator."""
-    from mujoco import rollout
+def gait_trajectory(terrain, x: np.ndarray, robot="hexapod", **simulation):
+    """One episode of gait ``x (D,)`` of ``robot`` on ``terrain`` in C MuJoCo, with a run's
+    ``simulation`` settings (episode, frequency, timestep, physics and solver, as the sweep's
+    config holds them): torso positions (T + 1, 3) m and orientations (T + 1, 4) wxyz from t = 0
+    at 100 Hz, and the sample interval dt (s); the model, start state and controls are the
+    ``native`` evaluator's."""
+    from trgo_jax.sim import make_evaluator
 
-    from trgo_jax import robot
-    from trgo_jax.sim import native
-    from trgo_jax.sim.evaluator import REFERENCE_SOLVER
-
-    m = robot.build_model(terrain, solver_iterations=solver_iterations or REFERENCE_SOLVER[0],
-                          ls_iterations=ls_iterations or REFERENCE_SOLVER[1])
-    samples, sub = native.episode_steps(m, episode_s)
-    s0, _ = native.initial_state(m)
-    d = robot.initial_data(m)  # the evaluator's start state (keyframe lifted above the terrain)
-    start = np.array(d.sensordata)  # t = 0 (rollout reuses d as scratch)
-    ctrl = native.controls(np.asarray(x, np.float64)[None], omega, samples * sub, m.opt.timestep)
-    _, sd = rollout.rollout(m, d, s0[None], ctrl, nstep=samples * sub)
-    # Sensor row k is read after step k: samples at t = dt, 2 dt, ...; prepend t = 0.
-    sd = np.concatenate([start[None], sd[0, sub - 1::sub]])
-    return sd[:, robot.SENSOR_POS], sd[:, robot.SENSOR_QUAT], sub * m.opt.timestep
+    keep = {k: v for k, v in simulation.items() if k not in ("impl", "unroll", "chunk", "nthread")}
+    ev = make_evaluator(terrain, backend="native", robot=robot, nthread=1, **keep)
+    tr = ev.trajectory(np.asarray(x, np.float64)[None])
+    start = ev.robot.initial_data(ev.model).sensordata  # t = 0
+    layout = ev.robot.sensors
+    pos = np.concatenate([np.asarray(start[layout.pos])[None], tr["pos"][0]])
+    quat = np.concatenate([np.asarray(start[layout.quat])[None], tr["quat"][0]])
+    return pos, quat, float(tr["t"][1] - tr["t"][0])
 
 
 def replay(run_dir: Path, sink: RerunSink, patterns: list[str] | None = None,
@@ -165,7 +159,7 @@ def replay(run_dir: Path, sink: RerunSink, patterns: list[str] | None = None,
         if "best_pos" in cell.arrays:
             pos, quat, dt = cell.arrays["best_pos"], cell.arrays["best_quat"], float(cell.arrays["best_dt"])
         elif simulate:
-            pos, quat, dt = gait_trajectory(terrain, cell.arrays["X"][best], **sim_kwargs)
+            pos, quat, dt = gait_trajectory(terrain, cell.arrays["X"][best], robot=cfg.get("robot", "hexapod"), **sim_kwargs)
         else:
             continue
         sink.log_trajectory(cell.path, pos, quat, dt)

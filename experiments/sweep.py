@@ -65,10 +65,13 @@ from experiments import config as config_mod
 from experiments.config import ConfigError, SweepConfig, terrain_name
 from trgo_jax.study import integrity
 from trgo_jax.study.lock import RunFolderLocked, RunLock, holders
+from trgo_jax import robots
+from trgo_jax.objectives import BOOL_METRICS
 
 HISTORY_KEYS = ("gen", "evals", "wall_s", "f1_mean", "f2_mean", "f1_min", "f2_min", "hv",
                 "success_rate", "offspring_success_rate", "front_size", "F")  # F: (N, 2) population objectives
-METRIC_KEYS = ("wv", "fs", "dtheta", "dx", "dy", "displacement", "fell", "reversed", "success")
+METRIC_KEYS = ("wv", "fs", "dtheta", "dx", "dy", "displacement", "fell", "reversed", "reached", "success", "stuck",
+               "body_contact")
 CKPT_VERSION = 1
 
 
@@ -359,7 +362,7 @@ def prepare_run_folder(run: RunFolder, cfg: SweepConfig, fresh: bool) -> None:
 def simulation_of(ev) -> dict:
     """What a cell records of its physics: backend, MJX implementation and solver."""
     return {"backend": str(ev.backend), "solver": ":".join(str(v) for v in getattr(ev, "solver", ())),
-            "impl": str(getattr(ev, "impl", "jax"))}
+            "impl": str(getattr(ev, "impl", "jax")), "robot": ev.robot.name}
 
 
 def recorded_simulations(run: RunFolder) -> dict[tuple, str]:
@@ -439,7 +442,7 @@ def _metrics_np(metrics: dict, n: int) -> dict[str, np.ndarray]:
     out = {}
     for k in METRIC_KEYS:
         v = np.asarray(metrics[k]).reshape(n) if k in metrics else np.full(n, np.nan)
-        out[k] = v.astype(bool) if k in ("fell", "reversed", "success") else v.astype(np.float64)
+        out[k] = v.astype(bool) if k in BOOL_METRICS else v.astype(np.float64)
     return out
 
 
@@ -522,7 +525,8 @@ class Engine:
         from trgo_jax import sim
 
         if terrain not in self._evaluators:
-            self._evaluators[terrain] = sim.make_evaluator(terrain, backend=self.backend, **self.cfg.simulation)
+            self._evaluators[terrain] = sim.make_evaluator(terrain, backend=self.backend, robot=self.cfg.robot,
+                                                           **self.cfg.simulation)
         return self._evaluators[terrain]
 
     def start_pool(self, terrains, max_batch: int | None) -> None:
@@ -554,9 +558,7 @@ class Engine:
         return bool(getattr(self._own_evaluator(self.cfg.source.terrain), "jittable", False))
 
     def sample(self, key, n: int) -> np.ndarray:
-        from trgo_jax import gait
-
-        return gait.sample(key, n, mode=self.cfg.sampling)
+        return robots.get_robot(self.cfg.robot).sample(key, n, mode=self.cfg.sampling)
 
     # ---- initial populations
     def initial(self, unit: Unit, seed: int, key) -> tuple[np.ndarray, np.ndarray, dict, int, float]:
@@ -781,7 +783,7 @@ class Engine:
             meta = json.loads(str(z["meta"]))
             # the pytree structure comes from tracing init on shapes only (no compute)
             template = jax.eval_shape(jax.vmap(alg.init), jax.ShapeDtypeStruct((S, 2), jnp.uint32),
-                                      jax.ShapeDtypeStruct((S, N, 54), jnp.float32),
+                                      jax.ShapeDtypeStruct((S, N, robots.get_robot(self.cfg.robot).n_params), jnp.float32),
                                       jax.ShapeDtypeStruct((S, N, 2), jnp.float32))
             tleaves, treedef = jax.tree_util.tree_flatten(template)
             if (meta.get("version") != CKPT_VERSION or meta.get("uid") != unit.uid
@@ -846,7 +848,8 @@ class Engine:
             cell = replay.read_cell(self.run.result_path(unit.phase, cid))
             best = replay.best_index(cell)
             if best is not None:
-                pos, quat, dt = replay.gait_trajectory(ter, cell.arrays["X"][best], **self.cfg.simulation)
+                pos, quat, dt = replay.gait_trajectory(ter, cell.arrays["X"][best], robot=self.cfg.robot,
+                                                       **self.cfg.simulation)
                 self.sink.log_trajectory(cell.path, pos, quat, dt)
 
     def _log_sink(self, unit: Unit, states, alg, us: UnitState, terrain: bool = False) -> None:

@@ -1,29 +1,6 @@
-# The paper grid of paper.yaml on MuJoCo Warp (simulation.impl: warp; docs/simulation.md), for a
-# GPU: the same protocol, its own run folder and source runs (a study does not mix implementations).
+# The paper grid of paper.yaml on MuJoCo Warp (docs/simulation.md), for an NVIDIA GPU: the same
+# protocol in its own run folder (a study does not mix implementations).
+extends: paper
 name: paper_warp
-description: >-
-  Full Tr-GO protocol on MuJoCo Warp (paper Section IV): source on E0 (population 200, 100 generations,
-  POP_S = best 100), targets E1-E3 x NSGA-II/RM-MEDA/MOPSO x Random/PlatData/Tr-GO,
-  population 200, 100 generations, 5 seeds, 5 s episodes.
-seeds: 5
 backend: mjx
-sampling: tripod
-simulation:
-  episode_s: 5.0
-  impl: warp
-source:
-  terrain: E0
-  algorithm: same
-  pop_size: 200
-  generations: 100
-  pop_s: 100
-targets: [E1, E2, E3]
-algorithms: [nsga2, rmmeda, mopso]
-strategies: [random, platdata, trgo]
-pop_size: 200
-generations: 100
-benchmark_generation: 10
-checkpoint_every: 5
-hv_ref: {default: [25.0, 10.0]}
-transfer:
-  solver: es          # evosax Sep-CMA-ES per POP_S gait; every simulation is charged to Tr-GO
+simulation: {impl: warp}

@@ -1,0 +1,49 @@
+"""Sweep configs compose: `extends:` lays a file's fields over another config's."""
+
+import pytest
+
+from experiments import config
+
+
+def test_warp_configs_are_their_base_plus_the_implementation():
+    for base in ("paper", "failure"):
+        a, b = config.load(base).to_dict(), config.load(f"{base}_warp").to_dict()
+        diff = {k for k in a if a[k] != b[k]}
+        assert diff == {"name", "backend", "simulation"}
+        assert b["simulation"] == {**a["simulation"], "impl": "warp"} and b["backend"] == "mjx"
+
+
+def test_extends_merges_mappings_and_replaces_the_rest(tmp_path):
+    p = tmp_path / "mine.yaml"
+    p.write_text("extends: demo\nname: mine\ntargets: [E2]\nsimulation: {episode_s: 1.0}\n"
+                 "source: {generations: 3}\n")
+    c, demo = config.load(p), config.load("demo")
+    assert (c.name, c.targets, c.simulation["episode_s"]) == ("mine", ("E2",), 1.0)
+    assert c.source.generations == 3 and c.source.pop_size == demo.source.pop_size  # merged
+    assert c.transfer == demo.transfer and c.robot == "hexapod"
+    q = tmp_path / "child.yaml"
+    q.write_text("extends: mine.yaml\nseeds: [0, 1]\n")  # a path relative to the file
+    assert config.load(q).seeds == (0, 1) and config.load(q).targets == ("E2",)
+
+
+def test_extends_errors_name_the_problem(tmp_path):
+    a, b = tmp_path / "a.yaml", tmp_path / "b.yaml"
+    a.write_text("extends: b.yaml\n")
+    b.write_text("extends: a.yaml\n")
+    with pytest.raises(config.ConfigError, match="loops back"):
+        config.load(a)
+    (tmp_path / "c.yaml").write_text("extends: nonesuch\n")
+    with pytest.raises(config.ConfigError, match="not found; built-in configs: .*demo"):
+        config.load(tmp_path / "c.yaml")
+    (tmp_path / "d.yaml").write_text("extends: [demo]\n")
+    with pytest.raises(config.ConfigError, match="'extends' must be a config name or path"):
+        config.load(tmp_path / "d.yaml")
+
+
+def test_robot_field_is_checked():
+    raw = config.resolve(config._find("demo"))
+    with pytest.raises(config.ConfigError, match="robot.*hexapod, quadruped"):
+        config.validate({**raw, "robot": "octopod"})
+    with pytest.raises(config.ConfigError, match="sampling.*trot"):
+        config.validate({**raw, "robot": "quadruped", "sampling": "tripod"})
+    assert config.validate({**raw, "robot": "quadruped", "sampling": "trot"}).robot == "quadruped"
