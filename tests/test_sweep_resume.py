@@ -193,15 +193,15 @@ def test_results_record_which_code_computed_which_generations(runs):
     assert "(**mixed: cells were computed by different code versions**)" in (runs["C"] / "report.md").read_text()
 
 
-def test_cells_finished_elsewhere_are_skipped(runs, tmp_path):
-    """A folder with the config, the source runs and finished_elsewhere.txt (how
-    experiments/gpu_chunk.sh moves a study between machines) computes only the unlisted cell."""
+def test_external_cells_are_skipped(runs, tmp_path):
+    """A folder with the config, the source runs and external_cells.txt (cells finished in another
+    copy of the folder, for a study split between machines) computes only the unlisted cell."""
     d = tmp_path / "D"
     (d / "source").mkdir(parents=True)
     shutil.copy(runs["A"] / "config.yaml", d / "config.yaml")
     for f in (runs["A"] / "source").iterdir():
         shutil.copy(f, d / "source" / f.name)
-    (d / "finished_elsewhere.txt").write_text(f"{CELLS[0]}\n{CELLS[2]}\n")  # PlatData is left: no TCA to compile
+    (d / "external_cells.txt").write_text(f"{CELLS[0]}\n{CELLS[2]}\n")  # PlatData is left: no TCA to compile
     out = subprocess.run(_cmd(d / "config.yaml", d), cwd=REPO, env=_env(runs["A"].parent / "jax-cache"),
                          capture_output=True, text=True, timeout=240)
     assert out.returncode == 0, out.stderr[-3000:]

@@ -2,7 +2,7 @@
 # runs/<name>_carry (state.tgz and jaxcache.tgz, XLA's compiled programs, from the last job, as
 # unpack.sh leaves them; at the start, a folder with config.yaml and perhaps source/), runs the
 # sweep for at most SECONDS, then packs into $OUT:
-#   state.tgz          config, source runs, checkpoints, finished_elsewhere.txt (the ids of every
+#   state.tgz          config, source runs, checkpoints, external_cells.txt (the ids of every
 #                      target cell finished so far, this job's included) and chunk_seq (the
 #                      job's number, chunk_state.sh): the next job uploads it as it is (packed:
 #                      half the size). The cells themselves stay on the workstation (at about
@@ -49,9 +49,9 @@ echo "compilation cache: $(ls $cache/jaxcache | wc -l) entries, $(du -sm $cache/
 timeout --signal=INT -k ${STOP_GRACE:-60} $secs python3 -m experiments.sweep --config $cfg --backend mjx --out $run --no-progress "$@" 2>&1 | grep -v "^Module \|^Warp \|^   \|^Failed to import" | tee $OUT/sweep.log
 echo "sweep exit: ${PIPESTATUS[0]}"
 (cd $run && ls source cells checkpoints) > $OUT/files.txt 2>&1
-(cd $run && { cat finished_elsewhere.txt 2>/dev/null || true; ls cells | sed -n 's/\.npz$//p'; } | sort -u \
-  > finished.tmp && mv finished.tmp finished_elsewhere.txt)
-echo "target cells finished so far: $(wc -l < $run/finished_elsewhere.txt)"
+(cd $run && { cat external_cells.txt 2>/dev/null || true; ls cells | sed -n 's/\.npz$//p'; } | sort -u \
+  > finished.tmp && mv finished.tmp external_cells.txt)
+echo "target cells finished so far: $(wc -l < $run/external_cells.txt)"
 chunk_pack $run $OUT
 tar czf $OUT/jaxcache.tgz -C $cache jaxcache
 if grep -q "impl: warp" $run/config.yaml && [ -d /tmp/warpcache ]; then

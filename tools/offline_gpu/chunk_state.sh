@@ -30,5 +30,5 @@ chunk_restore() {
 chunk_pack() {
   local run=$1 out=$2
   echo $(( (machine_seq > carried_seq ? machine_seq : carried_seq) + 1 )) > "$run/chunk_seq"
-  tar czf "$out/state.tgz" -C "$run" config.yaml source checkpoints finished_elsewhere.txt chunk_seq
+  tar czf "$out/state.tgz" -C "$run" config.yaml source checkpoints external_cells.txt chunk_seq
 }

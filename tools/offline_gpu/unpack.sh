@@ -2,7 +2,7 @@
 # returned so that the next job resumes, and gather the finished cells for the report.
 # Usage, from the repository root: bash tools/offline_gpu/unpack.sh F CONFIG
 #   (F: the folder the job's returned files came back to)
-#   runs/CONFIG_carry   state.tgz (config, source runs, checkpoints, finished_elsewhere.txt) and
+#   runs/CONFIG_carry   state.tgz (config, source runs, checkpoints, external_cells.txt) and
 #                       jaxcache.tgz (XLA's cache), packed: upload it with the next job
 #   runs/CONFIG         every finished cell so far beside the config and sources: the folder
 #                       `python -m experiments.sweep --out runs/CONFIG --report-only` (its own config)

@@ -21,7 +21,7 @@ def write_state(run: Path, gen: int, seq: int | None) -> None:
     (run / "source").mkdir(exist_ok=True)
     (run / "config.yaml").write_text("name: x\n")
     (run / "checkpoints" / "u.npz").write_text(str(gen))
-    (run / "finished_elsewhere.txt").write_text("")
+    (run / "external_cells.txt").write_text("")
     if seq is not None:
         (run / "chunk_seq").write_text(f"{seq}\n")
 
