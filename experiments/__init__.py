@@ -1,6 +1,6 @@
 """Sweeps, reports and replays over trgo_jax.
 
-Importing trgo_jax first sets XLA's CPU flags (MJX-NOTES.md: the CPU scheduler that can hang a
+Importing trgo_jax first sets XLA's CPU flags (docs/parallel.md: the CPU scheduler that can hang a
 vmapped mjx.step) before any of these modules lets JAX start a backend.
 """
 

@@ -1,4 +1,4 @@
-"""Sweep configuration: YAML schema, defaults and validation (SPEC sections 8-9).
+"""Sweep configuration: YAML schema, defaults and validation (docs/experiments.md).
 
 A sweep is terrains x algorithms x initial-population strategies x seeds. Every field is
 checked before any simulation runs; an error names the field, the value and what is allowed,
@@ -29,7 +29,7 @@ Schema (all fields optional except where a default would be meaningless; default
     transfer: {}                     # keyword arguments of trgo_jax.transfer.initial_population
 
 The hypervolume reference (25, 10) sits above every valid f1 = 1/Wv (< 1/(0.5 e^{-pi^2/4})
-~= 23.6, SPEC section 3) and below the failure penalty (100), so a fallen or reversed gait
+~= 23.6, trgo_jax.objectives) and below the failure penalty (100), so a fallen or reversed gait
 contributes exactly zero hypervolume and any walking gait with St < 10 contributes.
 """
 

@@ -1,4 +1,4 @@
-"""Run a Tr-GO study: terrains x algorithms x initial-population strategies x seeds (SPEC 8-9).
+"""Run a Tr-GO study: terrains x algorithms x initial-population strategies x seeds (docs/experiments.md).
 
     python -m experiments.sweep                                  # built-in demo (configs/demo.yaml)
     python -m experiments.sweep --config experiments/configs/paper.yaml --backend mjx

@@ -1,4 +1,4 @@
-"""Sharded runs equal unsharded ones on 4 forced host devices (issue 8), and trgo_jax.parallel.
+"""Sharded runs equal unsharded ones on 4 forced host devices, and trgo_jax.parallel.
 
 The device count is fixed before JAX starts, so the checks run in subprocesses, started together
 (compiling dominates, and one process mostly keeps one core busy): with 4 forced host devices,
@@ -28,7 +28,7 @@ import pytest
 
 from trgo_jax import parallel
 
-# MJX on XLA-CPU can hang at large batch (MJX-NOTES.md): 2 gaits a device here, and timeouts
+# MJX on XLA-CPU can hang at large batch (docs/parallel.md): 2 gaits a device here, and timeouts
 SCHEDULER = "--xla_cpu_enable_concurrency_optimized_scheduler=false"
 TIMEOUT_S = 300
 

@@ -168,7 +168,7 @@ def test_lookup_rows_tracks_metrics_through_selection():
 
 
 def test_the_sweep_sets_xlas_cpu_flag_before_jax_starts():
-    """The XLA-CPU scheduler flag (MJX-NOTES.md: a vmapped mjx.step can hang) only counts if it is
+    """The XLA-CPU scheduler flag (docs/parallel.md: a vmapped mjx.step can hang) only counts if it is
     in XLA_FLAGS when JAX starts its backend, which the sweep's engine does before it imports
     trgo_jax: importing the sweep module must set it."""
     import subprocess

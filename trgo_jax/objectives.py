@@ -1,4 +1,4 @@
-"""The two objectives, both minimised (SPEC section 3, paper Eqs. (wv) and (st1)-(st3)).
+"""The two objectives, both minimised (paper Eqs. (wv) and (st1)-(st3)).
 
 Inputs are the IMU/torso samples of one episode taken at 100 Hz, the same arrays for every
 backend, so that the objectives themselves cannot differ between backends:

@@ -201,7 +201,7 @@ def _actuators_xml() -> str:
     for leg in range(1, N_LEGS + 1):
         for k, part in enumerate(("coxa", "femur", "tibia")):
             lo, hi = np.deg2rad(JOINT_RANGE_DEG[k])
-            # ctrlrange is taken as given (radians) even under angle="degree" (MJX-NOTES.md).
+            # ctrlrange is taken as given (radians) even under angle="degree".
             rows.append(
                 f'<position name="leg{leg}_{part}_servo" joint="leg{leg}_{part}" kp="{KP}" '
                 f'ctrlrange="{lo:.6f} {hi:.6f}" forcerange="{-FORCE_LIMIT} {FORCE_LIMIT}"/>'

@@ -1,4 +1,4 @@
-"""Simulation backends behind one evaluator interface (SPEC section 5).
+"""Simulation backends behind one evaluator interface (docs/simulation.md).
 
 ``make_evaluator(terrain, backend=..., robot=...)`` returns an
 :class:`~trgo_jax.sim.evaluator.Evaluator`: the robot's decision vectors ``X (N, n_params)`` in

@@ -1,4 +1,4 @@
-"""Statistics for comparing initial-population strategies over seeds (SPEC section 8).
+"""Statistics for comparing initial-population strategies over seeds (docs/experiments.md).
 
 Seeds are the unit of replication. The strategies of one seed share its source run, so two
 strategies' per-seed values form pairs, and every table is tested pair by pair. Host code over

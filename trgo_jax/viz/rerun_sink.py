@@ -44,9 +44,9 @@ MODES = "off | spawn | save:PATH | connect[:URL]"
 CURVES = ("f1_mean", "f2_mean", "hv", "hypervolume", "success_rate")
 """Metrics that get a time-series view in the blueprint, when logged (others are logged too)."""
 DEFAULT_PENALTY = 100.0
-"""Objective value of a failed gait (SPEC §3; ``objectives.DEFAULT_PENALTY``)."""
+"""Objective value of a failed gait (``objectives.DEFAULT_PENALTY``)."""
 TORSO_HALF_SIZES = (0.36, 0.21, 0.05)
-"""Half extents of the torso box drawn at the pose, m (SPEC §1: 0.72 x 0.42 x 0.10)."""
+"""Half extents of the torso box drawn at the pose, m (the hexapod's: 0.72 x 0.42 x 0.10)."""
 STRATEGY_COLORS = {"random": (230, 75, 60), "platdata": (130, 130, 130), "trgo": (50, 170, 80)}
 """viz.plots' red / black / green, with PlatData grey (visible on light and dark themes)."""
 CLOSE_TIMEOUT_S = 10.0
