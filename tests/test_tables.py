@@ -1,0 +1,98 @@
+"""Markdown tables of the study analysis (trgo_jax.study.tables): quantiles with infinities, and
+the tables' cells read back for synthetic studies with known answers."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from test_analysis import BG, cell, fixed_target_cells, k_slower_cells, quality_cells
+from trgo_jax.study import analysis, tables
+
+
+def parse(md: str) -> tuple[list[str], list[list[str]]]:
+    """(header, body cells) of the first Markdown table in md; every line has the header's width."""
+    lines = [ln for ln in md.splitlines() if ln.startswith("|")]
+    split = [[c.strip() for c in ln.strip("|").split("|")] for ln in lines]
+    assert all(len(r) == len(split[0]) for r in split), "ragged table"
+    assert set(lines[1]) <= {"|", "-"}
+    return split[0], split[2:]
+
+
+def row_of(md: str, **cols) -> dict[str, str]:
+    header, body = parse(md)
+    hits = [dict(zip(header, r)) for r in body if all(dict(zip(header, r))[k] == v for k, v in cols.items())]
+    assert len(hits) == 1, (cols, hits)
+    return hits[0]
+
+
+def test_quantile_keeps_infinity_a_value():
+    assert tables.quantile([1.0, 3.0], 0.5) == 2.0
+    assert tables.quantile([1.0, math.inf], 0.5) == math.inf
+    assert tables.quantile([1.0, 2.0, math.inf], 0.5) == 2.0
+    assert tables.quantile([1.0, 2.0, math.inf], 0.75) == math.inf
+    assert tables.quantile([math.inf, math.inf], 0.25) == math.inf
+    assert tables.quantile([math.nan, 4.0], 0.5) == 4.0
+    assert math.isnan(tables.quantile([], 0.5))
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.floats(-1e6, 1e6), min_size=1, max_size=30), st.floats(0, 1))
+def test_quantile_matches_numpy_on_finite_values(xs, q):
+    assert tables.quantile(xs, q) == pytest.approx(np.quantile(xs, q), rel=1e-9, abs=1e-9)
+
+
+def test_table3_markdown_cells():
+    rows = analysis.paired_table3(k_slower_cells(3, 6), BG)
+    md = tables.table3_markdown(rows, "E1")
+    header, body = parse(md)
+    assert len(body) == 6  # 2 objectives x (slow, Random, placebo)
+    slow = row_of(md, strategy="slow", objective="velocity (1/Wv)")
+    assert slow["ratio, evaluations"] == slow["ratio, generations"] == slow["ratio, wall time"] == "3.00× [3.00×, 3.00×]"
+    assert (slow["A12"], slow["Cliff's δ"], slow["p"], slow["p (Holm)"]) == ("1.00", "+1.00 large", "0.0312", "0.125")
+    plc = row_of(md, strategy="A/A placebo: Random i vs i+1", objective="stability (St)")
+    assert (plc["ratio, evaluations"], plc["Cliff's δ"], plc["p"], plc["p (Holm)"]) == (
+        "1.00× [1.00×, 1.00×]", "+0.00 negligible", "1", "n/a")
+    assert md.split("\n\n")[1].startswith("Charged:")
+    free = tables.table3_markdown(analysis.paired_table3(k_slower_cells(3, 6), BG, charged=False), "E1")
+    assert free.split("\n\n")[1].startswith("Not charged:")
+    # k BG generations of n = 10..15 evaluations: 9 n, median 112.5, quartiles 101.25 and 123.75
+    assert row_of(free, strategy="slow", objective="stability (St)")["evaluations"] == "112 [101, 124]"
+    assert "no rows" in tables.table3_markdown(rows, "E9")
+
+
+def test_fixed_target_markdown_cells():
+    md = tables.fixed_target_markdown(analysis.fixed_target_runtimes(fixed_target_cells()), "E1")
+    r = row_of(md, strategy="Random", objective="stability")
+    assert (r["target"], r["reached"], r["evaluations to target"]) == ("2", "2/3", "30 [30, ∞]")
+    assert (r["A12"], r["p"], r["p (Holm)"]) == ("0.33", "1", "1")
+    t = row_of(md, strategy="Tr-GO", objective="stability")
+    assert (t["reached"], t["evaluations to target"], t["p"]) == ("3/3", "50 [50, 50]", "")
+    assert row_of(md, strategy="A/A placebo: Random i vs i+1", objective="stability")["p (Holm)"] == "n/a"
+
+
+def test_anytime_markdown_cells():
+    cells = [cell("random", s, [1.0, 1.0, 1.0], hv=[c, c + 1, c + 2]) for s, c in enumerate([1.0, 2.0, 3.0])]
+    cells += [cell("trgo", s, np.ones(5), hv=np.full(5, 7.0), init=20) for s in range(2)]
+    rows = analysis.anytime_curves(cells, grid=np.array([0, 10, 15, 20, 25, 30, 60]), n_boot=200)
+    md = tables.anytime_markdown(rows, "E1", fractions=(0.5, 1.0))
+    r, t = row_of(md, strategy="Random"), row_of(md, strategy="Tr-GO")
+    assert r["common budget"] == t["common budget"] == "30"  # Random's last generation
+    assert r["at 0.5 × common"].startswith("2 [") and r["at 1 × common"].startswith("4 [")
+    assert t["at 0.5 × common"] == "–"  # Tr-GO's initial population costs 20 evaluations
+    assert t["at 1 × common"] == "7 [7, 7]"
+
+
+def test_front_quality_markdown_cells():
+    md = tables.front_quality_markdown(analysis.front_quality(quality_cells(), penalty=100.0), "E1")
+    header, _ = parse(md)
+    assert header[-2:] == ["HV vs Tr-GO", "IGD+ vs Tr-GO"]
+    p = row_of(md, strategy="PlatData")
+    assert (p["penalised"], p["1/Wv (walking)"], p["St (walking)"]) == ("50% [50%, 50%]", "2 [2, 2]", "0.4 [0.4, 0.4]")
+    r = row_of(md, strategy="Random")
+    assert r["HV vs Tr-GO"] == "A12 0.00 (large), p 0.0312 → 0.125"
+    t = row_of(md, strategy="Tr-GO")
+    assert t["IGD+"] == "0 [0, 0]" and t["HV vs Tr-GO"] == ""
+    plc = row_of(md, strategy="A/A placebo: Random i vs i+1")
+    assert plc["HV (normalised)"] == "" and plc["IGD+ vs Tr-GO"] == "A12 0.50 (negligible), p 1 → n/a"
