@@ -52,7 +52,8 @@ def k_slower_cells(k=3, seeds=6):
 def test_a_strategy_k_times_slower_on_every_seed(charged):
     k, S = 3, 6
     rows = analysis.paired_table3(k_slower_cells(k, S), BG, charged=charged)
-    assert {(r["strategy"], r["placebo"]) for r in rows} == {("slow", False), ("random", False), ("random", True)}
+    kinds = {(r["strategy"], r["placebo"]) for r in rows}
+    assert kinds == {("slow", False), ("random", False), ("random", True)}
     for obj in ("stability", "velocity"):
         r = by(rows, strategy="slow", objective=obj, placebo=False)
         assert r["seeds"] == r["ref_seeds"] == list(range(S))
@@ -65,7 +66,8 @@ def test_a_strategy_k_times_slower_on_every_seed(charged):
             np.testing.assert_allclose(r[m], k, rtol=1e-12)
         t = r["test"]
         assert t["p"] == pytest.approx(2.0 ** (1 - S))  # the exact minimum for S seeds
-        assert (t["n"], t["a12"], t["delta"], t["magnitude"], t["rank_biserial"]) == (S, 1.0, 1.0, "large", 1.0)
+        assert (t["n"], t["a12"], t["delta"], t["rank_biserial"]) == (S, 1.0, 1.0, 1.0)
+        assert t["magnitude"] == "large"
         # Random also needs more than Tr-GO on every seed: four tests at 1/32, Holm 4/32
         assert by(rows, strategy="random", objective=obj, placebo=False)["test"]["p"] == pytest.approx(1 / 32)
         for r in [r for r in rows if r["objective"] == obj and not r["placebo"]]:
@@ -170,9 +172,9 @@ def test_table3_on_committed_runs_matches_the_report(folder):
 # --------------------------------------------------------------------------- fixed target
 
 def fixed_target_cells():
-    """Random seeds end at 1, 2, 3 (target: their median, 2); Tr-GO is at 1.5 from its initial
+    """Random seeds end at 1, 2, 6 (target: their median, 2, not their mean); Tr-GO is at 1.5 from its initial
     population of 50 evaluations on."""
-    cells = [cell("random", s, [10.0, 5.0, v]) for s, v in enumerate([1.0, 2.0, 3.0])]
+    cells = [cell("random", s, [10.0, 5.0, v]) for s, v in enumerate([1.0, 2.0, 6.0])]
     return cells + [cell("trgo", s, [1.5, 1.0, 1.0], init=50) for s in range(3)]
 
 
@@ -198,7 +200,8 @@ def test_fixed_target_custom_target_and_default_grid():
     rows = analysis.fixed_target_runtimes(fixed_target_cells(), target_fn=lambda by, key: 1.0)
     r = by(rows, strategy="random", objective="velocity", placebo=False)
     np.testing.assert_array_equal(r["runtimes"], [30, math.inf, math.inf])
-    assert r["grid"].shape == (101,) and r["grid"][0] == 0 and r["grid"][-1] == 70  # Tr-GO's last: 50 + 2 * 10
+    assert r["grid"].shape == (101,) and r["grid"][0] == 0
+    assert r["grid"][-1] == 70  # Tr-GO's last generation: 50 + 2 * 10
     with pytest.raises(ValueError, match="'random' cells"):
         analysis.fixed_target_runtimes([c for c in fixed_target_cells() if c["strategy"] == "trgo"])
 
@@ -216,7 +219,8 @@ def test_anytime_curves_median_band_and_the_end_of_a_run():
     assert r["curves"].shape == (3, 8) and r["key"] == "hv"
     ok = np.isfinite(r["median"])
     assert np.all(r["lo"][ok] <= r["median"][ok]) and np.all(r["median"][ok] <= r["hi"][ok])
-    assert np.all(r["lo"][ok] >= r["curves"][:, ok].min(axis=0)) and np.all(r["hi"][ok] <= r["curves"][:, ok].max(axis=0))
+    assert np.all(r["lo"][ok] >= r["curves"][:, ok].min(axis=0))
+    assert np.all(r["hi"][ok] <= r["curves"][:, ok].max(axis=0))
     assert r["hi"][2] > r["lo"][2]  # three different seeds: a band of nonzero width
     # Tr-GO: evaluations 20 to 60, identical seeds: the band collapses onto the median
     np.testing.assert_array_equal(t["median"], [np.nan] * 4 + [7.0] * 4)
@@ -229,7 +233,7 @@ def test_anytime_curves_on_a_committed_run():
     rows = analysis.anytime_curves(cells, key="f1_mean", n_boot=200)
     assert len(rows) == len({(c["terrain"], c["algorithm"], c["strategy"]) for c in cells})
     for r in rows:
-        group = [c for c in cells if (c["terrain"], c["algorithm"], c["strategy"]) == (r["terrain"], r["algorithm"], r["strategy"])]
+        group = list(analysis.group(cells)[(r["terrain"], r["algorithm"])][r["strategy"]].values())
         last = max(c["history"]["evals"][-1] for c in group)
         first = min(c["history"]["evals"][0] for c in group)
         g = r["grid"]
@@ -237,7 +241,8 @@ def test_anytime_curves_on_a_committed_run():
         # at the last grid point within every seed's run, the median of their last values
         end = g[g <= min(c["history"]["evals"][-1] for c in group)][-1]
         i = int(np.flatnonzero(g == end)[0])
-        vals = [c["history"]["f1_mean"][np.searchsorted(c["history"]["evals"], end, side="right") - 1] for c in group]
+        vals = [c["history"]["f1_mean"][np.searchsorted(c["history"]["evals"], end, side="right") - 1]
+                for c in group]
         assert r["median"][i] == pytest.approx(np.median(vals))
 
 

@@ -24,7 +24,8 @@ def test_ecdf_figure_plots_each_strategys_ecdf():
         lines = {ln.get_label().split(" (")[0]: ln for ln in ax.get_lines()}
         assert set(lines) == {"Random", "Tr-GO"}  # the placebo row has no curve
         for label, strategy in (("Random", "random"), ("Tr-GO", "trgo")):
-            r = next(r for r in rows if (r["strategy"], r["objective"], r["placebo"]) == (strategy, obj, False))
+            r = next(r for r in rows
+                     if (r["strategy"], r["objective"], r["placebo"]) == (strategy, obj, False))
             np.testing.assert_array_equal(lines[label].get_xdata(), [0, 25, 30, 50, 60])
             np.testing.assert_allclose(lines[label].get_ydata(), r["ecdf"])
             assert lines[label].get_drawstyle() == "steps-post"

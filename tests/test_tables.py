@@ -49,8 +49,10 @@ def test_table3_markdown_cells():
     header, body = parse(md)
     assert len(body) == 6  # 2 objectives x (slow, Random, placebo)
     slow = row_of(md, strategy="slow", objective="velocity (1/Wv)")
-    assert slow["ratio, evaluations"] == slow["ratio, generations"] == slow["ratio, wall time"] == "3.00× [3.00×, 3.00×]"
-    assert (slow["A12"], slow["Cliff's δ"], slow["p"], slow["p (Holm)"]) == ("1.00", "+1.00 large", "0.0312", "0.125")
+    for col in ("ratio, evaluations", "ratio, generations", "ratio, wall time"):
+        assert slow[col] == "3.00× [3.00×, 3.00×]"
+    got = [slow[c] for c in ("A12", "Cliff's δ", "p", "p (Holm)")]
+    assert got == ["1.00", "+1.00 large", "0.0312", "0.125"]
     plc = row_of(md, strategy="A/A placebo: Random i vs i+1", objective="stability (St)")
     assert (plc["ratio, evaluations"], plc["Cliff's δ"], plc["p"], plc["p (Holm)"]) == (
         "1.00× [1.00×, 1.00×]", "+0.00 negligible", "1", "n/a")
@@ -64,12 +66,13 @@ def test_table3_markdown_cells():
 
 def test_fixed_target_markdown_cells():
     md = tables.fixed_target_markdown(analysis.fixed_target_runtimes(fixed_target_cells()), "E1")
-    r = row_of(md, strategy="Random", objective="stability")
+    r = row_of(md, strategy="Random", objective="stability (St)")
     assert (r["target"], r["reached"], r["evaluations to target"]) == ("2", "2/3", "30 [30, ∞]")
     assert (r["A12"], r["p"], r["p (Holm)"]) == ("0.33", "1", "1")
-    t = row_of(md, strategy="Tr-GO", objective="stability")
+    t = row_of(md, strategy="Tr-GO", objective="stability (St)")
     assert (t["reached"], t["evaluations to target"], t["p"]) == ("3/3", "50 [50, 50]", "")
-    assert row_of(md, strategy="A/A placebo: Random i vs i+1", objective="stability")["p (Holm)"] == "n/a"
+    plc = row_of(md, strategy="A/A placebo: Random i vs i+1", objective="stability (St)")
+    assert (plc["reached"], plc["p (Holm)"]) == ("", "n/a")
 
 
 def test_anytime_markdown_cells():
@@ -89,10 +92,40 @@ def test_front_quality_markdown_cells():
     header, _ = parse(md)
     assert header[-2:] == ["HV vs Tr-GO", "IGD+ vs Tr-GO"]
     p = row_of(md, strategy="PlatData")
-    assert (p["penalised"], p["1/Wv (walking)"], p["St (walking)"]) == ("50% [50%, 50%]", "2 [2, 2]", "0.4 [0.4, 0.4]")
+    assert p["penalised"] == "50% [50%, 50%]"
+    assert (p["1/Wv (walking)"], p["St (walking)"]) == ("2 [2, 2]", "0.4 [0.4, 0.4]")
     r = row_of(md, strategy="Random")
     assert r["HV vs Tr-GO"] == "A12 0.00 (large), p 0.0312 → 0.125"
     t = row_of(md, strategy="Tr-GO")
     assert t["IGD+"] == "0 [0, 0]" and t["HV vs Tr-GO"] == ""
     plc = row_of(md, strategy="A/A placebo: Random i vs i+1")
     assert plc["HV (normalised)"] == "" and plc["IGD+ vs Tr-GO"] == "A12 0.50 (negligible), p 1 → n/a"
+
+
+def test_terrain_section_of_a_committed_run(tmp_path):
+    from pathlib import Path
+
+    from experiments.report import load_cells
+    from trgo_jax.viz.analysis_plots import write_analysis_plots
+
+    cells = load_cells(Path(__file__).resolve().parents[1] / "experiments" / "results" / "quick")
+    parts = dict(table3=analysis.paired_table3(cells, 2),
+                 table3_free=analysis.paired_table3(cells, 2, charged=False),
+                 runtimes=analysis.fixed_target_runtimes(cells),
+                 curves=analysis.anytime_curves(cells, n_boot=100), quality=analysis.front_quality(cells))
+    plots = write_analysis_plots(tmp_path, parts["runtimes"], parts["curves"], dpi=30)
+    md = tables.terrain_section("E2", **parts, plots=plots)
+    headings = [ln for ln in md.splitlines() if ln.startswith("#")]
+    assert [h.split(": ")[0] for h in headings] == [
+        "### Table III, paired by seed", "### Table III, paired by seed", "### Runtime to a common target",
+        "### Anytime curves", "### Final populations"]
+    assert tables.table3_markdown(parts["table3"], "E2") in md
+    assert tables.table3_markdown(parts["table3_free"], "E2") in md
+    assert tables.front_quality_markdown(parts["quality"], "E2") in md
+    for alg in ("nsga2", "mopso"):
+        for kind in ("ecdf", "anytime"):
+            assert f"(plots/E2__{alg}__{kind}.png)" in md
+    assert "E1__" not in md
+    assert tables.terrain_section("E9", **parts) == ""
+    only = tables.terrain_section("E2", quality=parts["quality"], level=2)
+    assert only.startswith("## Final populations") and "plots/" not in only

@@ -25,7 +25,6 @@ Conventions shared by every table:
 from __future__ import annotations
 
 import math
-import warnings
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -40,11 +39,10 @@ from trgo_jax.study.stats import (a12, bootstrap_band, cliffs_delta, ecdf, inter
 __all__ = ["OBJECTIVES", "group", "compare", "paired_table3", "median_final",
            "fixed_target_runtimes", "anytime_curves", "front_quality", "QUALITY_METRICS"]
 
-# (name, history key, column of F): both minimised
-OBJECTIVES = (("stability", "f2_mean", 1), ("velocity", "f1_mean", 0))
-# final-front metrics of `front_quality` and whether larger is better
-QUALITY_METRICS = {"nhv": True, "igd_plus": False, "f1_walking": False, "f2_walking": False,
-                   "penalised": False}
+# (name, history key of the population mean), both minimised
+OBJECTIVES = (("stability", "f2_mean"), ("velocity", "f1_mean"))
+# final-population metrics of `front_quality`; nhv is maximised, the others minimised
+QUALITY_METRICS = ("nhv", "igd_plus", "f1_walking", "f2_walking", "penalised")
 
 
 def group(cells: Sequence[dict]) -> dict[tuple[str, str], dict[str, dict[int, dict]]]:
@@ -83,11 +81,6 @@ def _vs(values: dict[str, dict[int, float]], strategy: str, reference: str) -> d
     if strategy == reference or not common:
         return None
     return compare([values[strategy][k] for k in common], [values[reference][k] for k in common])
-
-
-def _comparisons(by_strategy: dict, reference: str, placebo: str) -> list[tuple[str, bool]]:
-    """(strategy, is_placebo) of one table: every strategy but the reference, then the placebo."""
-    return [(s, False) for s in by_strategy if s != reference] + [(placebo, True)]
 
 
 def _pairs(by_strategy: dict, strategy: str, reference: str, is_placebo: bool):
@@ -132,25 +125,29 @@ def paired_table3(cells: Sequence[dict], benchmark_generation: int, charged: boo
 
     Per seed, the benchmark is the reference's population mean of the objective at
     ``benchmark_generation`` (its last generation if the run is shorter); for each side the
-    first generation whose mean is <= it gives ``gens``, ``evals`` and ``wall_s`` (inf if never;
-    the reference's as ``ref_gens``, ...), all (S,) arrays in seed order. charged=True counts every simulation of the initial
+    first generation whose mean is <= it gives ``gens``, ``evals`` and ``wall_s`` (inf if never),
+    the reference's ``ref_gens``, ``ref_evals`` and ``ref_wall_s``: (S,) arrays over ``seeds``
+    (the reference's ``ref_seeds``). charged=True counts every simulation of the initial
     population (target samples, inner solver); charged=False subtracts ``init_evals`` and
-    ``init_wall_s``, the paper's view ("evolution for ten generations"). Generations are the same
-    in both views. Ratios (``ratio_gens``, ``ratio_evals``, ``ratio_wall_s``) are the strategy's cost
-    over the reference's per seed (> 1: the reference is faster; 1 if both are 0, inf if only the
-    reference's is). ``test`` compares ``evals`` with ``ref_evals`` (``compare``). The
-    reference always reaches its own benchmark by ``benchmark_generation``: the benchmark is
-    self-referential, which the placebo row shows.
+    ``init_wall_s``, the paper's view ("evolution for ten generations"). Generations are the
+    same in both views. ``ratio_gens``, ``ratio_evals`` and ``ratio_wall_s`` are the strategy's
+    cost over the reference's per seed (> 1: the reference is faster; 1 if both are 0, inf if
+    only the reference's is). ``test`` compares ``evals`` with ``ref_evals`` (``compare``).
+
+    The reference reaches its own benchmark by ``benchmark_generation`` at the latest, by
+    construction, and any other strategy may not: the benchmark is self-referential, and the
+    placebo row shows how far that alone moves the ratios.
     """
     rows = []
     for (terrain, alg), by in group(cells).items():
-        for obj, key, _ in OBJECTIVES:
-            for strategy, is_placebo in _comparisons(by, reference, placebo):
+        for obj, key in OBJECTIVES:
+            for strategy, is_placebo in [(s, False) for s in by if s != reference] + [(placebo, True)]:
                 pairs = _pairs(by, strategy, reference, is_placebo)
                 if pairs is None:
                     continue
                 h = [c["history"] for c in pairs[1]]
-                bench = np.array([hi[key][min(benchmark_generation, len(hi[key]) - 1)] for hi in h], np.float64)
+                bench = np.array([hi[key][min(benchmark_generation, len(hi[key]) - 1)] for hi in h],
+                                 np.float64)
                 got = np.array([[_reach(c, key, b, charged) for c, b in zip(side, bench)]
                                 for side in pairs], np.float64)  # (2, S, 3): gens, evals, wall_s
                 r = dict(terrain=terrain, algorithm=alg, objective=obj, strategy=strategy,
@@ -201,7 +198,7 @@ def fixed_target_runtimes(cells: Sequence[dict], target_fn: Callable[[dict, str]
     rows = []
     for (terrain, alg), by in group(cells).items():
         g = _grid(by, grid, n_grid)
-        for obj, key, _ in OBJECTIVES:
+        for obj, key in OBJECTIVES:
             target = float(target_fn(by, key))
             rt = {s: dict(zip(seeds, runtime_to_target(
                 [c["history"][key] for c in seeds.values()], target,

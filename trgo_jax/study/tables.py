@@ -12,7 +12,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-__all__ = ["STRATEGY_LABEL", "ALGORITHM_LABEL", "quantile", "table3_markdown",
+__all__ = ["STRATEGY_LABEL", "ALGORITHM_LABEL", "quantile", "table3_markdown", "terrain_section",
            "fixed_target_markdown", "anytime_markdown", "front_quality_markdown"]
 
 STRATEGY_LABEL = {"random": "Random", "platdata": "PlatData", "trgo": "Tr-GO"}
@@ -24,8 +24,8 @@ _TESTS = ("A12 > 0.5 and Cliff's δ > 0: the strategy's values tend to be larger
           "(the smallest attainable with n seeds is 2^(1-n): 0.0625 for 5, 0.00195 for 10); Holm: "
           "adjusted over this table's comparisons, the A/A placebo row left out. A/A placebo: "
           "{placebo} of seed i in the strategy's role against {placebo} of seed i + 1 in the "
-          "reference's, computed like the other rows: what seed-to-seed variation alone produces "
-          "under this design.")
+          "reference's (its reference column holds seed i + 1's values), computed like the other "
+          "rows: what seed-to-seed variation alone produces under this design.")
 
 
 def _tests_note(rows: Sequence[dict]) -> str:
@@ -65,7 +65,8 @@ def _mid(values, kind: str = "g") -> str:
         return "n/a"
     if v.size == 1:
         return _num(float(v[0]), kind)
-    return f"{_num(quantile(v, 0.5), kind)} [{_num(quantile(v, 0.25), kind)}, {_num(quantile(v, 0.75), kind)}]"
+    m, lo, hi = (_num(quantile(v, q), kind) for q in (0.5, 0.25, 0.75))
+    return f"{m} [{lo}, {hi}]"
 
 
 def _table(header: list[str], body: list[list[str]]) -> str:
@@ -76,13 +77,17 @@ def _table(header: list[str], body: list[list[str]]) -> str:
 def _test_cells(t: dict | None) -> list[str]:
     if t is None:
         return ["", "", "", ""]
-    return [_num(t["a12"], "2"), f"{t['delta']:+.2f} {t['magnitude']}" if not math.isnan(t["delta"]) else "n/a",
-            _num(t["p"], "p"), _num(t["p_holm"], "p")]
+    delta = "n/a" if math.isnan(t["delta"]) else f"{t['delta']:+.2f} {t['magnitude']}"
+    return [_num(t["a12"], "2"), delta, _num(t["p"], "p"), _num(t["p_holm"], "p")]
 
 
 def _strategy(r: dict) -> str:
     name = _label(r["strategy"], STRATEGY_LABEL)
     return f"A/A placebo: {name} i vs i+1" if r.get("placebo") else name
+
+
+def _objective(name: str) -> str:
+    return f"{name} ({OBJECTIVE_LABEL[name]})" if name in OBJECTIVE_LABEL else name
 
 
 def _rows_of(rows: Sequence[dict], terrain: str) -> list[dict]:
@@ -94,8 +99,8 @@ def table3_markdown(rows: Sequence[dict], terrain: str, reference: str = "Tr-GO"
     rows = _rows_of(rows, terrain)
     if not rows:
         return f"(no {reference} benchmark for {terrain}: no rows)"
-    body = [[_label(r["algorithm"], ALGORITHM_LABEL), f"{r['objective']} ({OBJECTIVE_LABEL.get(r['objective'], '')})",
-             _strategy(r), str(len(r["seeds"])), _mid(r["evals"], "int"), _mid(r["ref_evals"], "int"),
+    body = [[_label(r["algorithm"], ALGORITHM_LABEL), _objective(r["objective"]), _strategy(r),
+             str(len(r["seeds"])), _mid(r["evals"], "int"), _mid(r["ref_evals"], "int"),
              _mid(r["ratio_evals"], "x"), _mid(r["ratio_gens"], "x"), _mid(r["ratio_wall_s"], "x"),
              *_test_cells(r["test"])] for r in rows]
     charged = rows[0]["charged"]
@@ -117,9 +122,10 @@ def fixed_target_markdown(rows: Sequence[dict], terrain: str, reference: str = "
     rows = _rows_of(rows, terrain)
     body = []
     for r in rows:
-        reached = "" if r["placebo"] else f"{int(np.sum(np.isfinite(r['runtimes'])))}/{len(r['runtimes'])}"
-        body.append([_label(r["algorithm"], ALGORITHM_LABEL), r["objective"], _num(r["target"]), _strategy(r),
-                     reached, "" if r["placebo"] else _mid(r["runtimes"], "int"), *_test_cells(r["test"])])
+        rt = r["runtimes"]
+        reached = "" if r["placebo"] else f"{int(np.sum(np.isfinite(rt)))}/{len(rt)}"
+        body.append([_label(r["algorithm"], ALGORITHM_LABEL), _objective(r["objective"]), _num(r["target"]),
+                     _strategy(r), reached, "" if r["placebo"] else _mid(rt, "int"), *_test_cells(r["test"])])
     note = ("Target: common to all strategies of a terrain, algorithm and objective (by default the "
             "median over Random's seeds of its final population mean). Runtime: charged evaluations "
             "(initial population included) until the population mean is at or below the target (∞: "
@@ -129,7 +135,8 @@ def fixed_target_markdown(rows: Sequence[dict], terrain: str, reference: str = "
                    "A12", "Cliff's δ", "p", "p (Holm)"], body) + "\n\n" + note
 
 
-def anytime_markdown(rows: Sequence[dict], terrain: str, fractions: Sequence[float] = (0.25, 0.5, 1.0)) -> str:
+def anytime_markdown(rows: Sequence[dict], terrain: str,
+                     fractions: Sequence[float] = (0.25, 0.5, 1.0)) -> str:
     """`analysis.anytime_curves` rows of one terrain as Markdown: the median over seeds and its
     95 % bootstrap band at the grid points at or below `fractions` of the common budget (the
     largest at which every strategy of the algorithm has a value)."""
@@ -161,18 +168,18 @@ def front_quality_markdown(rows: Sequence[dict], terrain: str, reference: str = 
     """`analysis.front_quality` rows of one terrain as Markdown."""
     rows = _rows_of(rows, terrain)
     tested = list(dict.fromkeys(m for r in rows for m in r["tests"]))
-    names = {"nhv": "HV", "igd_plus": "IGD+", "f1_walking": "1/Wv", "f2_walking": "St", "penalised": "penalised"}
+    names = {"nhv": "HV", "igd_plus": "IGD+", "f1_walking": "1/Wv", "f2_walking": "St",
+             "penalised": "penalised"}
+    shown = (("nhv", "g"), ("igd_plus", "g"), ("f2_walking", "g"), ("f1_walking", "g"), ("penalised", "%"))
     body = []
     for r in rows:
         v = r["values"] or {}
-        summary = [_mid(v.get(m), k) if v else "" for m, k in
-                   (("nhv", "g"), ("igd_plus", "g"), ("f2_walking", "g"), ("f1_walking", "g"), ("penalised", "%"))]
-        tests = []
-        for m in tested:
-            t = r["tests"].get(m)
-            tests.append("" if t is None else f"A12 {_num(t['a12'], '2')} ({t['magnitude']}), p {_num(t['p'], 'p')}"
-                         f" → {_num(t['p_holm'], 'p')}")
-        body.append([_label(r["algorithm"], ALGORITHM_LABEL), _strategy(r), str(len(r["seeds"]))] + summary + tests)
+        summary = [_mid(v[m], kind) if v else "" for m, kind in shown]
+        tests = [("" if t is None else f"A12 {_num(t['a12'], '2')} ({t['magnitude']}), "
+                  f"p {_num(t['p'], 'p')} → {_num(t['p_holm'], 'p')}")
+                 for t in (r["tests"].get(m) for m in tested)]
+        body.append([_label(r["algorithm"], ALGORITHM_LABEL), _strategy(r), str(len(r["seeds"]))]
+                    + summary + tests)
     note = ("Final populations. HV: hypervolume after normalising by the ideal and nadir of the pooled "
             "walking front of every strategy and seed of the terrain and algorithm, reference point 1.1 "
             "(at most 1.21; larger is better); IGD+: to that pooled front in the same space (0 is best). "
@@ -182,3 +189,38 @@ def front_quality_markdown(rows: Sequence[dict], terrain: str, reference: str = 
     return _table(["algorithm", "strategy", "seeds", "HV (normalised)", "IGD+", "St (walking)",
                    "1/Wv (walking)", "penalised"] + [f"{names[m]} vs {reference}" for m in tested],
                   body) + "\n\n" + note
+
+
+def terrain_section(terrain: str, table3=(), table3_free=(), runtimes=(), curves=(), quality=(),
+                    plots: dict | None = None, level: int = 3) -> str:
+    """One terrain's analysis as a block of Markdown subsections (heading level `level`): the
+    paired Table III charged and not charged, runtimes to the common target, anytime curves
+    and final-population quality, each table followed by the figures of `plots` (as returned by
+    `trgo_jax.viz.analysis_plots.write_analysis_plots`, linked as ``plots/<file name>``).
+    Sections whose rows are empty are left out."""
+    h = "#" * level
+    plots = plots or {}
+
+    def figures(kind: str, rows) -> list[str]:
+        out = []
+        for alg in dict.fromkeys(r["algorithm"] for r in rows if r["terrain"] == terrain):
+            p = plots.get((terrain, alg, kind))
+            if p is not None:
+                out += [f"![{_label(alg, ALGORITHM_LABEL)}, {kind}](plots/{p.name})", ""]
+        return out
+
+    parts = [
+        (table3, "Table III, paired by seed: cost to reach Tr-GO's benchmark, initial population "
+         "charged", table3_markdown, None),
+        (table3_free, "Table III, paired by seed: the same, initial population not charged",
+         table3_markdown, None),
+        (runtimes, "Runtime to a common target", fixed_target_markdown, "ecdf"),
+        (curves, "Anytime curves", anytime_markdown, "anytime"),
+        (quality, "Final populations: normalised hypervolume, IGD+ and walking means",
+         front_quality_markdown, None),
+    ]
+    lines: list[str] = []
+    for rows, title, render, kind in parts:
+        if any(r["terrain"] == terrain for r in rows):
+            lines += [f"{h} {title}", "", render(rows, terrain), ""] + (figures(kind, rows) if kind else [])
+    return "\n".join(lines)
