@@ -243,7 +243,8 @@ def anytime_curves(cells: Sequence[dict], key: str = "hv", grid=None, n_grid: in
 
 # --------------------------------------------------------------------------- front quality
 
-def _quality(F: np.ndarray, ideal, nadir, front_n: np.ndarray, penalty: float) -> dict[str, float]:
+def _quality(F: np.ndarray, ideal, nadir, front_n: np.ndarray | None, penalty: float) -> dict[str, float]:
+    """`QUALITY_METRICS` of one final population F (N, 2); front_n: the pooled front, normalised."""
     F = np.asarray(F, np.float64)
     ok = walking_mask(F, penalty)
     walk = F[ok]
@@ -269,9 +270,9 @@ def front_quality(cells: Sequence[dict], penalty: float = DEFAULT_PENALTY, refer
     (``pooled_reference``), ``nhv`` is the hypervolume to (1.1, 1.1) in that space (at most
     1.21), ``igd_plus`` is IGD+ of the walking rows to the pooled front in the same space (0:
     the population weakly dominates all of it; inf: nothing walks; both NaN where nothing
-    walks in the whole terrain and algorithm). ``f1_walking`` and
-    ``f2_walking`` are the objective means over the walking rows (neither at the penalty), with
-    ``penalised`` the share of rows at the penalty beside them. Rows hold ``seeds`` and
+    walks in the whole terrain and algorithm). ``f1_walking`` and ``f2_walking`` are the
+    objective means over the walking rows (no objective at the penalty: neither fallen nor
+    reversed), with ``penalised`` the share of the other rows beside them. Rows hold ``seeds`` and
     ``values``: metric -> (S,); ``tests``: metric -> ``compare`` against the reference, for each
     metric in `tested` (empty for the reference's own row; the placebo row has tests only).
     """
