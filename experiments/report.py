@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from experiments.config import terrain_name
-from trgo_jax.study import integrity
+from trgo_jax.study import integrity, tables
 
 OBJECTIVES = (("stability", "f2_mean", "St"), ("velocity", "f1_mean", "1/Wv"))
 STRATEGY_LABEL = {"random": "Random", "platdata": "PlatData", "trgo": "Tr-GO"}
@@ -409,7 +409,7 @@ def beside_the_paper(cells: list[dict], rows: list[dict], penalty: float) -> lis
 
 
 def write_report(root: Path, cfg, cells: list[dict], sources: list[dict], rows: list[dict],
-                 plots: dict, skipped: list | None = None) -> Path:
+                 plots: dict, skipped: list | None = None, study: dict | None = None) -> Path:
     root = Path(root)
     expected = len(cfg.targets) * len(cfg.algorithms) * len(cfg.strategies) * len(cfg.seeds)
     penalty = 100.0
@@ -499,15 +499,10 @@ def write_report(root: Path, cfg, cells: list[dict], sources: list[dict], rows: 
                     sp_body.append([f"{obj} ({sym})", label] + [
                         _mid(index[(a, s, obj)][measure], "x") if (a, s, obj) in index else "n/a"
                         for a, s in cols if s != "trgo"])
-                for measure, label in (("p_value", "rank-sum p (evaluations vs Tr-GO)"),
-                                       ("p_value_gens", "rank-sum p (generations vs Tr-GO)")):
-                    sp_body.append([f"{obj} ({sym})", label] + [
-                        _num(index[(a, s, obj)][measure], "g") if (a, s, obj) in index else "n/a"
-                        for a, s in cols if s != "trgo"])
             if len(sp_header) > 2:
                 lines += ["Speed-up = the strategy's cost / Tr-GO's cost for the same seed (> 1: Tr-GO is "
-                          "faster). Rank-sum: two-sided Mann-Whitney U over seeds, n/a with fewer than 2 seeds.", "",
-                          _md_table(sp_header, sp_body), ""]
+                          "faster); the paired tests, effect sizes and the A/A placebo are in the tables "
+                          "below.", "", _md_table(sp_header, sp_body), ""]
 
         lines += ["### Final populations (Tables IV-V analogue)", ""]
         fbody = []
@@ -541,6 +536,8 @@ def write_report(root: Path, cfg, cells: list[dict], sources: list[dict], rows: 
                   "many evaluations). 'walking': neither fallen nor reversed; the "
                   "St and 1/Wv columns are means over walking individuals (the paper's Tables IV-V), -1 "
                   "where no individual walks.", ""]
+        if study:
+            lines += [tables.terrain_section(terrain, **study, plots=plots, level=3), ""]
         for a in algs:
             for kind, title in (("fronts", "final fronts (best 100 by non-dominated sorting; paper Figs. 5, 7, 8)"),
                                 ("curves", "objective means and hypervolume against evaluations (paper Fig. 9)")):
@@ -589,4 +586,14 @@ def write_all(root: Path, cfg) -> Path:
     rows = table3(cells, cfg.benchmark_generation)
     write_summary_csv(root / "summary.csv", cells, rows, 100.0)
     plots = make_plots(root, cells, cfg.benchmark_generation) if cells else {}
-    return write_report(root, cfg, cells, sources, rows, plots, skipped)
+    study = None
+    if cells:
+        from trgo_jax.study import analysis
+        from trgo_jax.viz.analysis_plots import write_analysis_plots
+
+        bg = cfg.benchmark_generation
+        study = dict(table3=analysis.paired_table3(cells, bg), table3_free=analysis.paired_table3(cells, bg, charged=False),
+                     runtimes=analysis.fixed_target_runtimes(cells), curves=analysis.anytime_curves(cells, key="hv"),
+                     quality=analysis.front_quality(cells, penalty=100.0))
+        plots.update(write_analysis_plots(root / "plots", study["runtimes"], study["curves"]))
+    return write_report(root, cfg, cells, sources, rows, plots, skipped, study)

@@ -317,6 +317,8 @@ def config_must_be_written(run: RunFolder, cfg: SweepConfig) -> bool:
     """
     old, _ = recorded_config(run)
     resolved = cfg.to_dict()
+    if old is not None and "robot" not in old:  # recorded before configs named their robot
+        old = {**old, "robot": "hexapod"}
     if old is None or old == resolved:
         return old is None
     diff = sorted(k for k in set(old) | set(resolved) if old.get(k) != resolved.get(k))
