@@ -46,6 +46,7 @@ if __name__ == "__main__":
 import argparse
 import dataclasses
 import json
+import math
 import os
 import shutil
 import sys
@@ -897,6 +898,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--report-only", action="store_true",
                    help="only rebuild summary, plots and report (of --out's own config unless --config is given)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--time-limit", type=float, default=None, metavar="SECONDS",
+                   help="stop gracefully after this long (every running unit checkpoints; exit status 3); "
+                        "the same command resumes")
     p.add_argument("--sequential", action="store_true",
                    help="mjx: run units one after another, each generation one compiled program "
                         "(default: units run concurrently and their simulations are batched)")
@@ -1082,6 +1086,8 @@ def _main(argv: list[str] | None) -> int:
         rerun_mode = _check_rerun(args.rerun)
         if args.max_batch is not None and args.max_batch < 1:
             raise ConfigError(f"--max-batch: got {args.max_batch}; allowed: a positive number of gaits")
+        if args.time_limit is not None and not (math.isfinite(args.time_limit) and args.time_limit > 0):
+            raise ConfigError(f"--time-limit: got {args.time_limit}; allowed: a positive number of seconds")
         run = run or RunFolder(Path("runs") / cfg.name)
         lock = RunLock(run.root, (k, n), fresh=fresh)
         if not args.report_only:
@@ -1109,6 +1115,7 @@ def _main(argv: list[str] | None) -> int:
         print(f"error: {err}", file=sys.stderr)
         return 2
     forget = stop.on_abort(lock.release)
+    timer = _time_limit(args.time_limit)
     try:
         if len(holders(run.root)) == 1:  # no other sweep writes here: a dead one's temporaries can go
             integrity.remove_stale_temporaries([run.root, run.source, run.cells, run.checkpoints])
@@ -1121,11 +1128,35 @@ def _main(argv: list[str] | None) -> int:
         if STOPPED in failed:
             print(f"stopped: {failed[STOPPED]}; run the same command to resume (no report written)",
                   file=sys.stderr)
-            return stop.EXIT_STATUS
+            return TIME_LIMIT_STATUS if timer is not None and timer.fired else stop.EXIT_STATUS
         return _report(run, cfg, failed)
     finally:
+        if timer is not None:
+            timer.cancel()
         forget()
         lock.release()
+
+
+TIME_LIMIT_STATUS = 3  # stopped at --time-limit: resumable, not an error
+
+
+def _time_limit(seconds: float | None):
+    """A timer that asks the sweep to stop gracefully after ``seconds`` (``--time-limit``), as
+    Ctrl-C does; None without a limit. Its ``fired`` tells whether it went off."""
+    if seconds is None:
+        return None
+    t0 = time.perf_counter()
+
+    def fire():
+        timer.fired = True
+        say(f"time limit of {seconds:g} s reached after {time.perf_counter() - t0:.0f} s: {STOP_MESSAGE}")
+        stop.request()
+
+    timer = threading.Timer(seconds, fire)
+    timer.daemon = True
+    timer.fired = False
+    timer.start()
+    return timer
 
 
 def _report(run: RunFolder, cfg: SweepConfig, failed: dict) -> int:

@@ -317,3 +317,24 @@ def test_report_from_the_json_alone(runs, tmp_path):
                          cwd=REPO, env=_env(tmp_path / "cache"), capture_output=True, text=True, timeout=240)
     assert out.returncode == 2 and f"{CELLS[0]}.json, ...) have neither their .npz nor the final" in out.stderr
     assert (f / "report.md").read_text() == before
+
+
+def test_time_limit_stops_gracefully_and_resumes_to_the_same_numbers(runs, tmp_path):
+    """--time-limit: the sweep stops by itself (exit status 3, every running unit checkpointed,
+    no report), and the same command without it finishes with the numbers of run A."""
+    cfg_path = tmp_path / "tiny.yaml"
+    cfg_path.write_text(yaml.safe_dump(CFG))
+    d = tmp_path / "D"
+    kw = dict(cwd=REPO, env=_env(runs["A"].parent / "jax-cache"), capture_output=True, text=True, timeout=240)
+    bad = subprocess.run(_cmd(cfg_path, d, "--time-limit", "0"), **kw)
+    assert bad.returncode == 2 and "--time-limit" in bad.stderr and not d.exists()
+    first = subprocess.run(_cmd(cfg_path, d, "--time-limit", "0.5"), **kw)
+    assert first.returncode == 3, first.stderr[-2000:]
+    assert "time limit of 0.5 s reached" in first.stderr and not (d / "report.md").exists()
+    assert list((d / "checkpoints").glob("*.npz")), "a stopped unit keeps its checkpoint"
+    rest = subprocess.run(_cmd(cfg_path, d), **kw)
+    assert rest.returncode == 0, rest.stderr[-2000:]
+    for name in CELLS:
+        ca, cd = _cell(runs["A"], name), _cell(d, name)
+        for k in ("X", "F", "hist_evals", "hist_f1_mean", "hist_hv"):
+            assert np.array_equal(ca[k], cd[k]), (name, k)
