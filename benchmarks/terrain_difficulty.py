@@ -186,9 +186,9 @@ def main(argv=None) -> dict:
         prev = json.loads(old.read_text())
         if all(prev.get(k) == v for k, v in settings.items()):
             result["rows"] = prev["rows"]  # resume: keep the finished rows
-    done = {r["label"] for r in result["rows"]}
+    done = {(r["group"], r["label"]) for r in result["rows"]}
     X = np.asarray(gait.sample(jax.random.PRNGKey(args.seed), args.gaits, mode="tripod"))
-    todo = [pt for pt in points(args) if pt[1] not in done]
+    todo = [pt for pt in points(args) if (pt[0], pt[1]) not in done]
     for i, (group, label, x, cfg) in enumerate(todo):
         t = terrains.load(cfg) if isinstance(cfg, str) else terrains.from_config(cfg, name=label)
         row = {"group": group, "label": label, "x": x, **measure(t, X, args)}
