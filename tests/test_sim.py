@@ -137,6 +137,15 @@ def test_bad_decision_vectors_get_clear_errors():
         ev(np.zeros((3, 50)))
     with pytest.raises(ValueError, match="unit box"):
         ev(np.full((2, 54), 1.5))
+    edge = np.full((2, 54), 0.5)
+    edge[0, 3], edge[1, 9] = 1.0 + 1e-7, -1e-7  # round-off at the box's faces is clipped, not refused
+    F_edge, _ = ev(edge)
+    clipped = np.clip(edge, 0.0, 1.0)
+    np.testing.assert_array_equal(F_edge, ev(clipped)[0])
+    far = np.full((2, 54), 0.5)
+    far[1, 5] = 1.0 + 1e-4
+    with pytest.raises(ValueError, match=r"unit box .*X\[1, 5\] = 1.0001"):
+        ev(far)
     bad = np.full((2, 54), 0.5)
     bad[1, 7] = np.nan
     with pytest.raises(ValueError, match=r"finite; X\[1, 7\]"):
@@ -145,7 +154,7 @@ def test_bad_decision_vectors_get_clear_errors():
         make_evaluator("E0", backend="cuda")
     with pytest.raises(terrains.TerrainConfigError, match="unknown terrain 'E9'"):
         make_evaluator("E9", backend="native")
-    assert ev.n_evals == 0
+    assert ev.n_evals == 4  # the two edge batches; refused ones are not counted
 
 
 def test_non_finite_physics_marks_only_that_individual_fallen():

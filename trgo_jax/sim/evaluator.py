@@ -19,6 +19,9 @@ from trgo_jax.robots import DEFAULT_ROBOT, Robot, get_robot
 BACKENDS = ("auto", "mjx", "native")
 IMPLS = ("auto", "jax", "warp")  # MJX's implementations (backend mjx); see pick_impl
 SAMPLE_HZ = 100.0  # IMU sampling rate of the objectives (paper: 100 Hz)
+# Decision vectors within this of the unit box are clipped into it (float round-off of a
+# variation operator, a float32 round trip), farther ones refused.
+BOX_TOLERANCE = 1e-6
 
 # Solver settings. MuJoCo's defaults (100 iterations, 50 line-search) are the reference physics.
 # On a GPU, MJX pays for every iteration of every world (vmapped while loops run to the slowest),
@@ -122,9 +125,11 @@ class Evaluator:
             bad = np.argwhere(~np.isfinite(X))[0]
             raise ValueError(f"decision vectors must be finite; X[{bad[0]}, {bad[1]}] = {X[tuple(bad)]}")
         lo, hi = X.min(), X.max()
-        if lo < 0.0 or hi > 1.0:
-            raise ValueError(f"decision vectors must lie in the unit box [0, 1]; got range [{lo:.6g}, {hi:.6g}]")
-        return X
+        if lo < -BOX_TOLERANCE or hi > 1.0 + BOX_TOLERANCE:
+            i, j = np.unravel_index(np.argmax(np.maximum(-X, X - 1.0)), X.shape)
+            raise ValueError(f"decision vectors must lie in the unit box [0, 1] (to within {BOX_TOLERANCE:g}); "
+                             f"X[{i}, {j}] = {X[i, j]:.9g}")
+        return np.clip(X, 0.0, 1.0) if lo < 0.0 or hi > 1.0 else X
 
     def trajectory(self, X) -> dict[str, np.ndarray]:
         """Torso samples of gaits ``X (N, n_params)`` at 100 Hz: ``t (S,)`` s, ``pos (N, S, 3)`` m,
