@@ -50,7 +50,7 @@ def _held_tripod(terrain, contact="body"):
     return m, d
 
 
-def bare_step_rate(terrain, steps: int = 4000, contact: str = "body") -> dict:
+def bare_step_rate(terrain, steps: int = 20000, contact: str = "body") -> dict:
     """One thread, C loop: ``mj_step(m, d, nstep)`` holding the tripod's t = 0 targets, and
     ``mujoco.rollout`` with one thread on the tripod's real control sequence."""
     from mujoco import rollout as mj_rollout
@@ -118,7 +118,7 @@ def _bare_worker(name, steps, contact, barrier, out):
     out.put(time.perf_counter() - t0)
 
 
-def bare_processes_rate(terrain_name: str, processes: int, steps: int = 8000, contact: str = "body") -> float:
+def bare_processes_rate(terrain_name: str, processes: int, steps: int = 20000, contact: str = "body") -> float:
     """Aggregate steps/s of ``processes`` independent processes, each a bare one-thread
     ``mj_step`` loop (:func:`bare_step_rate`), started together: the machine's limit for
     independent simulations (cores share caches and memory bandwidth, so it is below
@@ -193,8 +193,9 @@ def time_backend(backend, terrain, batch, episode_s, solver, repeat, key, varian
         # the same gaits split over independent one-thread rollout processes (a C loop of mj_step
         # each): what native's threads would reach with nothing shared
         contact = variant[1].get("physics", {}).get("contact", "body")
-        same = {"same_gaits_processes": rollout_processes_rate(terrain.name, np.asarray(X), episode_s, processes,
-                                                               (it, ls), contact)}
+        same = {"same_gaits_processes": max(rollout_processes_rate(terrain.name, np.asarray(X), episode_s,
+                                                                   processes, (it, ls), contact)
+                                            for _ in range(max(1, repeat)))}
     return {**same,
         "backend": backend, "terrain": terrain.name, "batch": batch, "solver": f"{it}:{ls}",
         "variant": variant[0], "impl": getattr(ev, "impl", "jax"), "episode_s": episode_s, "sim_s_per_s": batch * episode_s / best, "steps_per_s": steps / best, "median_steps_per_s": steps / float(np.median(times)),
@@ -319,11 +320,13 @@ def main(argv=None) -> dict:
     contacts = sorted({v[1].get("physics", {}).get("contact", "body") for v in variants})
     for t in ters if not args.no_reference else []:
         ref = {}
-        for c in contacts:
-            one = bare_step_rate(t, contact=c)
+        for c in contacts:  # the best of --repeat measurements: other load only ever slows them
             sfx = "" if c == "body" else f"_{c}"
-            ref["bare_mj_step" + sfx], ref["rollout_1thread" + sfx] = one["bare_mj_step"], one["rollout_1thread"]
-            ref["bare_processes" + sfx] = bare_processes_rate(t.name, args.processes, contact=c)
+            ones = [bare_step_rate(t, contact=c) for _ in range(args.repeat)]
+            ref["bare_mj_step" + sfx] = max(o["bare_mj_step"] for o in ones)
+            ref["rollout_1thread" + sfx] = max(o["rollout_1thread"] for o in ones)
+            ref["bare_processes" + sfx] = max(bare_processes_rate(t.name, args.processes, contact=c)
+                                              for _ in range(args.repeat))
         result["reference"][t.name] = ref
         print(f"[reference] {t.name}: {ref}", flush=True)
         save()
