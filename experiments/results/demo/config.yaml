@@ -1,12 +1,13 @@
 name: demo
 description: 'Demo of the Tr-GO study at toy size: source NSGA-II on flat ground E0,
   POP_S transferred to the Perlin hills E1, Random vs PlatData vs Tr-GO initial populations.
-  The numbers show the pipeline works, not what Tr-GO achieves (see experiments/results/
+  The numbers show the pipeline works, not what Tr-GO achieves (see docs/results/
   for larger runs).'
 seeds:
 - 0
 backend: native
 sampling: tripod
+robot: hexapod
 simulation:
   episode_s: 2.0
 source:

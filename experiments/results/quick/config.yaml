@@ -5,6 +5,7 @@ seeds:
 - 1
 backend: native
 sampling: tripod
+robot: hexapod
 simulation:
   episode_s: 1.0
 source:
