@@ -314,3 +314,15 @@ def test_front_quality_on_a_committed_run():
                 st = final_stats(by_s[r["strategy"]][seed], 100.0)  # from the fell and reversed flags
                 assert pen == pytest.approx(1 - st["walking_fraction"])
                 assert f1 == pytest.approx(st["f1_mean_walking"], nan_ok=True)
+
+
+def test_a_grid_without_random_still_gets_a_common_target():
+    """The default target falls back to the median over every strategy when Random is absent, so
+    a report of a PlatData/Tr-GO-only grid is written."""
+    from trgo_jax.study import analysis
+
+    h = lambda v: {"f1_mean": np.array([v + 1.0, v]), "f2_mean": np.array([v + 1.0, v])}
+    by = {"platdata": {0: {"history": h(1.0)}}, "trgo": {0: {"history": h(3.0)}}}
+    assert analysis.median_final(by, "f1_mean") == 2.0
+    by["random"] = {0: {"history": h(5.0)}, 1: {"history": h(7.0)}}
+    assert analysis.median_final(by, "f1_mean") == 6.0

@@ -166,11 +166,11 @@ def paired_table3(cells: Sequence[dict], benchmark_generation: int, charged: boo
 def median_final(by_strategy: dict[str, dict[int, dict]], key: str, strategy: str = "random") -> float:
     """Default common target: the median over `strategy`'s seeds of its last-generation
     population mean ``history[key][-1]``. It does not depend on the reference, so it is not
-    self-referential; `strategy` reaches it by its last generation in at least half its seeds."""
+    self-referential; `strategy` reaches it by its last generation in at least half its seeds.
+    A grid without `strategy` takes the median over every strategy's seeds instead."""
     seeds = by_strategy.get(strategy)
-    if not seeds:
-        raise ValueError(f"the default target needs {strategy!r} cells, got strategies {sorted(by_strategy)}")
-    return float(np.median([c["history"][key][-1] for c in seeds.values()]))
+    cells = list(seeds.values()) if seeds else [c for s in by_strategy.values() for c in s.values()]
+    return float(np.median([c["history"][key][-1] for c in cells]))
 
 
 def _grid(by: dict, grid, n_grid: int) -> np.ndarray:
