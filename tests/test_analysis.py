@@ -202,8 +202,9 @@ def test_fixed_target_custom_target_and_default_grid():
     np.testing.assert_array_equal(r["runtimes"], [30, math.inf, math.inf])
     assert r["grid"].shape == (101,) and r["grid"][0] == 0
     assert r["grid"][-1] == 70  # Tr-GO's last generation: 50 + 2 * 10
-    with pytest.raises(ValueError, match="'random' cells"):
-        analysis.fixed_target_runtimes([c for c in fixed_target_cells() if c["strategy"] == "trgo"])
+    # without Random the target is every strategy's median: here Tr-GO's own, which it reaches
+    only = analysis.fixed_target_runtimes([c for c in fixed_target_cells() if c["strategy"] == "trgo"])
+    assert {r["strategy"] for r in only} == {"trgo"} and all(np.isfinite(r["target"]) for r in only)
 
 
 # --------------------------------------------------------------------------- anytime curves
