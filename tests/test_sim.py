@@ -317,6 +317,7 @@ def test_evaluator_refuses_what_is_not_a_terrain(terrain):
         make_evaluator(terrain, backend="native")
 
 
+@pytest.mark.slow  # a compile of its own (about a minute on 2 cores); the quadruped's native path runs by default
 def test_a_second_robot_runs_on_mjx_like_on_native():
     """The quadruped through MJX: ``ev.fn`` is a pure function returning the same Evaluation type
     (jax arrays) as a host call (numpy), and the first 0.5 s track C MuJoCo's."""
