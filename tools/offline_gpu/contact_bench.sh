@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Whole-body contact on an NVIDIA GPU: the Warp tests, throughput before/after (t, p, j, n), fidelity
+# of Warp against C MuJoCo (f), terrain calibration with Warp and C MuJoCo (d), contacts per world (c).
+# Usage on the offline GPU host, after job_env.sh and warp_install.sh:
+#   bash tools/offline_gpu/contact_bench.sh "t p f d c j n"   (results under $OUT/r, default ./out/r)
+set -o pipefail
+cd "$(dirname "$0")/.."
+export PYTHONUNBUFFERED=1 JAX_COMPILATION_CACHE_DIR=/tmp/jaxcache
+R=${OUT:-out}/r; mkdir -p $R
+steps=${1:-"t p f d c"}
+q() { grep -v "^Module\|^Warp \|Failed to import" ; }
+nvidia-smi --query-gpu=name,memory.total --format=csv,noheader | tee $R/card.txt
+git log -1 --format=%H 2>/dev/null | tee $R/commit.txt
+for s in $steps; do
+  case $s in
+  t) timeout 400 python3 -m pytest -q -x -p no:cacheprovider tests/test_contact.py tests/test_sim.py -k "warp" 2>&1 | q | tail -30 | tee $R/tests_warp.txt ;;
+  p) timeout 300 python3 -m benchmarks.throughput --backends mjx --mjx-batches 16384,24576 --terrains E2,E1 --episode 5 \
+       --solvers 100:50 --repeat 2 --variants "impl=warp" --no-reference --out $R/tp_warp_body 2>&1 | q | tail -8
+     timeout 200 python3 -m benchmarks.throughput --backends mjx --mjx-batches 24576 --terrains E2,E1 --episode 5 \
+       --solvers 100:50 --repeat 2 --variants "impl=warp,contact=feet" --no-reference --out $R/tp_warp_feet 2>&1 | q | tail -6 ;;
+  j) timeout 400 python3 -m benchmarks.throughput --backends mjx --mjx-batches 8192 --terrains E2 --episode 2 \
+       --solvers 8:8 --repeat 1 --variants "impl=jax;impl=jax,contact=feet" --no-reference --out $R/tp_jax 2>&1 | q | tail -12 ;;
+  n) timeout 300 python3 -m benchmarks.throughput --backends native --batches 1024 --terrains E1,E2 --episode 5 \
+       --repeat 1 --variants "default;contact=feet" --out $R/tp_native 2>&1 | q | tail -20 ;;
+  f) for t in E1 E2; do timeout 300 python3 -m benchmarks.mjx_fidelity $t 1024 --settings "100:50,impl=warp" 2>&1 | q | tee $R/fidelity_warp_$t.md | tail -8; done ;;
+  d) timeout 300 python3 -m benchmarks.terrain_difficulty --backend mjx --impl warp --gaits 1024 --episode 5 \
+       --rock-heights 0.2,0.4,0.5,0.6,0.8,1.0,1.2 --hill-amplitudes 0.2,0.4,0.6,0.8 --octaves 3,6,11 --named \
+       --out $R/terrain_difficulty_warp 2>&1 | q | tail -5
+     timeout 400 python3 -m benchmarks.terrain_difficulty --backend native --gaits 1024 --episode 5 \
+       --rock-heights 0.2,0.4,0.5,0.6,0.8,1.0,1.2 --hill-amplitudes 0.2,0.4,0.6,0.8 --octaves 3,6,11 --named \
+       --out $R/terrain_difficulty_native 2>&1 | q | tail -5 ;;
+  c) timeout 200 python3 -m benchmarks.contacts --backend native --gaits 1024 --episode 5 --terrains E1,E2,E3,E2_h1.0,E1_oct11 --out $R/contacts_native 2>&1 | q | tail -9
+     timeout 200 python3 -m benchmarks.contacts --backend mjx --impl warp --gaits 1024 --episode 5 --terrains E1,E2,E3,E2_h1.0,E1_oct11 --out $R/contacts_warp 2>&1 | q | tail -9
+     timeout 300 python3 -m benchmarks.contacts --backend mjx --impl jax --max-contacts 100 --gaits 256 --episode 5 --terrains E2,E2_h1.0 --out $R/contacts_jax_uncapped 2>&1 | q | tail -9 ;;
+  esac
+done
