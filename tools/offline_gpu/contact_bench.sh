@@ -4,7 +4,7 @@
 # Usage on the offline GPU host, after job_env.sh and warp_install.sh:
 #   bash tools/offline_gpu/contact_bench.sh "t p f d c j n"   (results under $OUT/r, default ./out/r)
 set -o pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/../.."
 export PYTHONUNBUFFERED=1 JAX_COMPILATION_CACHE_DIR=/tmp/jaxcache
 R=${OUT:-out}/r; mkdir -p $R
 steps=${1:-"t p f d c"}
