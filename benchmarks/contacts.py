@@ -39,7 +39,7 @@ def measure(name: str, X: np.ndarray, args) -> dict:
     physics = {} if args.max_contacts is None else {"max_contacts": args.max_contacts}
     ev = make_evaluator(name, backend=args.backend, impl=args.impl, episode_s=args.episode, physics=physics)
     t0 = time.perf_counter()
-    sens = np.asarray(ev._trajectory(ev.validate(X)))
+    sens = np.asarray(ev.sensor_rollout(ev.validate(X)))
     wall = time.perf_counter() - t0
     touch = sens[..., robot.SENSOR_TOUCH]
     total = touch[..., 0]

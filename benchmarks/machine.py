@@ -3,21 +3,10 @@
 from __future__ import annotations
 
 import os
-import platform
-from pathlib import Path
 
 import jax
 
-
-def cpu_model() -> str:
-    """The CPU's model name from /proc/cpuinfo (else what `platform` knows)."""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine() or "cpu"
+from trgo_jax.study.provenance import cpu_model  # noqa: F401 - benchmarks name it from here
 
 
 def device_name() -> str:

@@ -37,7 +37,7 @@ def time_pool(names: list[str], rows: int, impl: str, episode_s: float, repeat: 
     """Steps/s of one pooled program over ``names`` x ``rows`` gaits (one ``EvaluationPool`` batch),
     at each implementation's default solver."""
     evs = [make_evaluator(n, backend="mjx", episode_s=episode_s, impl=impl) for n in names]
-    fn = mjx_backend.stack_terrains([ev._run for ev in evs])
+    fn = mjx_backend.stack_terrains([ev.rollout for ev in evs])
     X = np.asarray(gait.sample(jax.random.PRNGKey(0), rows * len(names), mode="tripod"), np.float32)
     X, idx = jax.numpy.asarray(X.reshape(len(names), rows, -1)), jax.numpy.arange(len(names), dtype=jax.numpy.int32)
     t0 = time.perf_counter()

@@ -1,9 +1,3 @@
-"""Sweeps, reports and replays over trgo_jax.
-
-Importing trgo_jax first sets XLA's CPU flags (docs/parallel.md: the CPU scheduler that can hang a
-vmapped mjx.step) before any of these modules lets JAX start a backend.
-"""
-
-import trgo_jax
-
-del trgo_jax  # imported for its side effect only
+"""The study from a checkout: ``python -m experiments.sweep | replay | compare`` (the ``trgo``
+command's entry points, trgo_jax.study), the built-in configs (``configs/``, installed with the
+package as ``trgo_jax.config_data``) and results (``results/``)."""

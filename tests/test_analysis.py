@@ -7,8 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from experiments.report import final_stats, load_cells, table3
-from trgo_jax.study import analysis, stats
+from trgo_jax.study.results import final_stats, load_cells
+from trgo_jax.study.speedup import table3
+from trgo_jax.study import analysis, results, stats
 
 RESULTS = Path(__file__).resolve().parents[1] / "experiments" / "results"
 BG = 3  # benchmark generation of the synthetic tables
@@ -234,7 +235,7 @@ def test_anytime_curves_on_a_committed_run():
     rows = analysis.anytime_curves(cells, key="f1_mean", n_boot=200)
     assert len(rows) == len({(c["terrain"], c["algorithm"], c["strategy"]) for c in cells})
     for r in rows:
-        group = list(analysis.group(cells)[(r["terrain"], r["algorithm"])][r["strategy"]].values())
+        group = list(results.groups(cells)[(r["terrain"], r["algorithm"])][r["strategy"]].values())
         last = max(c["history"]["evals"][-1] for c in group)
         first = min(c["history"]["evals"][0] for c in group)
         g = r["grid"]
@@ -304,7 +305,7 @@ def test_front_quality_where_nothing_walks_and_bad_metric_names():
 def test_front_quality_on_a_committed_run():
     cells = load_cells(RESULTS / "quick")
     rows = analysis.front_quality(cells, penalty=100.0)
-    for (terrain, alg), by_s in analysis.group(cells).items():
+    for (terrain, alg), by_s in results.groups(cells).items():
         fronts = [c["F"] for seeds in by_s.values() for c in seeds.values()]
         ideal, nadir = stats.pooled_reference(fronts, 100.0)
         best = stats.normalised_hypervolume(stats.pooled_front(fronts, 100.0), ideal, nadir)

@@ -7,7 +7,7 @@ import numpy as np
 from matplotlib.colors import to_rgb
 from matplotlib.image import imread
 
-from experiments.report import load_cells
+from trgo_jax.study.results import load_cells
 from test_analysis import cell, fixed_target_cells
 from trgo_jax.study import analysis
 from trgo_jax.viz import analysis_plots

@@ -110,7 +110,7 @@ def _run_mjx():
         mujoco.mj_forward(ev.model, d)
         d0 = jax.device_put(mjx.put_data(ev.model, d, impl="jax"))
         sens = mjx_backend.rollout_sensors_jit(
-            ev._run.scene.mx, d0, jnp.asarray(x[None], jnp.float32),
+            ev.rollout.scene.mx, d0, jnp.asarray(x[None], jnp.float32),
             samples=ev.episode.samples, sub=ev.episode.sub, omega=ev.omega)
         out[name] = np.asarray(sens[0], np.float64), None, int(d0._impl.ncon)
     return out
@@ -192,7 +192,7 @@ def test_warp_whole_body_contact():
         mujoco.mj_forward(ev.model, d)
         d0 = mjx_backend.warp_data(ev.model, d, 1)
         sens = mjx_backend.rollout_sensors_jit(
-            ev._run.scene_for(1).mx, d0, jnp.asarray(x[None], jnp.float32),
+            ev.rollout.scene_for(1).mx, d0, jnp.asarray(x[None], jnp.float32),
             samples=ev.episode.samples, sub=ev.episode.sub, omega=ev.omega)
         out[name] = np.asarray(sens[0], np.float64), None, None
     _check_physics(out, "warp")

@@ -88,15 +88,45 @@ def truncate(path: Path) -> None:
     path.write_bytes(data[: len(data) // 2])
 
 
+def trgo() -> str:
+    """The installed ``trgo`` command of this environment."""
+    exe = Path(sys.executable).with_name("trgo")
+    assert exe.exists(), f"{exe} is missing: install the package (pip install -e .)"
+    return str(exe)
+
+
 @pytest.fixture(scope="module")
 def base(tmp_path_factory):
+    """The undamaged run, computed by the installed ``trgo sweep`` in a directory outside the
+    checkout, from a config that extends a built-in one by name (package data): its run folder is
+    ./runs/NAME of that directory."""
     root = tmp_path_factory.mktemp("faults")
     cfg = root / "tiny.yaml"
-    cfg.write_text(yaml.safe_dump(CFG))
+    cfg.write_text(yaml.safe_dump({"extends": "demo", **CFG}))
     env = _env(root / "jax-cache")
-    out = _run(_cmd(cfg, root / "base"), env)
+    bare = {k: v for k, v in env.items() if k != "PYTHONPATH"}
+    out = subprocess.run([trgo(), "sweep", "--config", "tiny.yaml", "--no-progress"], cwd=root, env=bare,
+                         capture_output=True, text=True, timeout=TIMEOUT)
     assert out.returncode == 0, out.stderr[-3000:]
-    return {"root": root, "cfg": cfg, "env": env, "run": root / "base"}
+    run = root / "runs" / "tiny"
+    assert f"report: {Path('runs') / 'tiny' / 'report.md'}" in out.stdout
+    assert (run / "report.md").read_text().startswith("# Sweep report: tiny")
+    return {"root": root, "cfg": cfg, "env": env, "run": run}
+
+
+def test_trgo_report_rebuilds_a_run_folder_from_anywhere(base, tmp_path):
+    run = _copy(base, tmp_path / "run")
+    (run / "report.md").unlink()
+    (run / "summary.csv").unlink()
+    out = subprocess.run([trgo(), "report", "run"], cwd=tmp_path, env=base["env"], capture_output=True,
+                         text=True, timeout=TIMEOUT)
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert (run / "report.md").read_text().startswith("# Sweep report: tiny")
+    rows = (run / "summary.csv").read_text().splitlines()
+    assert len(rows) == 1 + 3 and rows[0].startswith("terrain,algorithm,strategy,seed")
+    missing = subprocess.run([trgo(), "report", "nowhere"], cwd=tmp_path, env=base["env"], capture_output=True,
+                             text=True, timeout=TIMEOUT)
+    assert missing.returncode == 2 and "nowhere: no such run folder" in missing.stderr
 
 
 def _copy(base, dest: Path) -> Path:
@@ -217,7 +247,7 @@ def test_sigint_while_the_sweep_starts(base, tmp_path, signals):
 
 
 def test_the_report_leaves_out_and_names_what_it_cannot_read(base, tmp_path, capsys):
-    from experiments import config, report
+    from trgo_jax.study import config, report
 
     run = _copy(base, tmp_path / "run")
     truncate(run / "cells" / f"{CELL.format('random')}.npz")
@@ -230,7 +260,7 @@ def test_the_report_leaves_out_and_names_what_it_cannot_read(base, tmp_path, cap
 
 
 def test_compare_names_a_truncated_json(base, tmp_path, capsys):
-    from experiments import compare
+    from trgo_jax.study import compare
 
     run = _copy(base, tmp_path / "run")
     truncate(run / "source" / "nsga2__s0.json")
@@ -239,7 +269,7 @@ def test_compare_names_a_truncated_json(base, tmp_path, capsys):
 
 
 def test_replay_without_a_display_says_so_and_skips_a_damaged_cell(base, tmp_path, capsys, monkeypatch):
-    from experiments import replay
+    from trgo_jax.study import replay
 
     for var in ("DISPLAY", "WAYLAND_DISPLAY", "WAYLAND_SOCKET"):
         monkeypatch.delenv(var, raising=False)
@@ -261,7 +291,7 @@ def test_replay_without_a_display_says_so_and_skips_a_damaged_cell(base, tmp_pat
     ({"episode_s": 0.5, "timestep": 0.0031}, "config field 'simulation': timestep"),
 ])
 def test_a_config_that_fails_validation_writes_nothing(tmp_path, capsys, simulation, needle):
-    from experiments import sweep
+    from trgo_jax.study import grid, records, runfolder, runner, sweep
 
     cfg = tmp_path / "bad.yaml"
     cfg.write_text(yaml.safe_dump(dict(CFG, simulation=simulation)))
@@ -272,7 +302,7 @@ def test_a_config_that_fails_validation_writes_nothing(tmp_path, capsys, simulat
 
 
 def test_a_garbage_config_file_is_named_in_one_line(tmp_path, capsys):
-    from experiments import sweep
+    from trgo_jax.study import grid, records, runfolder, runner, sweep
 
     cfg = tmp_path / "garbage.yaml"
     cfg.write_bytes(b"name: x\n  - [: {\x00\xff")

@@ -1,4 +1,4 @@
-"""Table III statistics, summary CSV and report of experiments/report.py on hand-built histories."""
+"""Table III statistics, summary CSV and report of trgo_jax.study (report, speedup, results) on hand-built histories."""
 
 import csv
 import math
@@ -8,7 +8,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from experiments import report
+from trgo_jax.study import paper as pt
+from trgo_jax.study import provenance, report, results, speedup, tables
 
 
 def _hist(f1, f2, evals0=10, per_gen=5, wall_per_gen=0.5):
@@ -29,21 +30,21 @@ def _cell(strategy, seed, f1, f2, evals0=10, terrain="E1", alg="nsga2"):
 
 
 def test_quantile_with_infinities():
-    assert report.quantile([1, 2, 3, 4, 5], 0.5) == 3
-    assert report.quantile([1, 2, 3, 4], 0.5) == 2.5
-    assert report.quantile([1, 2, math.inf, math.inf], 0.5) == math.inf
-    assert report.quantile([1, 2, 3, math.inf], 0.25) == pytest.approx(1.75)
-    assert report.quantile([1, 2, 3, math.inf], 0.75) == math.inf
-    assert report.quantile([math.inf, math.inf], 0.5) == math.inf
-    assert report.quantile([7.0, math.inf], 0.0) == 7.0
-    assert math.isnan(report.quantile([], 0.5))
+    assert tables.quantile([1, 2, 3, 4, 5], 0.5) == 3
+    assert tables.quantile([1, 2, 3, 4], 0.5) == 2.5
+    assert tables.quantile([1, 2, math.inf, math.inf], 0.5) == math.inf
+    assert tables.quantile([1, 2, 3, math.inf], 0.25) == pytest.approx(1.75)
+    assert tables.quantile([1, 2, 3, math.inf], 0.75) == math.inf
+    assert tables.quantile([math.inf, math.inf], 0.5) == math.inf
+    assert tables.quantile([7.0, math.inf], 0.0) == 7.0
+    assert math.isnan(tables.quantile([], 0.5))
 
 
 @settings(max_examples=60, deadline=None)
 @given(st.lists(st.floats(0, 50, allow_nan=False), min_size=1, max_size=30), st.floats(0, 50))
 def test_first_reach_is_first_generation_at_or_below(vals, bench):
     h = _hist(vals, vals)
-    g, ev, wall = report.first_reach(h, "f1_mean", bench)
+    g, ev, wall = speedup.first_reach(h, "f1_mean", bench)
     below = [i for i, v in enumerate(vals) if v <= bench]
     if not below:
         assert g == ev == wall == math.inf
@@ -54,12 +55,12 @@ def test_first_reach_is_first_generation_at_or_below(vals, bench):
 
 def test_rank_sum_handles_never_reached():
     # Tr-GO reaches in every seed, the other strategy never: the most extreme ranking of 5 vs 5
-    p = report.rank_sum([100, 120, 90, 110, 105], [math.inf] * 5)
+    p = speedup.rank_sum([100, 120, 90, 110, 105], [math.inf] * 5)
     assert p == pytest.approx(2 / 252, rel=1e-6)  # exact two-sided p of a complete separation
     # a finite but large value ranks below infinity: still a complete separation
-    assert report.rank_sum([1, 2, 3], [math.inf, math.inf, 1e9]) == pytest.approx(0.1, rel=1e-6)
-    assert report.rank_sum([math.inf] * 3, [math.inf] * 3) == 1.0
-    assert math.isnan(report.rank_sum([1], [2]))
+    assert speedup.rank_sum([1, 2, 3], [math.inf, math.inf, 1e9]) == pytest.approx(0.1, rel=1e-6)
+    assert speedup.rank_sum([math.inf] * 3, [math.inf] * 3) == 1.0
+    assert math.isnan(speedup.rank_sum([1], [2]))
 
 
 def test_table3_per_seed_benchmark_and_speedup():
@@ -70,7 +71,7 @@ def test_table3_per_seed_benchmark_and_speedup():
         cells.append(_cell("trgo", seed, [10, 8, 6, 5, 4, 4, 4], [2, 1.5, 1.0, 1, 1, 1, 1], evals0=30))
         cells.append(_cell("random", seed, [20, 15, 12, 10, 8, 7, 6], [3, 3, 2, 2, 1.2, 0.9, 0.8]))
         cells.append(_cell("platdata", seed, [20, 19, 18, 17, 16, 15, 14], [3] * 7))
-    rows = report.table3(cells, benchmark_generation=2)
+    rows = speedup.table3(cells, benchmark_generation=2)
     by = {(r["strategy"], r["objective"]): r for r in rows}
     t, r, p = by[("trgo", "velocity")], by[("random", "velocity")], by[("platdata", "velocity")]
     assert t["benchmark"] == [6.0] * 3 and t["gens"] == [2.0] * 3 and t["evals"] == [40.0] * 3
@@ -95,7 +96,7 @@ def test_generations_ratio_when_trgo_starts_at_the_benchmark():
     trgo = [5, 7, 6, 6, 6]
     cells = [_cell("trgo", 0, trgo, trgo, evals0=30), _cell("random", 0, [9, 8, 6, 5, 5], [9, 8, 6, 5, 5]),
              _cell("platdata", 0, [4, 4, 4, 4, 4], [4, 4, 4, 4, 4])]
-    by = {(r["strategy"], r["objective"]): r for r in report.table3(cells, benchmark_generation=2)}
+    by = {(r["strategy"], r["objective"]): r for r in speedup.table3(cells, benchmark_generation=2)}
     assert by[("trgo", "velocity")]["gens"] == [0.0]
     assert by[("random", "velocity")]["speedup_gens"] == [math.inf]
     assert by[("platdata", "velocity")]["speedup_gens"] == [1.0]
@@ -108,15 +109,15 @@ def test_computed_on_and_code_count_every_segment():
         {"from": -1, "to": 40, "code": None, "machine": None},
         {"from": 40, "to": 70, "code": "c1", "machine": "A"},
         {"from": 70, "to": 100, "code": "c2", "machine": "B"}]}
-    assert report.provenance(one, "machine") == ["A"]
-    assert report.provenance(moved, "machine") == ["A", "B", "not recorded"]
-    assert report.provenance(moved, "code") == ["c1", "c2", "not recorded"]
-    assert report.provenance({}, "code") == ["not recorded"]
-    assert report._computed_on([one, moved, one]) == "A (2); A + B + not recorded (1)"
+    assert provenance.provenance(one, "machine") == ["A"]
+    assert provenance.provenance(moved, "machine") == ["A", "B", "not recorded"]
+    assert provenance.provenance(moved, "code") == ["c1", "c2", "not recorded"]
+    assert provenance.provenance({}, "code") == ["not recorded"]
+    assert provenance.computed_on([one, moved, one]) == "A (2); A + B + not recorded (1)"
 
 
 def test_summary_csv_and_report(tmp_path):
-    from experiments.config import validate
+    from trgo_jax.study.config import validate
 
     cfg = validate({"name": "t", "targets": ["E1"], "algorithms": ["nsga2"], "seeds": 2, "pop_size": 4,
                     "generations": 6, "benchmark_generation": 2, "source": {"pop_size": 4, "pop_s": 2}},
@@ -125,7 +126,7 @@ def test_summary_csv_and_report(tmp_path):
     for seed in (0, 1):
         cells.append(_cell("trgo", seed, [10, 8, 6, 5, 4, 4, 4], [2, 1.5, 1.0, 1, 1, 1, 1], evals0=30))
         cells.append(_cell("random", seed, [20, 15, 12, 10, 8, 7, 6], [3, 3, 2, 2, 1.2, 0.9, 0.8]))
-    rows = report.table3(cells, 2)
+    rows = speedup.table3(cells, 2)
     report.write_summary_csv(tmp_path / "summary.csv", cells, rows, 100.0)
     with open(tmp_path / "summary.csv") as f:
         got = list(csv.DictReader(f))
@@ -134,7 +135,7 @@ def test_summary_csv_and_report(tmp_path):
     assert float(rnd["evals_to_f1"]) == 40 and float(rnd["gens_to_f1"]) == 6
     assert float(rnd["walking_fraction"]) == pytest.approx(2 / 3)
     assert float(rnd["f1_mean_walking"]) == pytest.approx(2.5)
-    plots = report.make_plots(tmp_path, cells, 2)
+    plots = report.make_plots(tmp_path, cells, 2, penalty=100.0)
     assert all(p.stat().st_size > 1000 for p in plots.values())
     text = report.write_report(tmp_path, cfg, cells, [], rows, plots).read_text()
     assert "Table III analogue" in text and "NSGA-II Tr-GO" in text
@@ -147,7 +148,6 @@ def test_summary_csv_and_report(tmp_path):
 def test_beside_the_paper_tables():
     """Table III's hours become Tr-GO's speed-up beside ours (E1); Tables IV-V set the paper's
     final means beside ours on the failure terrains, -1 where nobody walks."""
-    from experiments import paper_tables as pt
 
     assert pt.paper_speedup("stability", "nsga2", "random") == "60.41 / 7.04 → 8.6×"
     assert pt.paper_speedup("stability", "nsga2", "platdata") == "∞ / 7.04 → ∞"
@@ -161,15 +161,15 @@ def test_beside_the_paper_tables():
             if s != "random":  # PlatData's and Tr-GO's final populations all fall here
                 c["pop"] = dict(c["pop"], fell=np.ones(3, bool))
             cells.append(c)
-    rows = report.table3(cells, benchmark_generation=2)
-    text = "\n".join(report.beside_the_paper(cells, rows, 100.0))
+    rows = speedup.table3(cells, benchmark_generation=2)
+    text = "\n".join(pt.beside_the_paper(cells, rows, 100.0))
     assert "### Table III on E1" in text
     # velocity vs Random: 40 / 40 evaluations, 6 / 2 generations (see the test above)
     assert "| NSGA-II velocity, vs Random | 28.42 / 7.68 → 3.7× | 1.00× [1.00×, 1.00×] | 3.00× [3.00×, 3.00×] |" in text
     assert "vs PlatData" not in text  # no PlatData cells on E1
     # the walking individuals of _cell's population: F rows (3, 0.5) and (2, 0.7)
     assert "| rocks, height 0.8 | E2_h0.8 | 43.33 / -1 / -1 | 0.6 / -1 / -1 | 4.45 / -1 / -1 | 2.5 / -1 / -1 |" in text
-    assert report.beside_the_paper([c for c in cells if c["terrain"] == "E5"], [], 100.0) == []
+    assert pt.beside_the_paper([c for c in cells if c["terrain"] == "E5"], [], 100.0) == []
 
 
 @settings(max_examples=40, deadline=None)
@@ -184,7 +184,7 @@ def test_final_population_json_round_trip_is_exact(n, seed):
     if n:
         F[0, 0], wv[-1] = np.inf, np.nan
     pop = {"fell": rng.random(n) < 0.5, "reversed": rng.random(n) < 0.5, "wv": wv}
-    F2, pop2 = report.final_from_json(json.loads(json.dumps(report.final_to_json(F, pop))))
+    F2, pop2 = results.final_from_json(json.loads(json.dumps(results.final_to_json(F, pop))))
     assert F2.dtype == np.float32 and F2.shape == (n, 2) and np.array_equal(F2, F)
     assert pop2["wv"].dtype == np.float64 and np.array_equal(pop2["wv"], wv, equal_nan=True)
     assert all(pop2[k].dtype == bool and np.array_equal(pop2[k], pop[k]) for k in ("fell", "reversed"))

@@ -51,7 +51,7 @@ def trajectories(random_gaits):
         ter = _bump_terrain(int(name[-1])) if name.startswith("bump") else terrains.load(name)
         for b in ("native", "mjx"):
             ev = make_evaluator(ter, backend=b, episode_s=5.0, physics=FEET)
-            m = ev_metrics(ev)(ev._trajectory(X).astype(np.float32))
+            m = ev_metrics(ev)(ev.sensor_rollout(X).astype(np.float32))
             tr = ev.trajectory(X)
             out[name, b] = tr, {"f1": np.asarray(m.f1), "f2": np.asarray(m.f2),
                                 **{k: np.asarray(v) for k, v in m.metrics.items()}}
@@ -162,7 +162,7 @@ def test_non_finite_physics_marks_only_that_individual_fallen():
     batch is untouched. Real rollout samples with one individual's samples corrupted."""
     ev = make_evaluator("E0", backend="native", episode_s=0.5)
     X = np.stack([gait.tripod(), gait.tripod(), gait.standing()])
-    s = ev._trajectory(X).astype(np.float32)
+    s = ev.sensor_rollout(X).astype(np.float32)
     F_ok, _ = ev(X)
     s[1, 20:, 0] = np.nan
     s[1, 30:, 5] = np.inf

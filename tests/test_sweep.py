@@ -1,4 +1,4 @@
-"""experiments.sweep / experiments.config: validation before compute, grid expansion, sharding, keys."""
+"""The study engine (trgo_jax.study: grid, config, sweep): validation before compute, grid expansion, sharding, keys."""
 
 import os
 import time
@@ -11,7 +11,7 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from experiments import config, sweep
+from trgo_jax.study import config, grid, records, runfolder, runner, schema, sweep
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -94,7 +94,7 @@ def test_builtin_configs_are_valid():
     assert (paper.source.pop_size, paper.source.generations, paper.source.pop_s) == (200, 100, 100)
     assert (paper.pop_size, paper.generations, paper.benchmark_generation) == (200, 100, 10)
     assert paper.targets == ("E1", "E2", "E3") and len(paper.seeds) == 5
-    assert set(paper.algorithms) == set(config.ALGORITHMS) and set(paper.strategies) == set(config.STRATEGIES)
+    assert set(paper.algorithms) == set(schema.ALGORITHMS) and set(paper.strategies) == set(schema.PAPER_STRATEGIES)
     assert config.load(None).name == "demo"
     # the Warp failure study is failure.yaml's protocol on MuJoCo Warp,
     # and paper_warp is paper.yaml's
@@ -108,19 +108,19 @@ def test_builtin_configs_are_valid():
 
 def test_changed_config_is_refused_in_the_same_folder(tmp_path):
     cfg = config.validate(BASE, check_modules=False)
-    run = sweep.RunFolder(tmp_path / "r")
-    sweep.prepare_run_folder(run, cfg, fresh=False)
-    sweep.prepare_run_folder(run, cfg, fresh=False)  # same config: fine
+    run = runfolder.RunFolder(tmp_path / "r")
+    runfolder.prepare_run_folder(run, cfg, fresh=False)
+    runfolder.prepare_run_folder(run, cfg, fresh=False)  # same config: fine
     other = config.validate(dict(BASE, generations=2, benchmark_generation=1), check_modules=False)
     with pytest.raises(config.ConfigError, match="fields differ: generations"):
-        sweep.prepare_run_folder(run, other, fresh=False)
+        runfolder.prepare_run_folder(run, other, fresh=False)
     grown = config.validate(dict(BASE, targets=["E1", "E2"], seeds=[0, 1]), check_modules=False)
-    sweep.prepare_run_folder(run, grown, fresh=False)  # a larger grid may reuse the folder...
+    runfolder.prepare_run_folder(run, grown, fresh=False)  # a larger grid may reuse the folder...
     assert yaml.safe_load((run.root / "config.yaml").read_text())["targets"] == ["E1", "E2"]
     with pytest.raises(config.ConfigError, match="fields differ: seeds, targets"):
-        sweep.prepare_run_folder(run, cfg, fresh=False)  # ...a smaller one may not
+        runfolder.prepare_run_folder(run, cfg, fresh=False)  # ...a smaller one may not
     (run.cells / "x.npz").write_text("stale")
-    sweep.prepare_run_folder(run, other, fresh=True)
+    runfolder.prepare_run_folder(run, other, fresh=True)
     assert not (run.cells / "x.npz").exists()
 
 
@@ -128,31 +128,31 @@ def test_changed_config_is_refused_in_the_same_folder(tmp_path):
 @given(n_t=st.integers(1, 3), n_a=st.integers(1, 3), n_s=st.integers(1, 3), n_seeds=st.integers(1, 4),
        n_shards=st.integers(1, 7), batch=st.booleans(), same=st.booleans())
 def test_shards_partition_the_grid(n_t, n_a, n_s, n_seeds, n_shards, batch, same):
-    raw = dict(BASE, targets=["E1", "E2", "E3"][:n_t], algorithms=list(config.ALGORITHMS[:n_a]),
-               strategies=list(config.STRATEGIES[:n_s]), seeds=n_seeds,
+    raw = dict(BASE, targets=["E1", "E2", "E3"][:n_t], algorithms=list(schema.ALGORITHMS[:n_a]),
+               strategies=list(schema.PAPER_STRATEGIES[:n_s]), seeds=n_seeds,
                source=dict(BASE["source"], algorithm="same" if same else "nsga2"))
     cfg = config.validate(raw, check_modules=False)
-    sources, targets = sweep.expand(cfg, batch_seeds=batch)
+    sources, targets = grid.expand(cfg, batch_seeds=batch)
     assert len({u.uid for u in targets}) == len(targets)
     cells = [c for u in targets for c in u.cell_ids()]
     assert len(cells) == len(set(cells)) == n_t * n_a * n_s * n_seeds
-    parts = [sweep.shard(targets, k, n_shards) for k in range(n_shards)]
+    parts = [grid.shard(targets, k, n_shards) for k in range(n_shards)]
     assert [u for p in parts for u in p] == targets  # disjoint, complete, in order
     assert max(map(len, parts)) - min(map(len, parts)) <= 1
-    assert sweep.shard(targets, 0, n_shards) == sweep.expand(cfg, batch)[1][:len(parts[0])]
+    assert grid.shard(targets, 0, n_shards) == grid.expand(cfg, batch)[1][:len(parts[0])]
     # every target unit has exactly one source unit with its algorithm's source and its seeds
     for u in targets:
         assert sum(s.algorithm == cfg.source_algorithm(u.algorithm) and s.seeds == u.seeds for s in sources) == 1
 
 
 def test_keys_depend_on_cell_identity_only():
-    k = sweep.cell_key(3, "target", "E1", "nsga2", "trgo")
-    assert np.array_equal(k, sweep.cell_key(3, "target", "terrains/E1.yaml", "nsga2", "trgo"))
-    others = [sweep.cell_key(4, "target", "E1", "nsga2", "trgo"), sweep.cell_key(3, "target", "E2", "nsga2", "trgo"),
-              sweep.cell_key(3, "target", "E1", "mopso", "trgo"), sweep.cell_key(3, "target", "E1", "nsga2", "random"),
-              sweep.cell_key(3, "source", "E1", "nsga2", "trgo")]
+    k = grid.cell_key(3, "target", "E1", "nsga2", "trgo")
+    assert np.array_equal(k, grid.cell_key(3, "target", "terrains/E1.yaml", "nsga2", "trgo"))
+    others = [grid.cell_key(4, "target", "E1", "nsga2", "trgo"), grid.cell_key(3, "target", "E2", "nsga2", "trgo"),
+              grid.cell_key(3, "target", "E1", "mopso", "trgo"), grid.cell_key(3, "target", "E1", "nsga2", "random"),
+              grid.cell_key(3, "source", "E1", "nsga2", "trgo")]
     assert all(not np.array_equal(k, o) for o in others)
-    assert sweep.stable_hash("target", "E1") == 0x7FFFFFFF & __import__("zlib").crc32(b"target|E1")
+    assert grid.stable_hash("target", "E1") == 0x7FFFFFFF & __import__("zlib").crc32(b"target|E1")
     assert np.array_equal(jax.random.key_data(jax.random.wrap_key_data(k)), k)
 
 
@@ -161,9 +161,9 @@ def test_lookup_rows_tracks_metrics_through_selection():
     pool = rng.random((10, 54)).astype(np.float32)
     m = {"success": np.arange(10) % 3 == 0, "wv": np.arange(10, dtype=float)}
     pick = np.array([7, 0, 3, 3, 9])
-    got = sweep.lookup_rows(pool[pick], pool, m)
+    got = records.lookup_rows(pool[pick], pool, m)
     assert np.array_equal(got["wv"], pick.astype(float)) and np.array_equal(got["success"], m["success"][pick])
-    stranger = sweep.lookup_rows(rng.random((1, 54)).astype(np.float32), pool, m)
+    stranger = records.lookup_rows(rng.random((1, 54)).astype(np.float32), pool, m)
     assert np.isnan(stranger["wv"][0]) and not stranger["success"][0]
 
 

@@ -216,16 +216,16 @@ def test_external_cells_are_skipped(runs, tmp_path):
 def test_a_folder_is_not_resumed_with_other_physics(runs):
     """impl 'auto' and the solver default depend on the machine: a folder moved to another one must
     not mix, say, MJX-JAX's and Warp's objectives, or two solvers, in one study."""
-    from experiments import sweep
-    from experiments.config import ConfigError
+    from trgo_jax.study import grid, records, runfolder, runner, sweep
+    from trgo_jax.study.config import ConfigError
 
-    run = sweep.RunFolder(runs["A"])
-    assert set(sweep.recorded_simulations(run)) == {("native", "jax", "100:50")}
-    sweep.check_same_simulation(run, {"backend": "native", "impl": "jax", "solver": "100:50"})
+    run = runfolder.RunFolder(runs["A"])
+    assert set(runfolder.recorded_simulations(run)) == {("native", "jax", "100:50")}
+    runfolder.check_same_simulation(run, {"backend": "native", "impl": "jax", "solver": "100:50"})
     for other, needle in ((("mjx", "warp", "100:50"), "impl warp"), (("mjx", "jax", "8:8"), "solver 8:8")):
         with pytest.raises(ConfigError, match=rf"simulated with backend native, impl jax, solver 100:50 \(.*\.json\); "
                                               rf"this run would simulate with .*{needle}"):
-            sweep.check_same_simulation(run, dict(zip(("backend", "impl", "solver"), other)))
+            runfolder.check_same_simulation(run, dict(zip(("backend", "impl", "solver"), other)))
 
 
 def test_rerun_recording_of_a_shard(runs):

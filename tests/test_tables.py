@@ -105,7 +105,7 @@ def test_front_quality_markdown_cells():
 def test_terrain_section_of_a_committed_run(tmp_path):
     from pathlib import Path
 
-    from experiments.report import load_cells
+    from trgo_jax.study.results import load_cells
     from trgo_jax.viz.analysis_plots import write_analysis_plots
 
     cells = load_cells(Path(__file__).resolve().parents[1] / "experiments" / "results" / "quick")

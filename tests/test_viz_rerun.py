@@ -14,7 +14,7 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from experiments import replay
+from trgo_jax.study import replay
 from trgo_jax import gait, terrains
 from trgo_jax.viz import rerun_sink
 from trgo_jax.viz.rerun_sink import RerunSink, cell_path, parse_mode
@@ -265,7 +265,7 @@ def test_logging_cost_per_generation(tmp_path):
 
 def write_run(root, episode_s=0.3):
     """A run folder as experiments.sweep writes it: config.yaml and cells/ID.npz with info,
-    final X/F, hist_* per generation and pop_* metrics (sweep.Engine._write_results)."""
+    final X/F, hist_* per generation and pop_* metrics (runner.Engine._write_results)."""
     rng = np.random.default_rng(2)
     (root / "cells").mkdir(parents=True)
     (root / "source").mkdir()
@@ -354,7 +354,7 @@ TINY_SWEEP = {
 
 
 def test_sweep_streams_to_a_recording_that_matches_its_result_files(tmp_path):
-    from experiments import sweep
+    from trgo_jax.study import grid, records, runfolder, runner, sweep
 
     cfg = tmp_path / "tiny.yaml"
     cfg.write_text(yaml.safe_dump(TINY_SWEEP))

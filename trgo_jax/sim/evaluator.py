@@ -95,9 +95,9 @@ class Evaluator:
     omega: float
     penalty: float
     solver: tuple[int, int]
-    _run: Callable[[np.ndarray], Evaluation]
+    rollout: Callable[[np.ndarray], Evaluation]  # the backend's batch: X -> Evaluation, uncounted
     fn: Callable[[jax.Array], Evaluation] | None = None
-    _trajectory: Callable[[np.ndarray], np.ndarray] | None = None
+    sensor_rollout: Callable[[np.ndarray], np.ndarray] | None = None  # X -> (N, S, sensors) at 100 Hz
     model: Any = None  # the compiled mujoco.MjModel
     robot: Robot = dataclasses.field(default_factory=get_robot)
     n_evals: int = 0
@@ -136,7 +136,7 @@ class Evaluator:
         ``quat (N, S, 4)`` (w, x, y, z), ``acc (N, S, 3)`` m/s^2. Not counted in ``n_evals``
         (used for replay, plots and backend parity)."""
         X = self.validate(X)
-        s = self._trajectory(X)
+        s = self.sensor_rollout(X)
         t = (np.arange(s.shape[1]) + 1) / SAMPLE_HZ
         layout = self.robot.sensors
         return {"t": t, "pos": s[..., layout.pos], "quat": s[..., layout.quat], "acc": s[..., layout.acc]}
@@ -144,7 +144,7 @@ class Evaluator:
     def __call__(self, X) -> Evaluation:
         X = self.validate(X)
         t0 = time.perf_counter()
-        out = self._run(X).to_numpy()
+        out = self.rollout(X).to_numpy()
         self.sim_seconds += time.perf_counter() - t0
         self.n_evals += X.shape[0]
         return out
@@ -253,7 +253,7 @@ def make_evaluator(
 
         run, fn, traj, steps = mjx_backend.make_run(impl=impl, **common)
     return Evaluator(terrain=terrain, backend=backend, episode_s=episode_s, omega=omega, penalty=penalty,
-                     solver=solver, _run=run, fn=fn, _trajectory=traj, steps_per_episode=steps,
+                     solver=solver, rollout=run, fn=fn, sensor_rollout=traj, steps_per_episode=steps,
                      model=run.model, robot=robot, impl=impl, episode=episode)
 
 

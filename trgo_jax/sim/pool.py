@@ -89,7 +89,7 @@ class EvaluationPool:
         self.names = list(evaluators)
         self._evs = dict(evaluators)
         self._index = {n: i for i, n in enumerate(self.names)}
-        self._fn = mjx_backend.stack_terrains([ev._run for ev in evaluators.values()])
+        self._fn = mjx_backend.stack_terrains([ev.rollout for ev in evaluators.values()])
         if max_batch is None:
             # stack_terrains has checked that every evaluator has the same implementation
             max_batch = default_max_batch(str(getattr(next(iter(evaluators.values())), "impl", "jax")))

@@ -31,26 +31,19 @@ import numpy as np
 
 from trgo_jax.moea.indicators import igd_plus
 from trgo_jax.objectives import DEFAULT_PENALTY
+from trgo_jax.study.results import groups
 from trgo_jax.study.stats import (a12, bootstrap_band, cliffs_delta, ecdf, interpolate_to_grid,
                                   magnitude, holm, normalise, normalised_hypervolume, placebo_pairs,
                                   pooled_front, pooled_reference, runtime_to_target, walking_mask,
                                   wilcoxon_paired)
 
-__all__ = ["OBJECTIVES", "group", "compare", "paired_table3", "median_final",
+__all__ = ["OBJECTIVES", "compare", "paired_table3", "median_final",
            "fixed_target_runtimes", "anytime_curves", "front_quality", "QUALITY_METRICS"]
 
 # (name, history key of the population mean), both minimised
 OBJECTIVES = (("stability", "f2_mean"), ("velocity", "f1_mean"))
 # final-population metrics of `front_quality`; nhv is maximised, the others minimised
 QUALITY_METRICS = ("nhv", "igd_plus", "f1_walking", "f2_walking", "penalised")
-
-
-def group(cells: Sequence[dict]) -> dict[tuple[str, str], dict[str, dict[int, dict]]]:
-    """(terrain, algorithm) -> strategy -> seed -> cell, keys sorted."""
-    out: dict = {}
-    for c in sorted(cells, key=lambda c: (c["terrain"], c["algorithm"], c["strategy"], c["seed"])):
-        out.setdefault((c["terrain"], c["algorithm"]), {}).setdefault(c["strategy"], {})[c["seed"]] = c
-    return out
 
 
 def compare(a, b) -> dict:
@@ -139,7 +132,7 @@ def paired_table3(cells: Sequence[dict], benchmark_generation: int, charged: boo
     placebo row shows how far that alone moves the ratios.
     """
     rows = []
-    for (terrain, alg), by in group(cells).items():
+    for (terrain, alg), by in groups(cells).items():
         for obj, key in OBJECTIVES:
             for strategy, is_placebo in [(s, False) for s in by if s != reference] + [(placebo, True)]:
                 pairs = _pairs(by, strategy, reference, is_placebo)
@@ -196,7 +189,7 @@ def fixed_target_runtimes(cells: Sequence[dict], target_fn: Callable[[dict, str]
     only ``test``, the placebo's seed i against seed i + 1.
     """
     rows = []
-    for (terrain, alg), by in group(cells).items():
+    for (terrain, alg), by in groups(cells).items():
         g = _grid(by, grid, n_grid)
         for obj, key in OBJECTIVES:
             target = float(target_fn(by, key))
@@ -229,7 +222,7 @@ def anytime_curves(cells: Sequence[dict], key: str = "hv", grid=None, n_grid: in
     ``median``, ``lo``, ``hi`` (B,) (NaN where no seed has a value).
     """
     rows = []
-    for (terrain, alg), by in group(cells).items():
+    for (terrain, alg), by in groups(cells).items():
         g = _grid(by, grid, n_grid)
         for s, seeds in by.items():
             ev = [np.asarray(c["history"]["evals"], np.float64) for c in seeds.values()]
@@ -280,7 +273,7 @@ def front_quality(cells: Sequence[dict], penalty: float = DEFAULT_PENALTY, refer
     if unknown:
         raise ValueError(f"tested must name metrics among {sorted(QUALITY_METRICS)}, got {sorted(unknown)}")
     rows = []
-    for (terrain, alg), by in group(cells).items():
+    for (terrain, alg), by in groups(cells).items():
         fronts = [c["F"] for seeds in by.values() for c in seeds.values()]
         if any(walking_mask(F, penalty).any() for F in fronts):
             ideal, nadir = pooled_reference(fronts, penalty)

@@ -12,7 +12,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-__all__ = ["STRATEGY_LABEL", "ALGORITHM_LABEL", "quantile", "table3_markdown", "terrain_section",
+__all__ = ["STRATEGY_LABEL", "ALGORITHM_LABEL", "quantile", "fmt_num", "fmt_mid", "md_table", "order", "table3_markdown",
+           "terrain_section",
            "fixed_target_markdown", "anytime_markdown", "front_quality_markdown"]
 
 STRATEGY_LABEL = {"random": "Random", "platdata": "PlatData", "trgo": "Tr-GO"}
@@ -50,35 +51,43 @@ def quantile(values, q: float) -> float:
     return float(x[lo] + (pos - lo) * (x[hi] - x[lo]))
 
 
-def _num(v, kind: str = "g") -> str:
+def fmt_num(v, kind: str = "g") -> str:
     if v is None or math.isnan(v):
         return "n/a"
     if math.isinf(v):
         return "∞" if v > 0 else "-∞"
-    return {"int": f"{v:,.0f}", "x": f"{v:.2f}×", "p": f"{v:.3g}", "2": f"{v:.2f}", "4": f"{v:.4g}",
-            "%": f"{100 * v:.0f}%"}.get(kind, f"{v:.3g}")
+    if kind == "s":  # seconds
+        return f"{v:.1f}" if v < 1000 else f"{v:,.0f}"
+    # hv: areas of order f1_ref * f2_ref, whose differences show in the first decimals
+    return {"int": f"{v:,.0f}", "x": f"{v:.2f}×", "p": f"{v:.3g}", "2": f"{v:.2f}", "hv": f"{v:.2f}",
+            "4": f"{v:.4g}", "%": f"{100 * v:.0f}%"}.get(kind, f"{v:.3g}")
 
 
-def _mid(values, kind: str = "g") -> str:
+def fmt_mid(values, kind: str = "g") -> str:
     v = np.asarray(values, np.float64).ravel() if values is not None else np.zeros(0)
     if v.size == 0 or np.all(np.isnan(v)):
         return "n/a"
     if v.size == 1:
-        return _num(float(v[0]), kind)
-    m, lo, hi = (_num(quantile(v, q), kind) for q in (0.5, 0.25, 0.75))
+        return fmt_num(float(v[0]), kind)
+    m, lo, hi = (fmt_num(quantile(v, q), kind) for q in (0.5, 0.25, 0.75))
     return f"{m} [{lo}, {hi}]"
 
 
-def _table(header: list[str], body: list[list[str]]) -> str:
+def md_table(header: list[str], body: list[list[str]]) -> str:
     lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
     return "\n".join(lines + ["| " + " | ".join(r) + " |" for r in body])
+
+
+def order(names, preferred):
+    """``names`` in the order of ``preferred``, the others after them, sorted."""
+    return [n for n in preferred if n in names] + sorted(n for n in names if n not in preferred)
 
 
 def _test_cells(t: dict | None) -> list[str]:
     if t is None:
         return ["", "", "", ""]
     delta = "n/a" if math.isnan(t["delta"]) else f"{t['delta']:+.2f} {t['magnitude']}"
-    return [_num(t["a12"], "2"), delta, _num(t["p"], "p"), _num(t["p_holm"], "p")]
+    return [fmt_num(t["a12"], "2"), delta, fmt_num(t["p"], "p"), fmt_num(t["p_holm"], "p")]
 
 
 def _strategy(r: dict) -> str:
@@ -100,8 +109,8 @@ def table3_markdown(rows: Sequence[dict], terrain: str, reference: str = "Tr-GO"
     if not rows:
         return f"(no {reference} benchmark for {terrain}: no rows)"
     body = [[_label(r["algorithm"], ALGORITHM_LABEL), _objective(r["objective"]), _strategy(r),
-             str(len(r["seeds"])), _mid(r["evals"], "int"), _mid(r["ref_evals"], "int"),
-             _mid(r["ratio_evals"], "x"), _mid(r["ratio_gens"], "x"), _mid(r["ratio_wall_s"], "x"),
+             str(len(r["seeds"])), fmt_mid(r["evals"], "int"), fmt_mid(r["ref_evals"], "int"),
+             fmt_mid(r["ratio_evals"], "x"), fmt_mid(r["ratio_gens"], "x"), fmt_mid(r["ratio_wall_s"], "x"),
              *_test_cells(r["test"])] for r in rows]
     charged = rows[0]["charged"]
     view = ("Charged: evaluations and wall time include every simulation of the initial population "
@@ -112,7 +121,7 @@ def table3_markdown(rows: Sequence[dict], terrain: str, reference: str = "Tr-GO"
             f"benchmark generation; 'evaluations' is the first generation's cumulative count with the "
             f"mean at or below it (∞: never). Ratios: strategy / {reference} per seed (> 1: {reference} "
             f"is faster). The test compares the evaluations. " + _tests_note(rows))
-    return _table(["algorithm", "objective", "strategy", "seeds", "evaluations", reference,
+    return md_table(["algorithm", "objective", "strategy", "seeds", "evaluations", reference,
                    "ratio, evaluations", "ratio, generations", "ratio, wall time", "A12", "Cliff's δ",
                    "p", "p (Holm)"], body) + "\n\n" + note
 
@@ -124,14 +133,14 @@ def fixed_target_markdown(rows: Sequence[dict], terrain: str, reference: str = "
     for r in rows:
         rt = r["runtimes"]
         reached = "" if r["placebo"] else f"{int(np.sum(np.isfinite(rt)))}/{len(rt)}"
-        body.append([_label(r["algorithm"], ALGORITHM_LABEL), _objective(r["objective"]), _num(r["target"]),
-                     _strategy(r), reached, "" if r["placebo"] else _mid(rt, "int"), *_test_cells(r["test"])])
+        body.append([_label(r["algorithm"], ALGORITHM_LABEL), _objective(r["objective"]), fmt_num(r["target"]),
+                     _strategy(r), reached, "" if r["placebo"] else fmt_mid(rt, "int"), *_test_cells(r["test"])])
     note = ("Target: common to all strategies of a terrain, algorithm and objective (by default the "
             "median over Random's seeds of its final population mean). Runtime: charged evaluations "
             "(initial population included) until the population mean is at or below the target (∞: "
             f"never within the run); 'reached': seeds that got there. The test compares runtimes with "
             f"{reference}'s. " + _tests_note(rows))
-    return _table(["algorithm", "objective", "target", "strategy", "reached", "evaluations to target",
+    return md_table(["algorithm", "objective", "target", "strategy", "reached", "evaluations to target",
                    "A12", "Cliff's δ", "p", "p (Holm)"], body) + "\n\n" + note
 
 
@@ -153,14 +162,14 @@ def anytime_markdown(rows: Sequence[dict], terrain: str,
         for r in group:
             body.append([_label(alg, ALGORITHM_LABEL), _strategy(r), str(len(r["seeds"]))] + [
                 "n/a" if i is None else "–" if np.isnan(r["median"][i]) else
-                f"{_num(r['median'][i], '4')} [{_num(r['lo'][i], '4')}, {_num(r['hi'][i], '4')}]"
-                for i in cols] + [_num(end, "int")])
+                f"{fmt_num(r['median'][i], '4')} [{fmt_num(r['lo'][i], '4')}, {fmt_num(r['hi'][i], '4')}]"
+                for i in cols] + [fmt_num(end, "int")])
     note = (f"Median over seeds of the per-generation `{key}` after the last generation completed within "
             "the budget (charged evaluations, initial population included), with the 95 % percentile-"
             "bootstrap band of the median, at fractions of the common budget (the largest at which "
             "every strategy of the algorithm has a value); –: the strategy's initial population is "
             "not complete at that budget.")
-    return _table(["algorithm", "strategy", "seeds"] + [f"at {f:g} × common" for f in fractions]
+    return md_table(["algorithm", "strategy", "seeds"] + [f"at {f:g} × common" for f in fractions]
                   + ["common budget"], body) + "\n\n" + note
 
 
@@ -174,9 +183,9 @@ def front_quality_markdown(rows: Sequence[dict], terrain: str, reference: str = 
     body = []
     for r in rows:
         v = r["values"] or {}
-        summary = [_mid(v[m], kind) if v else "" for m, kind in shown]
-        tests = [("" if t is None else f"A12 {_num(t['a12'], '2')} ({t['magnitude']}), "
-                  f"p {_num(t['p'], 'p')} → {_num(t['p_holm'], 'p')}")
+        summary = [fmt_mid(v[m], kind) if v else "" for m, kind in shown]
+        tests = [("" if t is None else f"A12 {fmt_num(t['a12'], '2')} ({t['magnitude']}), "
+                  f"p {fmt_num(t['p'], 'p')} → {fmt_num(t['p_holm'], 'p')}")
                  for t in (r["tests"].get(m) for m in tested)]
         body.append([_label(r["algorithm"], ALGORITHM_LABEL), _strategy(r), str(len(r["seeds"]))]
                     + summary + tests)
@@ -186,7 +195,7 @@ def front_quality_markdown(rows: Sequence[dict], terrain: str, reference: str = 
             "St and 1/Wv: means over walking individuals (neither fallen nor reversed), with the "
             f"penalised share beside them. Tests against {reference}: A12, magnitude of Cliff's δ, "
             "p → Holm-adjusted p. " + _tests_note(rows))
-    return _table(["algorithm", "strategy", "seeds", "HV (normalised)", "IGD+", "St (walking)",
+    return md_table(["algorithm", "strategy", "seeds", "HV (normalised)", "IGD+", "St (walking)",
                    "1/Wv (walking)", "penalised"] + [f"{names[m]} vs {reference}" for m in tested],
                   body) + "\n\n" + note
 

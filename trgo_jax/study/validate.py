@@ -1,56 +1,18 @@
-"""Sweep configuration: YAML schema, defaults and validation (docs/experiments.md).
+"""Validation of a sweep configuration (trgo_jax.study.schema; docs/experiments.md).
 
-A sweep is terrains x algorithms x initial-population strategies x seeds. Every field is
-checked before any simulation runs; an error names the field, the value and what is allowed,
-so that a typo in a 4-hour sweep fails in a second, not at cell 17.
-
-Schema (all fields optional except where a default would be meaningless; defaults below):
-
-    name: demo                       # run folder name under runs/ unless --out is given
-    seeds: [0]                       # list of ints, or an int n meaning [0, n)
-    backend: native                  # auto | mjx | native (--backend overrides)
-    simulation: {episode_s: 2.0}     # keyword arguments of trgo_jax.sim.make_evaluator
-    source:
-      terrain: E0
-      algorithm: same                # same (each target algorithm evolves its own source) | nsga2 | rmmeda | mopso
-      pop_size: 200
-      generations: 100
-      pop_s: 100                     # POP_S = the best pop_s by non-dominated sorting
-    sampling: tripod                 # trgo_jax.gait.sample mode of every random gait sample
-    targets: [E1, E2, E3]
-    algorithms: [nsga2, rmmeda, mopso]
-    strategies: [random, platdata, trgo]
-    pop_size: 200
-    generations: 100
-    benchmark_generation: 10         # Tr-GO's mean objectives after this many generations = Table III's bar
-    checkpoint_every: 5              # generations between atomic checkpoints of a cell
-    hv_ref: {default: [25.0, 10.0]}  # hypervolume reference point (f1, f2) per terrain name
-    algorithm_params: {nsga2: {}, rmmeda: {}, mopso: {}}   # keyword arguments of trgo_jax.moea.<alg>
-    transfer: {}                     # keyword arguments of trgo_jax.transfer.initial_population
-
-The hypervolume reference (25, 10) sits above every valid f1 = 1/Wv (< 1/(0.5 e^{-pi^2/4})
-~= 23.6, trgo_jax.objectives) and below the failure penalty (100), so a fallen or reversed gait
-contributes exactly zero hypervolume and any walking gait with St < 10 contributes.
+Every field is checked before any simulation runs; an error names the field, the value and what
+is allowed, so that a typo in a 4-hour sweep fails in a second, not at cell 17.
 """
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 import inspect
 import math
-import os
-from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
-import yaml
-
-ALGORITHMS = ("nsga2", "rmmeda", "mopso")
-STRATEGIES = ("random", "platdata", "trgo")
-BACKENDS = ("auto", "mjx", "native")
-DEFAULT_HV_REF = (25.0, 10.0)
-CONFIG_DIR = Path(__file__).resolve().parent / "configs"
+from .schema import (ALGORITHMS, BACKENDS, DEFAULT_HV_REF, PAPER_STRATEGIES, ConfigError, SourceConfig,
+                     SweepConfig, terrain_name)
 
 _TOP_KEYS = {
     "name", "seeds", "backend", "simulation", "source", "targets", "algorithms", "strategies",
@@ -62,78 +24,10 @@ _SOURCE_KEYS = {"terrain", "algorithm", "pop_size", "generations", "pop_s"}
 _TRANSFER_RESERVED = {"strategy", "key", "evaluate", "n", "X_source", "F_source", "n_source", "sample_fn"}
 
 
-def terrain_name(terrain: str) -> str:
-    """The name results are filed under: a terrain name as is (E2_h0.6), a YAML path's stem."""
-    if terrain.endswith((".yaml", ".yml")) or "/" in terrain or "\\" in terrain:
-        return Path(terrain).stem
-    return terrain
+def _strategy_names() -> tuple[str, ...]:
+    from trgo_jax.transfer import STRATEGIES
 
-
-class ConfigError(ValueError):
-    """A sweep configuration is invalid; the message names the field and the allowed values."""
-
-
-@dataclass(frozen=True)
-class SourceConfig:
-    terrain: str = "E0"
-    algorithm: str = "same"
-    pop_size: int = 200
-    generations: int = 100
-    pop_s: int = 100
-
-
-@dataclass(frozen=True)
-class SweepConfig:
-    """The validated, resolved sweep. `to_dict()` is what the run folder records."""
-
-    name: str = "sweep"
-    description: str = ""
-    seeds: tuple[int, ...] = (0,)
-    backend: str = "native"
-    sampling: str = "tripod"
-    robot: str = "hexapod"
-    simulation: dict = field(default_factory=lambda: {"episode_s": 5.0})
-    source: SourceConfig = SourceConfig()
-    targets: tuple[str, ...] = ("E1", "E2", "E3")
-    algorithms: tuple[str, ...] = ALGORITHMS
-    strategies: tuple[str, ...] = STRATEGIES
-    pop_size: int = 200
-    generations: int = 100
-    benchmark_generation: int = 10
-    checkpoint_every: int = 5
-    hv_ref: dict = field(default_factory=lambda: {"default": list(DEFAULT_HV_REF)})
-    algorithm_params: dict = field(default_factory=dict)
-    transfer: dict = field(default_factory=dict)
-
-    def source_algorithm(self, algorithm: str) -> str:
-        """The algorithm that evolves the source population used by `algorithm`'s targets."""
-        return algorithm if self.source.algorithm == "same" else self.source.algorithm
-
-    def hv_reference(self, terrain: str) -> tuple[float, float]:
-        ref = self.hv_ref.get(terrain, self.hv_ref["default"])
-        return float(ref[0]), float(ref[1])
-
-    def to_dict(self) -> dict:
-        return {
-            "name": self.name,
-            "description": self.description,
-            "seeds": list(self.seeds),
-            "backend": self.backend,
-            "sampling": self.sampling,
-            "robot": self.robot,
-            "simulation": copy.deepcopy(self.simulation),
-            "source": dict(vars(self.source)),
-            "targets": list(self.targets),
-            "algorithms": list(self.algorithms),
-            "strategies": list(self.strategies),
-            "pop_size": self.pop_size,
-            "generations": self.generations,
-            "benchmark_generation": self.benchmark_generation,
-            "checkpoint_every": self.checkpoint_every,
-            "hv_ref": copy.deepcopy(self.hv_ref),
-            "algorithm_params": copy.deepcopy(self.algorithm_params),
-            "transfer": copy.deepcopy(self.transfer),
-        }
+    return tuple(STRATEGIES)
 
 
 def _fail(field_name: str, value: Any, allowed: str) -> None:
@@ -316,7 +210,7 @@ def validate(raw: dict, *, check_modules: bool = True) -> SweepConfig:
     if len(set(stems)) != len(stems):  # results are filed under the terrain's name
         _fail("targets", targets, "terrains with distinct names (file stems)")
     algorithms = _choice_list(raw, "algorithms", ALGORITHMS, ALGORITHMS)
-    strategies = _choice_list(raw, "strategies", STRATEGIES, STRATEGIES)
+    strategies = _choice_list(raw, "strategies", PAPER_STRATEGIES, _strategy_names())
 
     pop_size = _int(raw, "pop_size", 200, 2)
     if pop_size < source.pop_s:
@@ -419,60 +313,3 @@ def _check_modules(cfg: SweepConfig) -> None:
         except (TypeError, ValueError) as err:
             raise ConfigError(f"config field 'algorithm_params.{alg}': {err}") from None
 
-
-def _find(path) -> Path:
-    """A config file: a path, or a bare name looked up in experiments/configs/NAME.yaml."""
-    p = Path(path)
-    if not p.exists() and p.suffix == "" and (CONFIG_DIR / f"{p.name}.yaml").exists():
-        p = CONFIG_DIR / f"{p.name}.yaml"
-    if not p.exists():
-        available = ", ".join(sorted(q.stem for q in CONFIG_DIR.glob("*.yaml")))
-        raise ConfigError(f"config file {str(path)!r} not found; built-in configs: {available}")
-    return p
-
-
-def _read(p: Path) -> dict:
-    try:
-        raw = yaml.safe_load(p.read_text())
-    except yaml.YAMLError as err:
-        raise ConfigError(f"config file {str(p)!r} is not valid YAML: {' '.join(str(err).split())}") from None
-    except (OSError, UnicodeDecodeError) as err:
-        raise ConfigError(f"config file {str(p)!r} cannot be read ({type(err).__name__}: {err})") from None
-    if raw is not None and not isinstance(raw, dict):
-        raise ConfigError(f"config file {str(p)!r} must be a mapping of fields, got {type(raw).__name__}")
-    return raw or {}
-
-
-def merge(base: dict, over: dict) -> dict:
-    """``over`` on top of ``base``: mappings merge key by key, anything else replaces."""
-    out = copy.deepcopy(base)
-    for k, v in over.items():
-        out[k] = merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else copy.deepcopy(v)
-    return out
-
-
-def resolve(p: Path, _seen: tuple = ()) -> dict:
-    """The mapping of config file ``p`` with its ``extends:`` chain applied: ``extends: NAME``
-    (a built-in name or a path relative to the file) loads that config first and lays this
-    file's fields over it (mappings merge, lists and values replace)."""
-    raw = _read(p)
-    parent = raw.pop("extends", None)
-    if parent is None:
-        return raw
-    if not isinstance(parent, str):
-        raise ConfigError(f"config file {str(p)!r}: 'extends' must be a config name or path, got {parent!r}")
-    q = Path(parent)
-    q = _find(p.parent / q if not q.is_absolute() and (p.parent / q).exists() else parent)
-    if q.resolve() in _seen + (p.resolve(),):
-        raise ConfigError(f"config file {str(p)!r}: 'extends' loops back to {str(q)!r}")
-    return merge(resolve(q, _seen + (p.resolve(),)), raw)
-
-
-def load(path: str | os.PathLike | None, *, check_modules: bool = True) -> SweepConfig:
-    """Load and validate a YAML config; None loads the built-in demo (configs/demo.yaml).
-
-    A bare name (no suffix, not a file) is looked up in experiments/configs/NAME.yaml; a config
-    may build on another with ``extends:`` (:func:`resolve`).
-    """
-    p = _find(CONFIG_DIR / "demo.yaml" if path is None else path)
-    return validate(resolve(p), check_modules=check_modules)

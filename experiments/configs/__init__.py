@@ -1,0 +1,1 @@
+"""The built-in study configs (YAML), installed as the package ``trgo_jax.config_data`` (setup.py)."""

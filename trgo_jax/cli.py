@@ -1,0 +1,55 @@
+"""The ``trgo`` command: ``trgo sweep | report | replay | compare``, from any directory.
+
+    trgo sweep                          # the built-in demo study (minutes on a laptop CPU)
+    trgo sweep --config paper --backend mjx
+    trgo report runs/demo               # rebuild a run folder's summary, plots and report
+    trgo replay runs/demo --rerun save:demo.rrd
+    trgo compare runs/a runs/b
+
+``trgo COMMAND --help`` lists each command's options. Signal handlers are installed before JAX is
+imported (trgo_jax.study.stop), so Ctrl-C stops gracefully from the first line on.
+"""
+
+from __future__ import annotations
+
+import sys
+
+COMMANDS = {
+    "sweep": "run a study (terrains x algorithms x strategies x seeds) into a run folder, then report",
+    "report": "rebuild summary.csv, plots/ and report.md of a run folder from its finished cells",
+    "replay": "replay a run folder's stored results into Rerun",
+    "compare": "compare two run folders of one protocol, group by group",
+}
+
+
+def _usage() -> str:
+    width = max(map(len, COMMANDS))
+    lines = ["usage: trgo COMMAND [options]   (trgo COMMAND --help for its options)", "", "commands:"]
+    return "\n".join(lines + [f"  {name:<{width}}  {what}" for name, what in COMMANDS.items()])
+
+
+def main(argv: list[str] | None = None) -> int:
+    from trgo_jax.study import stop
+
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if not argv or argv[0] in ("-h", "--help"):
+        print(_usage())
+        return 0 if argv else 2
+    command, rest = argv[0], argv[1:]
+    if command not in COMMANDS:
+        print(f"error: unknown command {command!r}; allowed: {', '.join(COMMANDS)}\n\n{_usage()}", file=sys.stderr)
+        return 2
+    stop.install("stopping after the current cell" if command == "replay" else None)  # before JAX starts
+    if command == "sweep":
+        from trgo_jax.study.sweep import main as run
+    elif command == "report":
+        from trgo_jax.study.sweep import report_main as run
+    elif command == "replay":
+        from trgo_jax.study.replay import main as run
+    else:
+        from trgo_jax.study.compare import main as run
+    return run(rest)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

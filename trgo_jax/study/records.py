@@ -1,0 +1,98 @@
+"""What a unit records: the per-generation history of each seed, the metrics of the population's
+rows, and the finished cell's result files (``cells/ID.npz`` and ``ID.json``; a source run's in
+``source/``, with its POP_S)."""
+
+from __future__ import annotations
+
+import json
+
+import jax.numpy as jnp
+import numpy as np
+
+from trgo_jax.moea import hypervolume
+from trgo_jax.moea.indicators import first_front
+from trgo_jax.objectives import BOOL_METRICS
+
+from . import integrity
+from .checkpoint import HISTORY_KEYS, METRIC_KEYS
+from .results import FINAL_METRICS, final_to_json
+
+
+def metrics_np(metrics: dict, n: int) -> dict[str, np.ndarray]:
+    """The ``METRIC_KEYS`` of an evaluation as (n,) numpy arrays (NaN where the evaluator has none)."""
+    out = {}
+    for k in METRIC_KEYS:
+        v = np.asarray(metrics[k]).reshape(n) if k in metrics else np.full(n, np.nan)
+        out[k] = v.astype(bool) if k in BOOL_METRICS else v.astype(np.float64)
+    return out
+
+
+def lookup_rows(pop_X: np.ndarray, pool_X: np.ndarray, pool_m: dict) -> dict:
+    """Metrics of population rows, found by exact row equality in the pool they were chosen
+    from (the previous population and the offspring): selection copies rows bit for bit."""
+    index = {row.tobytes(): i for i, row in enumerate(pool_X)}
+    idx = np.array([index.get(row.tobytes(), -1) for row in pop_X], dtype=np.int64)
+    out = {}
+    for k, v in pool_m.items():
+        picked = v[np.maximum(idx, 0)].copy()
+        if (idx < 0).any():
+            picked[idx < 0] = False if picked.dtype == bool else np.nan
+        out[k] = picked
+    return out
+
+
+def population_view(alg):
+    """state -> (X, F, valid): the population the framework reads, with a validity mask.
+
+    MOPSO's population is its repository, whose unused slots repeat the valid members (slot i
+    holds valid member i mod n_valid, so the first n_valid rows are the members); statistics
+    are taken over valid rows only. Other algorithms: every row is valid.
+    """
+
+    def view(state):
+        X, F = alg.population(state)
+        if hasattr(alg, "archive"):
+            n_valid = jnp.maximum(jnp.sum(alg.archive(state)[2]), 1)
+            return X, F, jnp.arange(X.shape[0]) < n_valid
+        return X, F, jnp.ones(X.shape[0], bool)
+
+    return view
+
+
+def record(h: dict, gen: int, evals: int, wall: float, F_all: np.ndarray, valid: np.ndarray,
+           pm: dict, offspring_success: np.ndarray, ref) -> None:
+    """Append generation ``gen``'s statistics to history ``h``, over the valid population rows."""
+    F_all = np.asarray(F_all, np.float64)
+    F = F_all[valid]
+    pm = {k: v[valid] for k, v in pm.items()}
+    h["gen"].append(gen)
+    h["evals"].append(int(evals))
+    h["wall_s"].append(float(wall))
+    h["f1_mean"].append(float(F[:, 0].mean()))
+    h["f2_mean"].append(float(F[:, 1].mean()))
+    h["f1_min"].append(float(F[:, 0].min()))
+    h["f2_min"].append(float(F[:, 1].min()))
+    h["hv"].append(float(hypervolume(F, np.asarray(ref))))
+    h["success_rate"].append(float(np.mean(pm["success"])))
+    h["offspring_success_rate"].append(float(np.mean(offspring_success)))
+    h["front_size"].append(int(np.sum(first_front(F))))
+    # float32: the objectives come from float32 populations, so nothing is lost
+    h["F"].append(np.where(valid[:, None], F_all, np.nan).astype(np.float32))
+
+
+def write_cell(path, X: np.ndarray, F: np.ndarray, hist: dict, pop_metrics: dict, info: dict,
+               pop_s: np.ndarray | None = None) -> None:
+    """Write one finished cell: ``path`` (.npz: final population ``X``, ``F``, ``hist_*``,
+    ``pop_*`` and, for a source run, POP_S as ``pop_s_X``/``pop_s_F`` = rows ``pop_s``) and its
+    JSON summary beside it (enough to rebuild the report). The .npz comes last: with the JSON,
+    it marks the cell finished."""
+    arrays = {"X": X, "F": F}
+    arrays.update({f"hist_{k}": np.asarray(hist[k]) for k in HISTORY_KEYS})
+    arrays.update({f"pop_{k}": pop_metrics[k] for k in METRIC_KEYS})
+    if pop_s is not None:
+        arrays["pop_s_X"], arrays["pop_s_F"] = X[pop_s], F[pop_s]
+    arrays["info"] = np.array(json.dumps(info))
+    final = final_to_json(F, {k: pop_metrics[k] for k in FINAL_METRICS})
+    summary = dict(info, history={k: hist[k] for k in HISTORY_KEYS if k != "F"}, final=final)
+    integrity.write_text(path.with_suffix(".json"), json.dumps(summary, indent=1))
+    integrity.savez(path, arrays)

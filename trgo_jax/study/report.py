@@ -1,0 +1,249 @@
+"""The report of a run folder: summary.csv, plots/ and report.md, rebuilt from its finished
+cells (``trgo report RUN``, or ``trgo sweep --report-only``).
+
+report.md gives where and with which code the cells were computed, the source runs, the paper's
+tables beside this run's numbers (trgo_jax.study.paper), and per target terrain the Table III
+analogue (trgo_jax.study.speedup), the final populations (Tables IV-V analogue), the paired
+analysis with its A/A placebo (trgo_jax.study.analysis, tables) and the plots.
+"""
+
+from __future__ import annotations
+
+import csv
+import datetime as _dt
+import io
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from . import integrity, tables
+from .paper import beside_the_paper
+from .provenance import computed_on, host_description, provenance
+from .results import final_stats, groups, load_cells, penalty_of, value_at_evals
+from .schema import terrain_name
+from .speedup import OBJECTIVES, table3
+from .tables import ALGORITHM_LABEL, STRATEGY_LABEL, fmt_mid, fmt_num, md_table, order
+
+
+# --------------------------------------------------------------------------- outputs
+
+SUMMARY_FIELDS = ("terrain", "algorithm", "strategy", "seed", "generations", "evals", "wall_s",
+                  "init_evals", "init_wall_s", "f1_mean", "f2_mean", "hv", "success_rate",
+                  "walking_fraction", "f1_mean_walking", "f2_mean_walking", "best_wv",
+                  "benchmark_f2", "gens_to_f2", "evals_to_f2", "wall_to_f2",
+                  "benchmark_f1", "gens_to_f1", "evals_to_f1", "wall_to_f1")
+
+
+def write_summary_csv(path: Path, cells: list[dict], rows: list[dict], penalty: float | None) -> None:
+    reach = {}
+    for r in rows:
+        short = "f2" if r["objective"] == "stability" else "f1"
+        for i, seed in enumerate(r["seeds"]):
+            reach.setdefault((r["terrain"], r["algorithm"], r["strategy"], seed), {}).update({
+                f"benchmark_{short}": r["benchmark"][i], f"gens_to_{short}": r["gens"][i],
+                f"evals_to_{short}": r["evals"][i], f"wall_to_{short}": r["wall_s"][i]})
+    f = io.StringIO(newline="")
+    w = csv.DictWriter(f, fieldnames=SUMMARY_FIELDS)
+    w.writeheader()
+    for c in sorted(cells, key=lambda c: (c["terrain"], c["algorithm"], c["strategy"], c["seed"])):
+        row = {"terrain": c["terrain"], "algorithm": c["algorithm"], "strategy": c["strategy"],
+               "seed": c["seed"], **final_stats(c, penalty)}
+        row.update(reach.get((c["terrain"], c["algorithm"], c["strategy"], c["seed"]), {}))
+        w.writerow({k: row.get(k, "") for k in SUMMARY_FIELDS})
+    integrity.write_text(path, f.getvalue(), record=False)  # atomic: shards may write it at once
+
+
+
+def write_report(root: Path, cfg, cells: list[dict], sources: list[dict], rows: list[dict],
+                 plots: dict, skipped: list | None = None, study: dict | None = None) -> Path:
+    root = Path(root)
+    expected = len(cfg.targets) * len(cfg.algorithms) * len(cfg.strategies) * len(cfg.seeds)
+    penalty = penalty_of(cells + sources)
+    lines = [f"# Sweep report: {cfg.name}", ""]
+    if cfg.description:
+        lines += [cfg.description.strip(), ""]
+    backends = sorted({c.get("backend", "?") + ("" if c.get("impl", "jax") == "jax" else f" ({c['impl']})")
+                       for c in cells + sources})
+    codes = sorted({v for c in cells + sources for v in provenance(c, "code")})
+    lines += [
+        f"- written {_dt.datetime.now(_dt.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')} from the files in "
+        f"`{root.name}/` ({len(cells)} of {expected} target cells finished, {len(sources)} source runs)",
+        f"- computed on: {computed_on(cells + sources)}; simulation backend: {', '.join(backends)}",
+        f"- report written on: {host_description()}",
+        f"- code: {', '.join(codes)}" + (" (**mixed: cells were computed by different code versions**)"
+                                         if len(codes) > 1 else ""),
+        f"- source: {cfg.source.terrain}, population {cfg.source.pop_size}, {cfg.source.generations} generations, "
+        f"POP_S = best {cfg.source.pop_s} (algorithm: {cfg.source.algorithm})",
+        f"- targets: {', '.join(cfg.targets)} × {', '.join(cfg.algorithms)} × {', '.join(cfg.strategies)}; "
+        f"population {cfg.pop_size}, {cfg.generations} generations; seeds {list(cfg.seeds)}",
+        f"- simulation: {json.dumps(cfg.simulation)}; transfer: {json.dumps(cfg.transfer)}",
+        f"- benchmark generation: {cfg.benchmark_generation}; hypervolume reference (f1, f2): "
+        f"{json.dumps(cfg.hv_ref)}",
+        "",
+    ]
+    if skipped:
+        lines += ["## Files left out", "", "These files fail verification (trgo_jax.study.integrity) and are not in "
+                  "this report; a sweep on this folder moves them into `quarantine/` and recomputes them:", ""]
+        lines += [f"- `{name}` {why}" for name, why in skipped] + [""]
+    errors = sorted((root / "checkpoints").glob("*.error.txt"))
+    if errors:
+        lines += ["## Failed units", "", "These units raised an error (a rerun retries them):", ""]
+        for e in errors:
+            last = e.read_text().strip().splitlines()[-1] if e.stat().st_size else "?"
+            lines.append(f"- `{e.name[:-len('.error.txt')]}`: {last} (`checkpoints/{e.name}`)")
+        lines.append("")
+    if sources:
+        lines += ["## Source runs", ""]
+        srows = []
+        for s in sorted(sources, key=lambda c: (c["algorithm"], c["seed"])):
+            st = final_stats(s, penalty)
+            srows.append([ALGORITHM_LABEL.get(s["algorithm"], s["algorithm"]), str(s["seed"]), fmt_num(st["evals"], "int"),
+                          fmt_num(st["wall_s"], "s"), fmt_num(st["f1_mean"], "g"), fmt_num(st["f2_mean"], "g"),
+                          fmt_num(st["hv"], "hv"), f"{st['success_rate']:.2f}", fmt_num(st["best_wv"], "g")])
+        lines += [md_table(["algorithm", "seed", "evaluations", "wall s", "mean f1", "mean f2 (St)",
+                             "hypervolume", "success", "best Wv"], srows), ""]
+
+    lines += beside_the_paper(cells, rows, penalty)
+    by_terrain: dict = {}
+    for r in rows:
+        by_terrain.setdefault(r["terrain"], []).append(r)
+    for terrain in order({c["terrain"] for c in cells}, [terrain_name(t) for t in cfg.targets]):
+        trows = by_terrain.get(terrain, [])
+        algs = order({r["algorithm"] for r in trows} | {c["algorithm"] for c in cells if c["terrain"] == terrain},
+                      list(cfg.algorithms))
+        strategies = order({c["strategy"] for c in cells if c["terrain"] == terrain}, list(cfg.strategies))
+        cols = [(a, s) for a in algs for s in strategies]
+        header = ["objective", "to reach the benchmark"] + [
+            f"{ALGORITHM_LABEL.get(a, a)} {STRATEGY_LABEL.get(s, s)}" for a, s in cols]
+        lines += [f"## {terrain}", "", f"### Table III analogue: cost to reach Tr-GO's generation-"
+                  f"{cfg.benchmark_generation} mean objective", ""]
+        if not trows:
+            lines += ["(no Tr-GO cells finished for this terrain yet: no benchmark)", ""]
+        else:
+            index = {(r["algorithm"], r["strategy"], r["objective"]): r for r in trows}
+            body = []
+            for obj, _, sym in OBJECTIVES:
+                for measure, kind, label in (("evals", "int", "evaluations"), ("gens", "int", "generations"),
+                                             ("wall_s", "s", "wall time (s)")):
+                    body.append([f"{obj} ({sym})", label] + [
+                        fmt_mid(index[(a, s, obj)][measure], kind) if (a, s, obj) in index else "n/a"
+                        for a, s in cols])
+            for obj, _, sym in OBJECTIVES:
+                body.append([f"{obj} ({sym})", "benchmark value"] + [
+                    fmt_mid(index[(a, "trgo", obj)]["benchmark"], "g") if (a, "trgo", obj) in index and s == "trgo"
+                    else "" for a, s in cols])
+            lines += [md_table(header, body), "",
+                      "Median [25th, 75th percentile] over seeds; ∞: the strategy's population mean never "
+                      "reached the benchmark. Evaluations and wall time include the initial population "
+                      "(random samples, POP_S re-evaluation, Tr-GIGP's target samples and inner solver).", ""]
+            sp_header = ["objective", "speed-up of Tr-GO"] + [
+                f"{ALGORITHM_LABEL.get(a, a)} {STRATEGY_LABEL.get(s, s)}" for a, s in cols if s != "trgo"]
+            sp_body = []
+            for obj, _, sym in OBJECTIVES:
+                for measure, label in (("speedup_evals", "evaluations ratio"), ("speedup_wall", "wall-time ratio"),
+                                       ("speedup_gens", "generations ratio (initial population not charged)")):
+                    sp_body.append([f"{obj} ({sym})", label] + [
+                        fmt_mid(index[(a, s, obj)][measure], "x") if (a, s, obj) in index else "n/a"
+                        for a, s in cols if s != "trgo"])
+            if len(sp_header) > 2:
+                lines += ["Speed-up = the strategy's cost / Tr-GO's cost for the same seed (> 1: Tr-GO is "
+                          "faster); the paired tests, effect sizes and the A/A placebo are in the tables "
+                          "below.", "", md_table(sp_header, sp_body), ""]
+
+        lines += ["### Final populations (Tables IV-V analogue)", ""]
+        fbody = []
+        for a in algs:
+            group = [c for c in cells if c["terrain"] == terrain and c["algorithm"] == a]
+            budget = min(int(c["history"]["evals"][-1]) for c in group) if group else 0
+            for s in strategies:
+                cs = [c for c in group if c["strategy"] == s]
+                if not cs:
+                    continue
+                st = [final_stats(c, penalty) for c in cs]
+                for x, c in zip(st, cs):
+                    x["hv_budget"] = value_at_evals(c["history"], "hv", budget)
+
+                def col(k, kind):
+                    return fmt_mid([x[k] for x in st if not math.isnan(x[k])], kind)
+
+                fbody.append([ALGORITHM_LABEL.get(a, a), STRATEGY_LABEL.get(s, s), str(len(cs)),
+                              col("init_evals", "int"), col("evals", "int"), col("wall_s", "s"),
+                              col("hv", "hv"), f"{col('hv_budget', 'hv')} @ {budget:,}",
+                              col("success_rate", "g"), col("walking_fraction", "g"),
+                              col("f2_mean_walking", "g") if any(x["walking_fraction"] > 0 for x in st) else "-1",
+                              col("f1_mean_walking", "g") if any(x["walking_fraction"] > 0 for x in st) else "-1",
+                              col("best_wv", "g")])
+        lines += [md_table(["algorithm", "strategy", "seeds", "initial-population evaluations",
+                             "total evaluations", "total wall s", "hypervolume",
+                             "hypervolume at equal evaluations", "success rate",
+                             "walking fraction", "St (walking)", "1/Wv (walking)", "best Wv"], fbody), "",
+                  "Last generation, median [IQR] over seeds; 'hypervolume at equal evaluations': at the "
+                  "last generation within the smallest total budget of the algorithm's strategies (@ that "
+                  "many evaluations). 'walking': neither fallen nor reversed; the "
+                  "St and 1/Wv columns are means over walking individuals (the paper's Tables IV-V), -1 "
+                  "where no individual walks.", ""]
+        if study:
+            lines += [tables.terrain_section(terrain, **study, plots=plots, level=3), ""]
+        for a in algs:
+            for kind, title in (("fronts", "final fronts (best 100 by non-dominated sorting; paper Figs. 5, 7, 8)"),
+                                ("curves", "objective means and hypervolume against evaluations (paper Fig. 9)")):
+                p = plots.get((terrain, a, kind))
+                if p is not None:
+                    lines += [f"![{ALGORITHM_LABEL.get(a, a)} {title}](plots/{p.name})", ""]
+    path = root / "report.md"
+    integrity.write_text(path, "\n".join(lines) + "\n", record=False)  # atomic: shards may write it at once
+    return path
+
+
+def make_plots(root: Path, cells: list[dict], benchmark_generation: int, penalty: float) -> dict:
+    from trgo_jax.viz import plots
+
+    out = {}
+    folder = Path(root) / "plots"
+    folder.mkdir(parents=True, exist_ok=True)
+    for (terrain, alg), by_strategy in sorted(groups(cells).items()):
+        by_strategy = {s: by_strategy[s] for s in order(set(by_strategy), list(STRATEGY_LABEL))}
+        fronts = {s: [seeds[k]["F"] for k in sorted(seeds)] for s, seeds in by_strategy.items()}
+        p = folder / f"{terrain}__{alg}__fronts.png"
+        plots.plot_fronts(p, fronts, title=f"{terrain}, {ALGORITHM_LABEL.get(alg, alg)}: final fronts",
+                          best=100, penalty=penalty)
+        out[(terrain, alg, "fronts")] = p
+        curves = {s: [seeds[k]["history"] for k in sorted(seeds)] for s, seeds in by_strategy.items()}
+        bench = None
+        if "trgo" in by_strategy:
+            hs = [c["history"] for c in by_strategy["trgo"].values()]
+            g = min(benchmark_generation, len(hs[0]["f1_mean"]) - 1)
+            bench = {"f1_mean": float(np.median([h["f1_mean"][g] for h in hs])),
+                     "f2_mean": float(np.median([h["f2_mean"][g] for h in hs]))}
+        p = folder / f"{terrain}__{alg}__curves.png"
+        plots.plot_curves(p, curves, title=f"{terrain}, {ALGORITHM_LABEL.get(alg, alg)}", benchmark=bench)
+        out[(terrain, alg, "curves")] = p
+    return out
+
+
+def write_all(root: Path, cfg) -> Path:
+    """Rebuild summary.csv, plots/ and report.md from the finished cells of a run folder."""
+    root = Path(root)
+    skipped: list = []
+    cells = load_cells(root, "target", skipped)
+    sources = load_cells(root, "source", skipped)
+    for name, why in skipped:
+        print(f"report: left out {name}, which {why}", file=sys.stderr)
+    penalty = penalty_of(cells + sources)
+    rows = table3(cells, cfg.benchmark_generation)
+    write_summary_csv(root / "summary.csv", cells, rows, penalty)
+    plots = make_plots(root, cells, cfg.benchmark_generation, penalty) if cells else {}
+    study = None
+    if cells:
+        from trgo_jax.study import analysis
+        from trgo_jax.viz.analysis_plots import write_analysis_plots
+
+        bg = cfg.benchmark_generation
+        study = dict(table3=analysis.paired_table3(cells, bg), table3_free=analysis.paired_table3(cells, bg, charged=False),
+                     runtimes=analysis.fixed_target_runtimes(cells), curves=analysis.anytime_curves(cells, key="hv"),
+                     quality=analysis.front_quality(cells, penalty=penalty))
+        plots.update(write_analysis_plots(root / "plots", study["runtimes"], study["curves"]))
+    return write_report(root, cfg, cells, sources, rows, plots, skipped, study)
