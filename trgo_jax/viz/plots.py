@@ -30,10 +30,11 @@ def best_by_sorting(F: np.ndarray, k: int) -> np.ndarray:
     return F[np.asarray(idx)]
 
 
-def plot_fronts(path: Path, fronts: dict[str, list[np.ndarray]], title: str = "", best: int = 100,
-                penalty: float = 100.0) -> Path:
-    """fronts: strategy -> list of final F (N, 2), one per seed. Penalised points are left out
-    (they sit at the penalty in both objectives) and counted in the legend."""
+def plot_fronts(path: Path, fronts: dict[str, list[np.ndarray]], title: str = "", best: int = 100, *,
+                penalty: float) -> Path:
+    """fronts: strategy -> list of final F (N, 2), one per seed. Points with an objective >=
+    ``penalty``, the evaluator's value for a failed gait (``Evaluator.penalty``), are left out
+    and counted in the legend."""
     fig, ax = plt.subplots(figsize=(5.5, 4.5))
     for strategy, Fs in fronts.items():
         pts, dropped = [], 0
