@@ -16,6 +16,9 @@ Warp) moves one of them into place per world (:func:`terrain_slots`).
 
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Sequence
+
 import mujoco
 import numpy as np
 
@@ -77,6 +80,30 @@ def sensor_layout(n_feet: int) -> SensorLayout:
     foot's (``n_feet``)."""
     return SensorLayout(acc=slice(0, 3), quat=slice(3, 7), pos=slice(7, 10), touch=slice(10, 11 + n_feet),
                         n_sensor=11 + n_feet)
+
+
+@dataclasses.dataclass(frozen=True)
+class Servos:
+    """A robot's joint servos: MuJoCo ``position`` actuators (the paper's PID) of gain ``kp``
+    N m/rad and torque limit ``force_limit`` N m, with joint ``damping`` N m s/rad acting as the
+    derivative term and ``armature`` kg m^2."""
+
+    kp: float
+    force_limit: float
+    damping: float
+    armature: float
+
+    def joint_defaults(self, limited: bool | None = None) -> str:
+        """The ``<joint>`` defaults; ``limited``, when given, switches the joint ranges on or off."""
+        text = f'damping="{self.damping}" armature="{self.armature}"'
+        return text if limited is None else text + f' limited="{"true" if limited else "false"}"'
+
+    def actuators_xml(self, joints: Sequence[str], lo: np.ndarray, hi: np.ndarray) -> str:
+        """One servo ``<joint>_servo`` per joint name, its targets limited to ``[lo, hi] (J,)``."""
+        # ctrlrange is taken as given (radians) even under angle="degree".
+        return "\n    ".join(
+            f'<position name="{j}_servo" joint="{j}" kp="{self.kp}" ctrlrange="{a:.6f} {b:.6f}" '
+            f'forcerange="{-self.force_limit} {self.force_limit}"/>' for j, a, b in zip(joints, lo, hi))
 
 
 def torso_box(size: tuple[float, float, float], mass: float, contact: str, friction: float, rgba: str) -> str:

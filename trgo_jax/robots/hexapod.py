@@ -29,8 +29,9 @@ touched the terrain.
 
 The terrain heightfield and its placement are the arena's (:mod:`trgo_jax.robots.arena`).
 
-Servos: MuJoCo ``position`` actuators (the paper's PID) with ``KP`` N m/rad, torque limit
-``FORCE_LIMIT`` N m, and joint damping ``DAMPING`` N m s/rad acting as the derivative term.
+Servos (:data:`SERVOS`, :class:`trgo_jax.robots.arena.Servos`): MuJoCo ``position`` actuators (the
+paper's PID) with ``KP`` N m/rad, torque limit ``FORCE_LIMIT`` N m, and joint damping ``DAMPING``
+N m s/rad acting as the derivative term.
 
 Gait: joint ``j = 3 * (leg - 1) + k`` (``k = 0`` coxa theta1, ``1`` femur theta2, ``2`` tibia
 theta3) follows ``a_j sin(omega t + p_j) + d_j`` clipped to the joint range; a decision vector
@@ -59,10 +60,8 @@ COXA_LEN, FEMUR_LEN, TIBIA_LEN = 0.06, 0.12, 0.16  # m
 FOOT_RADIUS = 0.022  # m: below half a terrain cell (4.7 cm), so MJX collides each foot with a 2x2 cell subgrid (8 prisms) instead of 3x3 (18)
 HIP_X = (0.30, 0.0, -0.30)  # front, middle, rear
 
-KP = 60.0  # N m / rad
-FORCE_LIMIT = 15.0  # N m
-DAMPING = 1.5  # N m s / rad
-ARMATURE = 0.02  # kg m^2
+SERVOS = arena.Servos(kp=60.0, force_limit=15.0, damping=1.5, armature=0.02)
+KP, FORCE_LIMIT, DAMPING, ARMATURE = SERVOS.kp, SERVOS.force_limit, SERVOS.damping, SERVOS.armature
 
 TIMESTEP = 0.005  # s
 FRICTION = 1.0
@@ -73,14 +72,14 @@ FALL_TILT_DEG = 60.0
 
 # Gait (paper Table II), per joint of one leg (coxa, femur, tibia), degrees.
 N_LEGS = 6
-N_JOINTS = 18
-N_PARAMS = 3 * N_JOINTS
 _DEG = np.pi / 180.0
 JOINT_RANGE_DEG = np.array([[-60.0, 20.0], [-20.0, 40.0], [-140.0, -85.0]])
-JOINT_LO = np.tile(JOINT_RANGE_DEG[:, 0], N_LEGS) * _DEG  # (18,) radians
-JOINT_HI = np.tile(JOINT_RANGE_DEG[:, 1], N_LEGS) * _DEG  # (18,) radians
-GAIT = SinusoidalGait(JOINT_LO, JOINT_HI)
+GAIT = SinusoidalGait.per_leg(JOINT_RANGE_DEG, N_LEGS)
+N_JOINTS, N_PARAMS = GAIT.n_joints, GAIT.n_params  # 18, 54
+JOINT_LO, JOINT_HI = GAIT.lo, GAIT.hi  # (18,) radians
 AMP_MAX = GAIT.amp_max
+JOINTS = tuple(f"leg{leg}_{part}" for leg in range(1, N_LEGS + 1) for part in ("coxa", "femur", "tibia"))
+"""Joint names in actuator order (leg-major, coxa-femur-tibia)."""
 
 # Initial posture (Table II): theta1 = -60 deg except the middle legs 3 and 4 (0 deg),
 # theta2 = 30 deg, theta3 = -125 deg.
@@ -196,19 +195,6 @@ def _leg_xml(leg: int, foot_radius: float = FOOT_RADIUS, contact: str = "body") 
     </body>"""
 
 
-def _actuators_xml() -> str:
-    rows = []
-    for leg in range(1, N_LEGS + 1):
-        for k, part in enumerate(("coxa", "femur", "tibia")):
-            lo, hi = np.deg2rad(JOINT_RANGE_DEG[k])
-            # ctrlrange is taken as given (radians) even under angle="degree".
-            rows.append(
-                f'<position name="leg{leg}_{part}_servo" joint="leg{leg}_{part}" kp="{KP}" '
-                f'ctrlrange="{lo:.6f} {hi:.6f}" forcerange="{-FORCE_LIMIT} {FORCE_LIMIT}"/>'
-            )
-    return "\n    ".join(rows)
-
-
 def mjcf(half_size: float, grid: int, torso_z: float = 0.3, solver_iterations: int = 100,
          ls_iterations: int = 50, timestep: float = TIMESTEP, solver: str = "Newton",
          cone: str = "pyramidal", joint_limits: bool = True, foot_radius: float = FOOT_RADIUS,
@@ -222,14 +208,13 @@ def mjcf(half_size: float, grid: int, torso_z: float = 0.3, solver_iterations: i
     others parked out of reach (:mod:`trgo_jax.robots.arena`)."""
     arena.check_options(solver, cone, max_contacts, terrains, contact)
     legs = "".join(_leg_xml(leg, foot_radius, contact) for leg in range(1, N_LEGS + 1))
-    limited = "true" if joint_limits else "false"
     return arena.mjcf_document(
         "trgo_hexapod",
         options=arena.options_xml(timestep, solver, cone, solver_iterations, ls_iterations, max_contacts),
-        joint_defaults=f'damping="{DAMPING}" armature="{ARMATURE}" limited="{limited}"',
+        joint_defaults=SERVOS.joint_defaults(limited=joint_limits),
         terrain=arena.terrain_xml(half_size, grid, FRICTION, terrains), torso_z=torso_z,
         torso_geom=arena.torso_box(TORSO_SIZE, TORSO_MASS, contact, FRICTION, "0.2 0.35 0.6 1"),
-        legs=legs, actuators=_actuators_xml(), home=INITIAL_POSTURE,
+        legs=legs, actuators=SERVOS.actuators_xml(JOINTS, JOINT_LO, JOINT_HI), home=INITIAL_POSTURE,
         feet=[f"leg{leg}_foot" for leg in range(1, N_LEGS + 1)])
 
 

@@ -15,8 +15,8 @@ the thigh and shank capsules and the sphere feet; no robot geom collides with an
 (:mod:`trgo_jax.robots.arena`), the sensors are the hexapod's kinds (IMU accelerometer and
 framequat, torso position, contact counts), so :mod:`trgo_jax.objectives` applies unchanged.
 
-Servos: MuJoCo ``position`` actuators with ``KP`` N m/rad, torque limit ``FORCE_LIMIT`` N m,
-joint damping ``DAMPING`` N m s/rad.
+Servos: MuJoCo ``position`` actuators with the gain, torque limit and joint damping of
+:data:`SERVOS` (:class:`trgo_jax.robots.arena.Servos`).
 
 Gait: joint ``j = 2 * (leg - 1) + k`` (``k = 0`` hip, ``1`` knee) follows
 ``a_j sin(omega t + p_j) + d_j`` clipped to its range; a decision vector ``u (24,)`` holds the
@@ -43,23 +43,19 @@ HIP_X, HIP_Y = 0.20, 0.15  # m
 THIGH_LEN, SHANK_LEN = 0.16, 0.16  # m
 THIGH_MASS, SHANK_MASS, FOOT_MASS = 0.3, 0.25, 0.05  # kg
 FOOT_RADIUS = 0.022  # m, below one terrain cell
-KP = 40.0  # N m / rad
-FORCE_LIMIT = 12.0  # N m
-DAMPING = 1.0  # N m s / rad
-ARMATURE = 0.01  # kg m^2
+SERVOS = arena.Servos(kp=40.0, force_limit=12.0, damping=1.0, armature=0.01)
 TIMESTEP = 0.005  # s
 FRICTION = 1.0
 FALL_TILT_DEG = 60.0
 START_FOOTPRINT = (0.35, 0.25)  # m, half-extents around the centre that the feet may cover
 
 N_LEGS = 4
-N_JOINTS = 2 * N_LEGS
-N_PARAMS = 3 * N_JOINTS
 _DEG = np.pi / 180.0
 JOINT_RANGE_DEG = np.array([[-40.0, 40.0], [-90.0, 0.0]])  # hip, knee
-JOINT_LO = np.tile(JOINT_RANGE_DEG[:, 0], N_LEGS) * _DEG  # (8,) radians
-JOINT_HI = np.tile(JOINT_RANGE_DEG[:, 1], N_LEGS) * _DEG
-GAIT = SinusoidalGait(JOINT_LO, JOINT_HI)
+GAIT = SinusoidalGait.per_leg(JOINT_RANGE_DEG, N_LEGS)
+N_JOINTS, N_PARAMS = GAIT.n_joints, GAIT.n_params  # 8, 24
+JOINT_LO, JOINT_HI = GAIT.lo, GAIT.hi  # (8,) radians
+JOINTS = tuple(f"leg{leg}_{part}" for leg in range(1, N_LEGS + 1) for part in ("hip", "knee"))
 INITIAL_POSTURE = np.tile([20.0, -40.0], N_LEGS) * _DEG  # foot under the hip
 TROT_A = (1, 4)  # diagonal pairs, half a period apart
 TROT_B = (2, 3)
@@ -97,16 +93,12 @@ def mjcf(half_size: float, grid: int, torso_z: float = 0.35, solver_iterations: 
     arena.check_options(solver, cone, max_contacts, terrains, contact)
     assets, ground = arena.terrain_xml(half_size, grid, FRICTION, terrains)
     legs = "".join(_leg_xml(leg, contact) for leg in range(1, N_LEGS + 1))
-    servos = "\n    ".join(
-        f'<position name="leg{leg}_{part}_servo" joint="leg{leg}_{part}" kp="{KP}" '
-        f'ctrlrange="{JOINT_LO[k]:.6f} {JOINT_HI[k]:.6f}" forcerange="{-FORCE_LIMIT} {FORCE_LIMIT}"/>'
-        for leg in range(1, N_LEGS + 1) for k, part in enumerate(("hip", "knee")))
     return arena.mjcf_document(
         "trgo_quadruped",
         options=arena.options_xml(timestep, solver, cone, solver_iterations, ls_iterations, max_contacts),
-        joint_defaults=f'damping="{DAMPING}" armature="{ARMATURE}"', terrain=(assets, ground), torso_z=torso_z,
+        joint_defaults=SERVOS.joint_defaults(), terrain=(assets, ground), torso_z=torso_z,
         torso_geom=arena.torso_box(TORSO_SIZE, TORSO_MASS, contact, FRICTION, "0.6 0.3 0.2 1"),
-        legs=legs, actuators=servos, home=INITIAL_POSTURE, feet=[f"leg{leg}_foot" for leg in range(1, N_LEGS + 1)])
+        legs=legs, actuators=SERVOS.actuators_xml(JOINTS, JOINT_LO, JOINT_HI), home=INITIAL_POSTURE, feet=[f"leg{leg}_foot" for leg in range(1, N_LEGS + 1)])
 
 
 # sensordata: accelerometer (3), framequat (4), torso position (3), contacts: all (1), each foot (4)

@@ -27,6 +27,14 @@ class SinusoidalGait:
     lo: np.ndarray
     hi: np.ndarray
 
+    @classmethod
+    def per_leg(cls, range_deg, n_legs: int) -> SinusoidalGait:
+        """The gait of ``n_legs`` legs alike: ``range_deg (K, 2)`` the (lo, hi) degrees of one
+        leg's K joints, joint ``j = K * (leg - 1) + k`` in actuator order."""
+        range_deg = np.asarray(range_deg, np.float64)
+        deg = np.pi / 180.0
+        return cls(np.tile(range_deg[:, 0], n_legs) * deg, np.tile(range_deg[:, 1], n_legs) * deg)
+
     @property
     def n_joints(self) -> int:
         return int(self.lo.shape[0])
