@@ -6,10 +6,13 @@
   what it measured.
 - A missing optional dependency stops the run before any work with one line naming the extra
   that brings it (:func:`require`).
+- The benchmarks of the algorithms against pymoo share their command line's common part
+  (:func:`algorithm_args`).
 """
 
 from __future__ import annotations
 
+import argparse
 import importlib
 import json
 import sys
@@ -33,6 +36,24 @@ def require(module: str, extra: str = "bench", instead: str | None = None) -> No
     except ImportError:
         alt = f", or pass {instead} to run without it" if instead else ""
         sys.exit(f'error: {module} is not installed; it comes with the {extra} extra: pip install -e ".[{extra}]"{alt}')
+
+
+def algorithm_args(doc: str, out_default: str, argv, pymoo_rows=lambda args: True, **options) -> argparse.Namespace:
+    """The parsed command line of a benchmark of the registered algorithms against pymoo: ``doc``
+    as its help, ``options`` (option name -> ``add_argument`` keywords), ``--algorithms``
+    (comma-separated registered names, default all three), ``--no-pymoo`` (leave out the pymoo
+    rows) and ``--out`` (default ``runs/benchmarks/OUT_DEFAULT``). Exits as :func:`require` does
+    when the pymoo rows are wanted (``pymoo_rows(args)`` and no ``--no-pymoo``) without pymoo."""
+    ap = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
+    for name, kw in options.items():
+        ap.add_argument(f"--{name}", **kw)
+    ap.add_argument("--algorithms", default="nsga2,rmmeda,mopso")
+    ap.add_argument("--no-pymoo", action="store_true")
+    ap.add_argument("--out", default=None, help=f"results path without suffix (default runs/benchmarks/{out_default})")
+    args = ap.parse_args(argv)
+    if not args.no_pymoo and pymoo_rows(args):
+        require("pymoo", instead="--no-pymoo")
+    return args
 
 
 class Results:

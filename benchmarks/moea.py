@@ -23,7 +23,6 @@ the bench extra (pip install -e ".[bench]").
 
 from __future__ import annotations
 
-import argparse
 import os
 import time
 
@@ -31,7 +30,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from benchmarks._out import Results, out_path, require
+from benchmarks._out import Results, algorithm_args, out_path
 from benchmarks.machine import device_name
 from trgo_jax import problems
 from trgo_jax.moea import ALGORITHMS, generation
@@ -128,15 +127,8 @@ def to_markdown(res: dict) -> str:
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--sizes", default="200,1000")
-    ap.add_argument("--algorithms", default="nsga2,rmmeda,mopso")
-    ap.add_argument("--repeat", type=int, default=5)
-    ap.add_argument("--no-pymoo", action="store_true")
-    ap.add_argument("--out", default=None, help="results path without suffix (default runs/benchmarks/moea-<platform>)")
-    args = ap.parse_args(argv)
-    if not args.no_pymoo:
-        require("pymoo", instead="--no-pymoo")
+    args = algorithm_args(__doc__, "moea-<platform>", argv, sizes=dict(default="200,1000"),
+                          repeat=dict(type=int, default=5))
     plat = jax.devices()[0].platform
     res = Results(out_path(args.out, f"moea-{plat}"), {
         "device": device_name(), "platform": plat, "jax": jax.__version__, "repeat": args.repeat,

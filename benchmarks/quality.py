@@ -17,14 +17,13 @@ runs/benchmarks/quality; the committed table under benchmarks/results/ only when
 
 from __future__ import annotations
 
-import argparse
 import time
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-from benchmarks._out import Results, out_path, require
+from benchmarks._out import Results, algorithm_args, out_path
 from trgo_jax import problems
 from trgo_jax.moea import ALGORITHMS, hypervolume, igd, non_dominated_mask, run
 
@@ -97,15 +96,8 @@ def to_markdown(results: dict) -> str:
 def main(argv=None):
     from benchmarks.machine import device_name
 
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--problems", default="zdt1")
-    ap.add_argument("--algorithms", default="nsga2,rmmeda,mopso")
-    ap.add_argument("--seeds", type=int, default=2)
-    ap.add_argument("--no-pymoo", action="store_true")
-    ap.add_argument("--out", default=None, help="results path without suffix (default runs/benchmarks/quality)")
-    args = ap.parse_args(argv)
-    if not args.no_pymoo and "nsga2" in args.algorithms.split(","):
-        require("pymoo", instead="--no-pymoo")
+    args = algorithm_args(__doc__, "quality", argv, problems=dict(default="zdt1"), seeds=dict(type=int, default=2),
+                          pymoo_rows=lambda a: "nsga2" in a.algorithms.split(","))  # pymoo runs NSGA2 only
     res = Results(out_path(args.out, "quality"), {
         "device": device_name(), "seeds": args.seeds, "population": POP, "evaluations": EVALS,
         "command": " ".join(["python -m benchmarks.quality", *(argv or [])]), "rows": []}, to_markdown)
