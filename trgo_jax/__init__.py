@@ -14,7 +14,7 @@ __version__ = "0.1.0"
 # `minimize` and the algorithms load on first use, so that `import trgo_jax` stays cheap and
 # XLA_FLAGS above is set before anything imports JAX.
 _LAZY = {"minimize": "trgo_jax.moea.optimize", "MinimizeResult": "trgo_jax.moea.optimize",
-         "GenerationInfo": "trgo_jax.moea.optimize"}
+         "GenerationInfo": "trgo_jax.moea.callbacks"}
 _SUBMODULES = ("moea", "problems", "robots")
 
 __all__ = ["minimize", "MinimizeResult", "GenerationInfo", "moea", "problems", "robots", "__version__"]

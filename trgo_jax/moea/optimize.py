@@ -42,6 +42,7 @@ import numpy as np
 
 from trgo_jax.moea import registry
 from trgo_jax.moea.base import check_algorithm
+from trgo_jax.moea.callbacks import GenerationInfo, call_callbacks, check_callbacks
 from trgo_jax.moea.driver import generation, split_output
 from trgo_jax.moea.indicators import hypervolume
 from trgo_jax.moea.operators import non_dominated_mask
@@ -50,28 +51,6 @@ __all__ = ["minimize", "MinimizeResult", "GenerationInfo", "EVALUATIONS"]
 
 EVALUATIONS = ("auto", "jit", "host")
 DEFAULT_POP_SIZE = 100
-
-
-@dataclasses.dataclass(frozen=True)
-class GenerationInfo:
-    """What a callback sees after each generation (with a leading S axis for a batch of keys).
-
-    generation: generations told so far, counting those of a resumed state; n_evals: evaluations
-    so far per seed (the initial population included); X (N, D), F (N, M): the population after
-    tell; X_new, F_new: the individuals evaluated in this generation, as told (F_new in X's
-    dtype); metrics: the evaluator's metrics of X_new ({} for X -> F; numpy from a host
-    evaluator); stats: this generation's history entries.
-    """
-
-    generation: int
-    n_evals: int
-    X: Any
-    F: Any
-    state: Any
-    X_new: Any
-    F_new: Any
-    metrics: dict
-    stats: dict
 
 
 @dataclasses.dataclass(frozen=True)
@@ -135,7 +114,7 @@ def minimize(problem_or_evaluator: Callable, algorithm, *, key, generations: int
     if isinstance(generations, bool) or not isinstance(generations, (int, np.integer)) or generations < 1:
         raise ValueError(f"generations must be a positive int, got {generations!r}")
     generations = int(generations)
-    callbacks = _check_callbacks(callbacks)
+    callbacks = check_callbacks(callbacks)
     if evaluation not in EVALUATIONS:
         raise ValueError(f"evaluation must be one of {', '.join(EVALUATIONS)}, got {evaluation!r}")
     if not callable(problem_or_evaluator):
@@ -176,7 +155,7 @@ def minimize(problem_or_evaluator: Callable, algorithm, *, key, generations: int
         if callbacks:
             X, F = _population(algo, state, batched)
             info = GenerationInfo(g, n_evals, X, F, state, X_new, F_new, metrics, stats)
-            stopped = any([_wants_stop(cb(info)) for cb in callbacks])  # every callback runs
+            stopped = call_callbacks(callbacks, info)
             if stopped:
                 break
     hist = {"generation": np.arange(g0 + 1, g0 + done + 1), "n_evals": n0 + n_new * np.arange(1, done + 1),
@@ -197,14 +176,6 @@ def _check_key(key) -> int | None:
             return None if key.ndim == 1 else key.shape[0]
     raise TypeError(f"key must be a JAX PRNG key such as jax.random.key(0), or a batch of S keys "
                     f"(shape (S,)), got {key!r}")
-
-
-def _check_callbacks(callbacks) -> tuple:
-    callbacks = (callbacks,) if callable(callbacks) else tuple(callbacks)
-    for i, cb in enumerate(callbacks):
-        if not callable(cb):
-            raise TypeError(f"callbacks[{i}] must be callable (GenerationInfo -> bool | None), got {cb!r}")
-    return callbacks
 
 
 def _counters(state, batch, **exclusive) -> tuple[int, int]:
@@ -233,10 +204,6 @@ def _reference(ref_point, algo, state, batched):
     if ref.shape != (m,) or not np.all(np.isfinite(ref)):
         raise ValueError(f"ref_point must be {m} finite numbers (one per objective), got {ref_point!r}")
     return jnp.asarray(ref)
-
-
-def _wants_stop(ret) -> bool:
-    return ret is not None and bool(ret)
 
 
 def _algorithm(algorithm, total_generations: int):
