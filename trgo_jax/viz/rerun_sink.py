@@ -39,12 +39,12 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from trgo_jax.objectives import DEFAULT_PENALTY
+
 APPLICATION_ID = "trgo_jax"
 MODES = "off | spawn | save:PATH | connect[:URL]"
 CURVES = ("f1_mean", "f2_mean", "hv", "hypervolume", "success_rate")
 """Metrics that get a time-series view in the blueprint, when logged (others are logged too)."""
-DEFAULT_PENALTY = 100.0
-"""Objective value of a failed gait (``objectives.DEFAULT_PENALTY``)."""
 TORSO_HALF_SIZES = (0.36, 0.21, 0.05)
 """Half extents of the torso box drawn at the pose, m (the hexapod's: 0.72 x 0.42 x 0.10)."""
 STRATEGY_COLORS = {"random": (230, 75, 60), "platdata": (130, 130, 130), "trgo": (50, 170, 80)}
@@ -119,8 +119,9 @@ class RerunSink:
     """Rerun logger for a sweep. ``open(mode)`` first; with mode ``off`` every call is a no-op.
 
     penalty: objective rows with any value >= penalty (failed gaits) are left out of the 2-D
-    fronts so that they do not squash the plot (None: draw all finite rows); curves log
-    whatever metrics are passed.
+    fronts so that they do not squash the plot (None: draw all finite rows); pass the
+    evaluator's (``Evaluator.penalty``) when it is not the default
+    ``objectives.DEFAULT_PENALTY``. Curves log whatever metrics are passed.
     """
 
     def __init__(self, application_id: str = APPLICATION_ID, recording_id: str | None = None,
