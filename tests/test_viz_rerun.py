@@ -244,21 +244,40 @@ def test_blueprint_fronts_curves_scene_side_by_side(synthetic):
     assert fronts[5] == scene[5] == 1  # the newest terrain's tabs are active
 
 
-def test_logging_cost_per_generation(tmp_path):
-    """A generation's logging for one cell (population 200, 10 metrics): well under 5 % of a
-    generation's simulation (200 episodes of 5 s at ~90k steps/s native on 2 cores ~ 2 s)."""
+def test_a_generation_logs_each_row_once_and_compiles_nothing(tmp_path):
+    """What keeps a generation's logging cheap beside its simulation (docs/rerun.md, "Cost"): per
+    generation and cell one row per metric, per front part and for the front's transform; the
+    series styles once, the blueprint again only when the layout changes; the first front found
+    in numpy, no JAX program compiled. benchmarks/rerun_logging.py measures the time it takes."""
+    import jax
+
     rng = np.random.default_rng(1)
     F = np.column_stack([rng.uniform(1, 20, 200), rng.uniform(0.1, 2, 200)])
-    mask = first_front(F)
     metrics = {f"m{i}": float(i) for i in range(10)}
-    with RerunSink().open(f"save:{tmp_path / 'cost.rrd'}") as sink:
-        sink.log_terrain("E1/a/b/s0", terrains.load("E1"))
-        sink.log_generation("E1/a/b/s0", 0, F, mask, metrics)  # first call: styles, scale
-        t0 = time.perf_counter()
-        for g in range(1, 51):
-            sink.log_generation("E1/a/b/s0", g, F, mask, metrics)
-        per_gen = (time.perf_counter() - t0) / 50
-    assert per_gen < 0.02, f"{per_gen * 1e3:.1f} ms per generation"
+    cell, path = "E1/a/b/s0", tmp_path / "cost.rrd"
+    compiled = []
+
+    def listener(event, *_, **__):
+        if event.startswith("/jax/core/compile/"):
+            compiled.append(event)
+
+    jax.monitoring.register_event_duration_secs_listener(listener)
+    try:
+        with RerunSink().open(f"save:{path}") as sink:
+            sink.send_blueprint()
+            sink.log_terrain(cell, terrains.load("E1"))
+            for g in range(51):
+                sink.log_generation(cell, g, F, None, metrics)  # the first front left to the sink
+    finally:
+        jax.monitoring.unregister_event_duration_listener(listener)
+    assert compiled == []
+    rows = {key: len(next(iter(cols.values()))) for key, cols in read_rrd(path).items()}
+    per_generation = {f"/fronts/{cell}/front", f"/fronts/{cell}/population", "/fronts/E1",
+                      *(f"/curves/m{i}/{cell}" for i in range(10))}
+    once = {"/world/E1/terrain:static", *(f"/curves/m{i}/{cell}:static" for i in range(10))}
+    assert rows == {"/__properties:static": 1, **dict.fromkeys(per_generation, 51), **dict.fromkeys(once, 1)}
+    # sent before logging, then on the new terrain and on the first metrics: never per generation
+    assert len(rr.chunk.RrdReader(path).blueprints()) == 3
 
 
 # --------------------------------------------------------------------------- replay
