@@ -251,7 +251,17 @@ def test_replay_without_a_display_says_so_and_skips_a_damaged_cell(base, tmp_pat
     assert replay.main([str(run), "--rerun", f"save:{tmp_path / 'r.rrd'}", "--no-gait"]) == 0
     err = capsys.readouterr().err
     assert f"skipped cells/{CELL.format('random')}.npz, which fails its checksum" in err
-    assert "replayed 3 cell(s)" in err and (tmp_path / "r.rrd").stat().st_size > 1000
+    assert "replayed 3 cell(s)" in err
+    from _helpers import rrd_rows
+
+    rows = rrd_rows(tmp_path / "r.rrd")  # the source run and the two undamaged cells, every generation
+    replayed = {"E0/nsga2/source/s0": CFG["source"]["generations"],
+                **{f"E1/nsga2/{s}/s0": CFG["generations"] for s in ("platdata", "trgo")}}
+    for cell, generations in replayed.items():
+        for entity in (f"/fronts/{cell}/front", f"/curves/f1_mean/{cell}", f"/curves/hv/{cell}"):
+            assert rows.get(entity) == generations + 1, (entity, rows)
+    assert rows["/world/E0/terrain:static"] == rows["/world/E1/terrain:static"] == 1
+    assert not any("/random/" in entity for entity in rows), rows
 
 
 @pytest.mark.parametrize("simulation, needle", [

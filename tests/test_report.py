@@ -135,7 +135,14 @@ def test_summary_csv_and_report(tmp_path):
     assert float(rnd["walking_fraction"]) == pytest.approx(2 / 3)
     assert float(rnd["f1_mean_walking"]) == pytest.approx(2.5)
     plots = report.make_plots(tmp_path, cells, 2)
-    assert all(p.stat().st_size > 1000 for p in plots.values())
+    from _helpers import plot_pixels, shows_colour
+    from trgo_jax.viz.plots import COLORS
+
+    assert sorted(plots) == [("E1", "nsga2", "curves"), ("E1", "nsga2", "fronts")]
+    for (_, _, kind), path in plots.items():  # figsize x 110 dpi; each strategy in its colour
+        img = plot_pixels(path, size=(440, 1540) if kind == "curves" else (495, 605))
+        assert shows_colour(img, COLORS["random"]) and shows_colour(img, COLORS["trgo"]), kind
+    assert shows_colour(plot_pixels(plots["E1", "nsga2", "curves"]), "tab:blue")  # Tr-GO's benchmark
     text = report.write_report(tmp_path, cfg, cells, [], rows, plots).read_text()
     assert "Table III analogue" in text and "NSGA-II Tr-GO" in text
     assert "40 [40, 40]" in text  # evaluations to the velocity benchmark, both strategies

@@ -229,7 +229,18 @@ def test_a_folder_is_not_resumed_with_other_physics(runs):
 
 
 def test_rerun_recording_of_a_shard(runs):
-    assert runs["rrd"].stat().st_size > 10_000  # fronts, curves and the terrain mesh of its cells
+    """Shard 1 of 2 ran the PlatData and Tr-GO cells: its recording holds their fronts and curves,
+    one row a generation, and the terrain's mesh; not shard 0's Random cell."""
+    from _helpers import rrd_rows
+
+    rows = rrd_rows(runs["rrd"])
+    for strategy in ("platdata", "trgo"):
+        cell = f"E1/nsga2/{strategy}/s0"
+        for entity in (f"/fronts/{cell}/front", f"/fronts/{cell}/population",
+                       *(f"/curves/{m}/{cell}" for m in ("f1_mean", "f2_mean", "hv", "success_rate", "evals"))):
+            assert rows.get(entity) == G + 1, (entity, rows)
+    assert rows["/world/E1/terrain:static"] == 1
+    assert not any("/random/" in entity for entity in rows), rows
 
 
 def test_every_simulation_is_charged(runs):
@@ -267,8 +278,12 @@ def test_report_summary_and_plots(runs):
     assert float(trgo[header.index("init_evals")]) == (N - M) + M * ES_POP * ES_GENS
     # Tr-GO reaches its own benchmark by the benchmark generation, by definition
     assert float(trgo[header.index("gens_to_f1")]) <= 1 and float(trgo[header.index("gens_to_f2")]) <= 1
-    for p in ("E1__nsga2__fronts.png", "E1__nsga2__curves.png"):
-        assert (a / "plots" / p).stat().st_size > 5000
+    from _helpers import plot_pixels, shows_colour
+    from trgo_jax.viz.plots import COLORS
+
+    for p in ("E1__nsga2__fronts.png", "E1__nsga2__curves.png"):  # Random and Tr-GO in their colours
+        img = plot_pixels(a / "plots" / p)
+        assert shows_colour(img, COLORS["random"]) and shows_colour(img, COLORS["trgo"]), p
     assert yaml.safe_load((a / "config.yaml").read_text())["generations"] == G
     from benchmarks.machine import cpu_model
 
@@ -306,7 +321,11 @@ def test_report_from_the_json_alone(runs, tmp_path):
     drop = ("- written ", "- report written on: ")  # when and where the report was written
     body = lambda p: [l for l in p.read_text().splitlines() if not l.startswith(drop)]
     assert body(f / "report.md") == body(runs["A"] / "report.md")
-    assert (f / "plots" / "E1__nsga2__fronts.png").stat().st_size > 5000
+    from _helpers import plot_pixels, shows_colour
+    from trgo_jax.viz.plots import COLORS
+
+    fronts = plot_pixels(f / "plots" / "E1__nsga2__fronts.png")  # drawn again from the JSON
+    assert shows_colour(fronts, COLORS["random"]) and shows_colour(fronts, COLORS["trgo"])
     # a JSON written before it kept the final population (and before the folder kept checksums):
     # refused, and the report is kept
     cell = f / "cells" / f"{CELLS[0]}.json"
