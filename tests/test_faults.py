@@ -281,7 +281,17 @@ def test_replay_without_a_display_says_so_and_skips_a_damaged_cell(base, tmp_pat
     assert replay.main([str(run), "--rerun", f"save:{tmp_path / 'r.rrd'}", "--no-gait"]) == 0
     err = capsys.readouterr().err
     assert f"skipped cells/{CELL.format('random')}.npz, which fails its checksum" in err
-    assert "replayed 3 cell(s)" in err and (tmp_path / "r.rrd").stat().st_size > 1000
+    assert "replayed 3 cell(s)" in err
+    from _helpers import rrd_rows
+
+    rows = rrd_rows(tmp_path / "r.rrd")  # the source run and the two undamaged cells, every generation
+    replayed = {"E0/nsga2/source/s0": CFG["source"]["generations"],
+                **{f"E1/nsga2/{s}/s0": CFG["generations"] for s in ("platdata", "trgo")}}
+    for cell, generations in replayed.items():
+        for entity in (f"/fronts/{cell}/front", f"/curves/f1_mean/{cell}", f"/curves/hv/{cell}"):
+            assert rows.get(entity) == generations + 1, (entity, rows)
+    assert rows["/world/E0/terrain:static"] == rows["/world/E1/terrain:static"] == 1
+    assert not any("/random/" in entity for entity in rows), rows
 
 
 @pytest.mark.parametrize("simulation, needle", [
@@ -291,7 +301,7 @@ def test_replay_without_a_display_says_so_and_skips_a_damaged_cell(base, tmp_pat
     ({"episode_s": 0.5, "timestep": 0.0031}, "config field 'simulation': timestep"),
 ])
 def test_a_config_that_fails_validation_writes_nothing(tmp_path, capsys, simulation, needle):
-    from trgo_jax.study import grid, records, runfolder, runner, sweep
+    from trgo_jax.study import sweep
 
     cfg = tmp_path / "bad.yaml"
     cfg.write_text(yaml.safe_dump(dict(CFG, simulation=simulation)))
@@ -302,7 +312,7 @@ def test_a_config_that_fails_validation_writes_nothing(tmp_path, capsys, simulat
 
 
 def test_a_garbage_config_file_is_named_in_one_line(tmp_path, capsys):
-    from trgo_jax.study import grid, records, runfolder, runner, sweep
+    from trgo_jax.study import sweep
 
     cfg = tmp_path / "garbage.yaml"
     cfg.write_bytes(b"name: x\n  - [: {\x00\xff")

@@ -11,7 +11,7 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from trgo_jax.study import config, grid, records, runfolder, runner, schema, sweep
+from trgo_jax.study import config, grid, records, runfolder, schema, sweep
 
 REPO = Path(__file__).resolve().parents[1]
 

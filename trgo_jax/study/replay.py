@@ -131,6 +131,7 @@ def replay(run_dir: Path, sink: RerunSink, patterns: list[str] | None = None,
     cfg = yaml.safe_load(cfg_file.read_text()) if cfg_file.exists() else {}
     sim_kwargs = dict(cfg.get("simulation") or {})
     cells = find_cells(run_dir, patterns)
+    sink.penalty = float(cells[0].info.get("penalty", DEFAULT_PENALTY))  # the run's, as the live sink had it
     done = []
     for cell in cells:
         if stop.requested():

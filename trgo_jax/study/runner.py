@@ -98,6 +98,11 @@ class Engine:
         """Batch the seeds of a cell and compile whole generations (the evaluator is pure JAX)."""
         return bool(getattr(self._own_evaluator(self.cfg.source.terrain), "jittable", False))
 
+    @property
+    def penalty(self) -> float:
+        """The objective value of a failed gait (every evaluator is built from the same options)."""
+        return float(self._own_evaluator(self.cfg.source.terrain).penalty)
+
     def sample(self, key, n: int) -> np.ndarray:
         return self.robot.sample(key, n, mode=self.cfg.sampling)
 

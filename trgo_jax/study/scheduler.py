@@ -34,13 +34,14 @@ def check_evaluators(engine: Engine) -> None:
         raise ConfigError(f"config field 'simulation': {err}") from None
 
 
-def open_sink(mode: str):
+def open_sink(mode: str, penalty: float):
     """The Rerun sink for --rerun MODE, or None (said in one line) where no viewer can open:
-    the sweep's results and report never wait on the viewer."""
+    the sweep's results and report never wait on the viewer. ``penalty``: the evaluators' (the
+    sink leaves gaits at the penalty out of its fronts)."""
     from trgo_jax.viz.rerun_sink import RerunSink, ViewerUnavailable
 
     try:
-        sink = RerunSink().open(mode)
+        sink = RerunSink(penalty=penalty).open(mode)
     except ViewerUnavailable as err:
         say(f"--rerun {mode}: {err}; the sweep goes on without a viewer")
         return None
@@ -68,7 +69,7 @@ def run_sweep(engine: Engine, k: int, n: int, rerun_mode: str = "off", progress:
     failed: dict[str, str] = {}
     stopped: list[str] = []
     if rerun_mode != "off" and todo and not stop.requested():
-        engine.sink = open_sink(rerun_mode)
+        engine.sink = open_sink(rerun_mode, engine.penalty)
     from tqdm import tqdm
 
     def run_one(u: Unit) -> None:
