@@ -85,3 +85,25 @@ def test_the_library_imports_no_script_benchmark_or_tool():
         bad = {i for i in _imports(path, top_level_only=False)
                if i.split(".")[0] in ("experiments", "benchmarks", "tools")}
         assert not bad, (path.name, bad)
+
+
+MAX_LINES = 400
+
+
+def test_no_module_is_over_400_lines():
+    """One concern per module: `python -m tests.test_architecture` prints the table of sizes."""
+    sizes = module_sizes()
+    assert len(sizes) > 60
+    assert not {p: n for p, n in sizes.items() if n > MAX_LINES}
+
+
+def module_sizes() -> dict[str, int]:
+    """Lines of every Python file of the package, the entry points, benchmarks and tools."""
+    root = PKG.parent
+    return {str(p.relative_to(root)): len(p.read_text().splitlines())
+            for d in ("trgo_jax", "experiments", "benchmarks", "tools") for p in sorted((root / d).rglob("*.py"))}
+
+
+if __name__ == "__main__":
+    for path, n in sorted(module_sizes().items(), key=lambda kv: -kv[1]):
+        print(f"{n:5d}  {path}")
