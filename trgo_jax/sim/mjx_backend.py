@@ -12,14 +12,23 @@ of the device count.
 from __future__ import annotations
 
 import dataclasses
+import contextlib
 import functools
+import importlib.util
+import io
 from typing import Any
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 from jax.sharding import Mesh, NamedSharding, PartitionSpec as P
-from mujoco import mjx
+
+# Without warp-lang (a CPU install) MJX prints "Failed to import warp" as it loads; MuJoCo Warp is
+# optional here (the warp extra), and asking for impl="warp" without it fails naming the extra
+# (evaluator.pick_impl), so that message is held back.
+_NO_WARP = importlib.util.find_spec("warp") is None
+with contextlib.redirect_stdout(io.StringIO()) if _NO_WARP else contextlib.nullcontext():
+    from mujoco import mjx
 
 from trgo_jax import objectives
 from trgo_jax.objectives import Evaluation

@@ -1,4 +1,4 @@
-"""A study's analysis over its cells (SPEC section 8): paired Table III, fixed-target runtimes,
+"""A study's analysis over its cells (docs/experiments.md): paired Table III, fixed-target runtimes,
 anytime curves and final-front quality, each with an A/A placebo and Holm-adjusted p-values.
 
 A cell is one run (terrain, algorithm, strategy, seed) as a dict: ``init_evals`` and

@@ -41,13 +41,13 @@ def screenshot(rrd: Path, png: Path, wait_s: float = 60.0, size=(1800, 1000)) ->
     # Own process groups: the rerun wrapper and chromium start children that must go too.
     server = subprocess.Popen([rerun_cli, "--serve-web", "--bind", "127.0.0.1", "--web-viewer-port",
                                str(web_port), "--port", str(grpc_port), str(rrd)],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, process_group=0)
     profile = tempfile.mkdtemp(prefix="trgo-chromium-")
     browser = subprocess.Popen([chromium, "--headless=new", "--no-sandbox", "--enable-unsafe-swiftshader",
                                 "--use-angle=swiftshader", "--ignore-gpu-blocklist",
                                 f"--window-size={size[0]},{size[1]}", f"--remote-debugging-port={debug_port}",
                                 f"--user-data-dir={profile}", "about:blank"],
-                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, process_group=0)
     proxy = urllib.parse.quote(f"rerun+http://127.0.0.1:{grpc_port}/proxy", safe="")
     url = f"http://127.0.0.1:{web_port}/?url={proxy}"
 
