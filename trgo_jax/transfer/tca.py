@@ -42,51 +42,29 @@ import numpy as np
 SCALES = ("standardize", "log", "none")
 
 
-@partial(
-    jax.tree_util.register_dataclass,
-    data_fields=["W", "eigenvalues", "Z", "valid", "shift", "scale", "gamma", "n_target"],
-    meta_fields=["n_source", "log"],
-)
 @dataclasses.dataclass(frozen=True)
-class TCA:
-    """A fitted TCA: ``phi(z) = W^T k(z)``.
+class LatentMap:
+    """What every latent map of Tr-GIGP shares (``TCA``, ``identity.IdentityMap``): the objective
+    scaling ``(g(z) - shift) / scale`` (``g = log`` or identity) before the map, and the host
+    ``transform``. Subclasses are registered dataclass pytrees that define ``embed_scaled``.
 
     Attributes:
-      W: (N, d) transfer components, columns ``W^T (KLK + mu I) W = I``, eigenvalues descending.
-      eigenvalues: (d,) leading generalised eigenvalues of ``KHK w = lambda (KLK + mu I) w``.
-      Z: (N, k) training samples ``[Zs; Zt]`` after scaling (the kernel centres).
-      valid: (N,) 1.0 for the samples the fit uses, 0.0 for masked-out target rows (which then
-        play no part: zero kernel, zero weight in L and H, zero rows in W).
-      shift, scale: (k,) the scaling ``(g(z) - shift) / scale`` with ``g = log`` or identity.
-      gamma: kernel parameter, ``kappa(a, b) = exp(-gamma ||a - b||^2)`` on scaled objectives.
-      n_source: m. n_target: the number of valid target samples n (a scalar array, so that fits
-        with different outlier counts share compiled code).
+      shift, scale: (k,) the scaling, fitted on the pooled source and valid target objectives.
+      n_target: the number of valid target samples the map was fitted on (a scalar array, so that
+        fits with different outlier counts share compiled code). n_source: m.
       log: whether objectives are log-transformed before standardising.
     """
 
-    W: jax.Array
-    eigenvalues: jax.Array
-    Z: jax.Array
-    valid: jax.Array
     shift: jax.Array
     scale: jax.Array
-    gamma: jax.Array
     n_target: jax.Array
     n_source: int
     log: bool
 
-    @property
-    def dim(self) -> int:
-        return self.W.shape[1]
-
     def scale_objectives(self, F):
-        """(M, k) objectives -> (M, k) in the kernel's scaled space (pure, jit-able)."""
+        """(M, k) objectives -> (M, k) in the map's scaled space (pure, jit-able)."""
         F = jnp.log(F) if self.log else F
         return (F - self.shift) / self.scale
-
-    def embed_scaled(self, S):
-        """(M, k) already-scaled objectives -> (M, d) latent points (pure, jit-able)."""
-        return (_gaussian(S, self.Z, self.gamma) * self.valid) @ self.W
 
     def embed(self, F):
         """(M, k) objectives -> (M, d) latent points (pure, jit-able; caller's precision)."""
@@ -95,28 +73,78 @@ class TCA:
     def transform(self, F) -> jax.Array:
         """Map new objective vectors ``F: (M, k)`` to the latent space, ``(M, d)`` float64.
 
-        Kernels are taken against all m + n training samples. Validates shape and finiteness.
+        Validates shape and finiteness (host arrays; a tracer is embedded as is).
         """
         if isinstance(F, jax.core.Tracer):
             return self.embed(F)
         F = np.asarray(F, dtype=np.float64)
-        k = self.Z.shape[1]
+        k = self.shift.shape[0]
         if F.ndim != 2 or F.shape[1] != k:
             raise ValueError(f"transform expects objectives of shape (M, {k}), got {F.shape}")
         _check_finite(F, "transform input", self.log)
         with jax.enable_x64(True):
             return _embed_jit(self, jnp.asarray(F))
 
-    def astype(self, dtype) -> "TCA":
-        """The same fit with arrays cast to ``dtype`` (e.g. float32 for use inside MJX code)."""
+    def astype(self, dtype):
+        """The same map with arrays cast to ``dtype`` (e.g. float32 for use inside MJX code)."""
         cast = lambda a: jnp.asarray(a, dtype) if jnp.issubdtype(jnp.asarray(a).dtype, jnp.floating) else a
         return jax.tree_util.tree_map(cast, self)
+
+
+@partial(
+    jax.tree_util.register_dataclass,
+    data_fields=["shift", "scale", "n_target", "W", "eigenvalues", "Z", "valid", "gamma"],
+    meta_fields=["n_source", "log"],
+)
+@dataclasses.dataclass(frozen=True)
+class TCA(LatentMap):
+    """A fitted TCA: ``phi(z) = W^T k(z)``, kernels against all m + n training samples (the
+    scaling fields: ``LatentMap``).
+
+    Attributes:
+      W: (N, d) transfer components, columns ``W^T (KLK + mu I) W = I``, eigenvalues descending.
+      eigenvalues: (d,) leading generalised eigenvalues of ``KHK w = lambda (KLK + mu I) w``.
+      Z: (N, k) training samples ``[Zs; Zt]`` after scaling (the kernel centres).
+      valid: (N,) 1.0 for the samples the fit uses, 0.0 for masked-out target rows (which then
+        play no part: zero kernel, zero weight in L and H, zero rows in W).
+      gamma: kernel parameter, ``kappa(a, b) = exp(-gamma ||a - b||^2)`` on scaled objectives.
+    """
+
+    W: jax.Array
+    eigenvalues: jax.Array
+    Z: jax.Array
+    valid: jax.Array
+    gamma: jax.Array
+
+    @property
+    def dim(self) -> int:
+        return self.W.shape[1]
+
+    def embed_scaled(self, S):
+        """(M, k) already-scaled objectives -> (M, d) latent points (pure, jit-able)."""
+        return (_gaussian(S, self.Z, self.gamma) * self.valid) @ self.W
 
 
 def _gaussian(A, B, gamma):
     """(p, k), (q, k) -> (p, q) ``exp(-gamma ||a - b||^2)``, distances clipped at 0."""
     d2 = jnp.sum(A * A, 1)[:, None] + jnp.sum(B * B, 1)[None, :] - 2.0 * A @ B.T
     return jnp.exp(-gamma * jnp.maximum(d2, 0.0))
+
+
+def fit_scaling(Z, valid, scale: str):
+    """The objective scaling of ``scale`` (see module doc) fitted on the valid rows of the pooled
+    ``Z: (N, k)`` (``valid``: (N,) 0/1 weights). Returns ``(S (N, k) scaled, shift (k,), scale (k,))``."""
+    G = jnp.log(Z) if scale == "log" else Z
+    if scale == "none":
+        shift = jnp.zeros(Z.shape[1], Z.dtype)
+        sd = jnp.ones(Z.shape[1], Z.dtype)
+    else:
+        w = valid[:, None] / jnp.sum(valid)
+        shift = jnp.sum(w * G, 0)
+        sd = jnp.sqrt(jnp.sum(w * (G - shift) ** 2, 0))
+        # a constant objective carries no information; leave it unscaled instead of dividing by 0
+        sd = jnp.where(sd > 0, sd, 1.0)
+    return (G - shift) / sd, shift, sd
 
 
 def tca_fit(Zs, Zt, dim: int = 20, mu: float = 0.5, gamma: float = 1.0, scale: str = "standardize",
@@ -133,17 +161,7 @@ def tca_fit(Zs, Zt, dim: int = 20, mu: float = 0.5, gamma: float = 1.0, scale: s
     tmask = jnp.ones((n,), bool) if target_mask is None else jnp.asarray(target_mask, bool)
     v = jnp.concatenate([jnp.ones((m,), bool), tmask]).astype(Z.dtype)  # (N,) valid rows
     n_valid = jnp.sum(tmask).astype(Z.dtype)
-    G = jnp.log(Z) if scale == "log" else Z
-    if scale == "none":
-        shift = jnp.zeros(Z.shape[1], Z.dtype)
-        sd = jnp.ones(Z.shape[1], Z.dtype)
-    else:
-        w = v[:, None] / jnp.sum(v)
-        shift = jnp.sum(w * G, 0)
-        sd = jnp.sqrt(jnp.sum(w * (G - shift) ** 2, 0))
-        # a constant objective carries no information; leave it unscaled instead of dividing by 0
-        sd = jnp.where(sd > 0, sd, 1.0)
-    S = (G - shift) / sd
+    S, shift, sd = fit_scaling(Z, v, scale)
     N = m + n
     K = _gaussian(S, S, gamma) * v[:, None] * v[None, :]
     e = jnp.concatenate([jnp.full((m,), 1.0 / m, Z.dtype), tmask.astype(Z.dtype) / n_valid])
@@ -190,21 +208,10 @@ def _check_finite(Z, name, log):
         raise ValueError(f"scale='log' needs strictly positive objectives; {name} has values <= 0")
 
 
-def tca(Zs, Zt, dim: int = 20, mu: float = 0.5, gamma: float = 1.0, scale: str = "standardize",
-        target_mask=None) -> TCA:
-    """Fit TCA on source objectives ``Zs: (m, k)`` and target objectives ``Zt: (n, k)``.
-
-    Args:
-      dim: latent dimension d (paper: 20); needs ``d < m + n`` (``KHK`` has rank at most m+n-1).
-      mu: trade-off coefficient (paper: 0.5), must be > 0.
-      gamma: Gaussian kernel parameter on the scaled objectives, > 0.
-      scale: ``"standardize"`` (default), ``"log"`` or ``"none"`` (paper's raw kernel); see module doc.
-      target_mask: optional (n,) bool, the target rows to use (the rest are ignored exactly, with
-        the same compiled solve for any count; Tr-GIGP passes its non-outlier mask here).
-
-    Returns a ``TCA`` with float64 arrays. Raises ``ValueError`` for empty inputs, mismatched
-    objective dimensions, non-finite values, ``dim`` out of range or bad parameters.
-    """
+def check_objective_pair(Zs, Zt, scale: str, target_mask=None):
+    """Host validation of the inputs of a latent-map fit: source ``Zs: (m, k)`` and target
+    ``Zt: (n, k)`` objectives, ``scale`` and the (n,) bool ``target_mask``. Returns float64
+    ``Zs``, ``Zt`` and the mask as numpy arrays (mask None stays None)."""
     Zs = np.asarray(Zs, dtype=np.float64)
     Zt = np.asarray(Zt, dtype=np.float64)
     for name, Z in (("Zs (source)", Zs), ("Zt (target)", Zt)):
@@ -225,6 +232,27 @@ def tca(Zs, Zt, dim: int = 20, mu: float = 0.5, gamma: float = 1.0, scale: str =
             raise ValueError(f"target_mask must be a ({Zt.shape[0]},) bool array, got {target_mask.dtype} {target_mask.shape}")
         if not target_mask.any():
             raise ValueError("target_mask selects no target sample: TCA needs at least one per domain")
+    _check_finite(Zs, "Zs (source)", scale == "log")
+    _check_finite(Zt, "Zt (target)", scale == "log")
+    return Zs, Zt, target_mask
+
+
+def tca(Zs, Zt, dim: int = 20, mu: float = 0.5, gamma: float = 1.0, scale: str = "standardize",
+        target_mask=None) -> TCA:
+    """Fit TCA on source objectives ``Zs: (m, k)`` and target objectives ``Zt: (n, k)``.
+
+    Args:
+      dim: latent dimension d (paper: 20); needs ``d < m + n`` (``KHK`` has rank at most m+n-1).
+      mu: trade-off coefficient (paper: 0.5), must be > 0.
+      gamma: Gaussian kernel parameter on the scaled objectives, > 0.
+      scale: ``"standardize"`` (default), ``"log"`` or ``"none"`` (paper's raw kernel); see module doc.
+      target_mask: optional (n,) bool, the target rows to use (the rest are ignored exactly, with
+        the same compiled solve for any count; Tr-GIGP passes its non-outlier mask here).
+
+    Returns a ``TCA`` with float64 arrays. Raises ``ValueError`` for empty inputs, mismatched
+    objective dimensions, non-finite values, ``dim`` out of range or bad parameters.
+    """
+    Zs, Zt, target_mask = check_objective_pair(Zs, Zt, scale, target_mask)
     n_t = Zt.shape[0] if target_mask is None else int(target_mask.sum())
     N = Zs.shape[0] + n_t
     if not (isinstance(dim, (int, np.integer)) and 1 <= dim < N):
@@ -236,8 +264,6 @@ def tca(Zs, Zt, dim: int = 20, mu: float = 0.5, gamma: float = 1.0, scale: str =
         raise ValueError(f"mu must be > 0 (it makes KLK + mu I positive definite), got {mu}")
     if not gamma > 0:
         raise ValueError(f"gamma must be > 0, got {gamma}")
-    _check_finite(Zs, "Zs (source)", scale == "log")
-    _check_finite(Zt, "Zt (target)", scale == "log")
     with jax.enable_x64(True):
         mask = None if target_mask is None else jnp.asarray(target_mask)
         out = _tca_jit(jnp.asarray(Zs), jnp.asarray(Zt), dim=int(dim), mu=float(mu), gamma=float(gamma),
