@@ -6,7 +6,9 @@ interior-point solver; here the solver is chosen by name:
 
 - ``es``: one evosax strategy per source point (default Sep-CMA-ES), vmapped over all points and
   warm-started at the source gait ``p_i``; candidates are clipped to the box (and told clipped).
-  Budget per point: ``population_size * generations`` simulations. With a jittable evaluator
+  Budget per point: ``population_size * generations`` simulations, plus one when
+  ``evaluate_start`` (the warm start ``p_i`` itself is evaluated and competes as a candidate, so
+  that a short search never returns a gait worse than its start). With a jittable evaluator
   (``.jittable`` and ``.fn``) the whole search is one compiled ``lax.scan``; otherwise each
   generation is one batched host call covering every point's candidates. Fallen or reversed
   candidates get fitness +inf. The answer per point is its best evaluated candidate (no extra
@@ -34,19 +36,20 @@ import optax
 from scipy.optimize import linear_sum_assignment
 
 from .evaluation import CountedEvaluator, OUTLIER_KEYS, outliers
-from .tca import TCA
+from .tca import LatentMap
 
 SOLVERS = ("es", "surrogate", "nearest")
 
 
 @dataclasses.dataclass(frozen=True)
 class ESConfig:
-    """``es`` inner solver. Simulations per source point: ``population_size * generations``."""
+    """``es`` inner solver. Simulations per source point: ``budget``."""
 
     strategy: str = "Sep_CMA_ES"
     population_size: int = 8
     generations: int = 10
     std_init: float = 0.1
+    evaluate_start: bool = False
 
     def __post_init__(self):
         from evosax.algorithms import algorithms
@@ -62,7 +65,8 @@ class ESConfig:
 
     @property
     def budget(self) -> int:
-        return self.population_size * self.generations
+        """Simulations per source point: ``population_size * generations (+ 1 warm start)``."""
+        return self.population_size * self.generations + int(self.evaluate_start)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -108,12 +112,12 @@ def make_config(solver: str, options: dict | None):
     return None
 
 
-def _latent_error(fit: TCA, F, targets) -> np.ndarray:
+def _latent_error(fit: LatentMap, F, targets) -> np.ndarray:
     return np.sqrt(np.sum((np.asarray(fit.transform(F)) - targets) ** 2, axis=1))
 
 
 # ----------------------------------------------------------------------------------- nearest
-def nearest(fit: TCA, targets, F_samples, kept) -> InnerResult:
+def nearest(fit: LatentMap, targets, F_samples, kept) -> InnerResult:
     """sample_index: indices into all n samples, only kept ones chosen."""
     lat = np.asarray(fit.transform(F_samples))
     cost = np.sum((targets[:, None, :] - lat[None, :, :]) ** 2, axis=-1)  # (m, n)
@@ -162,7 +166,7 @@ def _surrogate_search(fit, X0, targets, Xs, Ss, valid, lengthscale, ridge, lr, s
     return jax.vmap(one)(X0, targets)
 
 
-def surrogate(cfg: SurrogateConfig, fit: TCA, targets, X0, X_samples, F_samples, kept,
+def surrogate(cfg: SurrogateConfig, fit: LatentMap, targets, X0, X_samples, F_samples, kept,
               evaluator: CountedEvaluator) -> InnerResult:
     X_samples = np.asarray(X_samples, np.float64)
     if cfg.lengthscale is None:
@@ -188,8 +192,8 @@ def surrogate(cfg: SurrogateConfig, fit: TCA, targets, X0, X_samples, F_samples,
 
 # ----------------------------------------------------------------------------------------- es
 def _es_parts(cfg: ESConfig, n_dim: int):
-    # the number of generations does not change the per-generation programs
-    return _es_parts_cached(dataclasses.replace(cfg, generations=1), n_dim)
+    # the number of generations and the warm start do not change the per-generation programs
+    return _es_parts_cached(dataclasses.replace(cfg, generations=1, evaluate_start=False), n_dim)
 
 
 @lru_cache(maxsize=16)
@@ -207,6 +211,13 @@ def _es_parts_cached(cfg: ESConfig, n_dim: int):
     return params, init, ask, tell
 
 
+def _rank_key(xp, latent, targets, out):
+    """Squared latent distance to the target, +1e20 for outliers: the best candidate so far
+    prefers non-outliers, then the smaller latent distance. ``xp``: numpy or jax.numpy."""
+    g = xp.sum((latent - targets) ** 2, -1)
+    return g + xp.where(out, 1e20, 0.0).astype(g.dtype)
+
+
 def _es_generation(ask, tell, params, key, states, evaluate_latent, targets):
     """One generation for all m points. evaluate_latent: (m*lam, D) -> (latent, F, metrics, out)."""
     m = targets.shape[0]
@@ -215,12 +226,10 @@ def _es_generation(ask, tell, params, key, states, evaluate_latent, targets):
     pop = jnp.clip(pop, 0.0, 1.0)
     lam, D = pop.shape[1], pop.shape[2]
     lat, F, metrics, out = evaluate_latent(pop.reshape(m * lam, D))
-    g = jnp.sum((lat.reshape(m, lam, -1) - targets[:, None, :]) ** 2, -1)
     out = out.reshape(m, lam)
-    fit_es = jnp.where(out, jnp.inf, g).astype(pop.dtype)
+    rank_key = _rank_key(jnp, lat.reshape(m, lam, -1), targets[:, None, :], out)
+    fit_es = jnp.where(out, jnp.inf, rank_key).astype(pop.dtype)
     states, _ = tell(jax.random.split(kt, m), pop, fit_es, states, params)
-    # best so far prefers non-outliers, then the smaller latent distance
-    rank_key = g + jnp.where(out, 1e20, 0.0).astype(g.dtype)
     j = jnp.argmin(rank_key, 1)
     ii = jnp.arange(m)
     gen_best = (rank_key[ii, j], pop[ii, j], F.reshape(m, lam, -1)[ii, j],
@@ -249,12 +258,16 @@ def _es_compiled(cfg: ESConfig, n_dim: int, fn):
 
         k0, key = jax.random.split(key)
         states = init(jax.random.split(k0, m), X0, params)
-        F_s, met_s = jax.eval_shape(fn, X0)
-        best = (
-            jnp.full((m,), jnp.inf, targets.dtype), X0,
-            jnp.zeros(F_s.shape, F_s.dtype),
-            {k: jnp.zeros(v.shape, v.dtype) for k, v in met_s.items()},
-        )
+        if cfg.evaluate_start:
+            lat, F0, met0, out0 = evaluate_latent(X0)
+            best = (_rank_key(jnp, lat, targets, out0).astype(targets.dtype), X0, F0, dict(met0))
+        else:
+            F_s, met_s = jax.eval_shape(fn, X0)
+            best = (
+                jnp.full((m,), jnp.inf, targets.dtype), X0,
+                jnp.zeros(F_s.shape, F_s.dtype),
+                {k: jnp.zeros(v.shape, v.dtype) for k, v in met_s.items()},
+            )
 
         def body(carry, k):
             states, best = carry
@@ -268,7 +281,7 @@ def _es_compiled(cfg: ESConfig, n_dim: int, fn):
 
 
 def _es_host_parts(cfg: ESConfig, n_dim: int):
-    return _es_host_parts_cached(dataclasses.replace(cfg, generations=1), n_dim)
+    return _es_host_parts_cached(dataclasses.replace(cfg, generations=1, evaluate_start=False), n_dim)
 
 
 @lru_cache(maxsize=16)
@@ -291,7 +304,7 @@ def _es_host_parts_cached(cfg: ESConfig, n_dim: int):
     return params, init, ask_j, tell_j
 
 
-def es(cfg: ESConfig, key, fit: TCA, targets, X0, evaluator: CountedEvaluator) -> InnerResult:
+def es(cfg: ESConfig, key, fit: LatentMap, targets, X0, evaluator: CountedEvaluator) -> InnerResult:
     X0 = np.asarray(X0)
     m, D = X0.shape
     n0 = evaluator.count
@@ -309,15 +322,18 @@ def es(cfg: ESConfig, key, fit: TCA, targets, X0, evaluator: CountedEvaluator) -
         states = init(jax.random.split(k0, m), jnp.asarray(X0, jnp.float32), params)
         best_key = np.full(m, np.inf)
         X, F, metrics = X0.astype(np.float64).copy(), None, None
+        if cfg.evaluate_start:
+            F0, m0 = evaluator(X)
+            F, metrics = F0.copy(), {kk: v.copy() for kk, v in m0.items()}  # updated in place below
+            best_key = _rank_key(np, np.asarray(fit.transform(F)), targets, outliers(metrics))
         lam = cfg.population_size
         for k in jax.random.split(key, cfg.generations):
             pop, states = ask_j(k, states)
             P = np.asarray(pop, np.float64)
             Fg, mg = evaluator(P.reshape(m * lam, D))
-            g = np.sum((np.asarray(fit.transform(Fg)).reshape(m, lam, -1) - targets[:, None]) ** 2, -1)
             out = outliers(mg).reshape(m, lam)
-            states = tell_j(k, states, pop, jnp.asarray(np.where(out, np.inf, g), pop.dtype))
-            rank_key = g + np.where(out, 1e20, 0.0)
+            rank_key = _rank_key(np, np.asarray(fit.transform(Fg)).reshape(m, lam, -1), targets[:, None], out)
+            states = tell_j(k, states, pop, jnp.asarray(np.where(out, np.inf, rank_key), pop.dtype))
             j = np.argmin(rank_key, 1)
             ii = np.arange(m)
             better = rank_key[ii, j] < best_key
