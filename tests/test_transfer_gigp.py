@@ -4,7 +4,7 @@ import jax
 import numpy as np
 import pytest
 
-from trgo_jax.transfer import tr_gigp
+from trgo_jax.transfer import GIGPConfig, IdentityMap, tr_gigp
 from trgo_jax.transfer.analytic import ShiftedZDT1, shifted_zdt1
 
 D, M, N_T, DIM = 6, 16, 24, 8
@@ -88,6 +88,39 @@ def test_es_reduces_latent_distance_from_the_warm_start(problem, es_runs):
     t = np.asarray(res.fit.transform(Fs))
     err0 = np.sqrt(((np.asarray(res.fit.transform(F0)) - t) ** 2).sum(1))
     assert res.error.mean() < 0.7 * err0.mean()
+
+
+def test_es_warm_start_is_evaluated_and_kept_when_the_search_does_not_beat_it(problem, es_runs):
+    Xs, Fs, Xt, _, _ = problem
+    ev = ShiftedZDT1(0.5, n_var=D)
+    res = tr_gigp(jax.random.key(3), ev, Xs, Fs, Xt, solver="es", solver_options=dict(ES, evaluate_start=True),
+                  dim=DIM)
+    budget = ES["population_size"] * ES["generations"] + 1
+    assert ev.n_evals == N_T + M * budget and res.n_inner_evals == M * budget
+    # the same search as without the start (same key), with the start as one more candidate
+    _, plain = es_runs[False]
+    t = np.asarray(res.fit.transform(Fs))
+    err0 = np.linalg.norm(np.asarray(res.fit.transform(shifted_zdt1(Xs, 0.5)[0])) - t, axis=1)
+    np.testing.assert_allclose(res.error, np.minimum(plain.error, err0), rtol=1e-9)
+    start = err0 < plain.error
+    np.testing.assert_array_equal(res.X[start], Xs[start])
+    np.testing.assert_array_equal(res.X[~start], plain.X[~start])
+
+
+def test_identity_map_matches_the_scaled_objectives(problem):
+    Xs, Fs, Xt, Ft, mt = problem
+    res = tr_gigp(jax.random.key(0), ShiftedZDT1(0.5, n_var=D), Xs, Fs, Xt, F_target=Ft, metrics_target=mt,
+                  solver="nearest", map="identity")
+    assert isinstance(res.fit, IdentityMap) and res.fit.n_target == res.kept.sum()
+    pooled = np.vstack([Fs, Ft[res.kept]])
+    scaled = lambda F: (F - pooled.mean(0)) / pooled.std(0)
+    np.testing.assert_allclose(np.asarray(res.fit.transform(Ft)), scaled(Ft), rtol=1e-10)
+    # nearest in objective space: the latent error is the scaled objective distance
+    np.testing.assert_allclose(res.error, np.linalg.norm(scaled(Ft[res.sample_index]) - scaled(Fs), axis=1))
+    with pytest.raises(ValueError, match="unknown latent map 'pca'; allowed"):
+        GIGPConfig(map="pca")
+    with pytest.raises(ValueError, match="dim must be an integer >= 1"):
+        GIGPConfig(dim=0)
 
 
 def test_surrogate_one_true_evaluation_per_point(problem):

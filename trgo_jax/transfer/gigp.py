@@ -9,7 +9,54 @@ import numpy as np
 
 from . import inner
 from .evaluation import CountedEvaluator, outliers, take
-from .tca import TCA, tca
+from .identity import identity_map
+from .tca import SCALES, LatentMap, tca
+
+MAPS = ("tca", "identity")
+
+
+@dataclasses.dataclass(frozen=True)
+class GIGPConfig:
+    """Tr-GIGP settings: the inner ``solver`` (``inner.SOLVERS``) and its ``solver_options``
+    (``inner.ESConfig`` / ``inner.SurrogateConfig`` fields; none for ``nearest``), the latent
+    ``map`` (``"tca"``, or ``"identity"``: plain matching of the scaled objectives, the ablation
+    without TCA; see ``identity.py``), and TCA's ``dim``, ``mu``, ``gamma`` (unused by the identity
+    map) and objective ``scale`` (both maps). ``gamma`` defaults to 0.3 (kernel width 1.3 pooled
+    standard deviations with ``scale="standardize"``), wider than ``tca``'s 1.0, so that the latent
+    distance still guides the search from source gaits outside the target samples' cloud
+    (docs/transfer.md has the measurement)."""
+
+    solver: str = "es"
+    solver_options: dict | None = None
+    dim: int = 20
+    mu: float = 0.5
+    gamma: float = 0.3
+    scale: str = "standardize"
+    map: str = "tca"
+
+    def __post_init__(self):
+        inner.make_config(self.solver, self.solver_options)  # names a bad solver or option
+        if self.map not in MAPS:
+            raise ValueError(f"unknown latent map {self.map!r}; allowed: {MAPS}")
+        if self.scale not in SCALES:
+            raise ValueError(f"scale must be one of {SCALES}, got {self.scale!r}")
+        # the upper bound of dim (m + kept target samples) is only known with the data: tca checks it
+        if isinstance(self.dim, bool) or not isinstance(self.dim, int) or self.dim < 1:
+            raise ValueError(f"dim must be an integer >= 1, got {self.dim!r}")
+        if not (self.mu > 0 and self.gamma > 0):
+            raise ValueError(f"mu and gamma must be > 0, got mu={self.mu!r}, gamma={self.gamma!r}")
+
+    @property
+    def solver_config(self):
+        """The inner solver's config (``inner.ESConfig``, ``inner.SurrogateConfig`` or None)."""
+        return inner.make_config(self.solver, self.solver_options)
+
+    def fit(self, F_source, F_target, kept) -> LatentMap:
+        """The latent map fitted on ``F_source: (m, k)`` and the ``kept`` rows of ``F_target``."""
+        if self.map == "identity":
+            return identity_map(F_source, F_target, scale=self.scale, target_mask=kept)
+        return tca(F_source, F_target, dim=self.dim, mu=self.mu, gamma=self.gamma, scale=self.scale,
+                   target_mask=kept)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -20,9 +67,10 @@ class GIGPResult:
     objectives, metrics: dict of (m,) arrays. n_evals: simulations spent inside ``tr_gigp``
     (target sampling when it evaluated ``X_target`` itself, plus the inner solver). n_inner_evals:
     the inner solver's part. error: (m,) latent distance ``||phi(F_T(x)) - phi(F_S(p))||``.
-    fit: the TCA. X_target, F_target, metrics_target: all evaluated target samples (n rows),
-    kept: (n,) bool, the non-outliers TCA was fitted on. sample_index: for ``nearest``, the index
-    into the n target samples of each chosen gait, else None.
+    fit: the latent map (``TCA``, or ``IdentityMap`` with ``map="identity"``). X_target, F_target,
+    metrics_target: all evaluated target samples (n rows), kept: (n,) bool, the non-outliers the
+    map was fitted on. sample_index: for ``nearest``, the index into the n target samples of each
+    chosen gait, else None.
     """
 
     X: np.ndarray
@@ -31,7 +79,7 @@ class GIGPResult:
     n_evals: int
     n_inner_evals: int
     error: np.ndarray
-    fit: TCA
+    fit: LatentMap
     X_target: np.ndarray
     F_target: np.ndarray
     metrics_target: dict
@@ -48,31 +96,26 @@ def tr_gigp(
     *,
     F_target=None,
     metrics_target=None,
-    solver: str = "es",
-    solver_options: dict | None = None,
-    dim: int = 20,
-    mu: float = 0.5,
-    gamma: float = 0.3,
-    scale: str = "standardize",
+    **settings,
 ) -> GIGPResult:
     """Paper Algorithm 3 for source gaits ``X_source: (m, D)`` with source objectives
     ``F_source: (m, k)`` and random target samples ``X_target: (n, D)``.
 
     1. Evaluate ``X_target`` on the target (skipped when ``F_target`` and ``metrics_target`` are
        given; then those samples cost nothing here) and drop outliers (``fell`` or ``reversed``).
-    2. Fit ``tca(F_source, F_target[kept], dim, mu, gamma, scale)``.
+    2. Fit the latent map ``map`` on ``F_source`` and ``F_target[kept]``: TCA
+       (``tca(..., dim, mu, gamma, scale)``) or the identity on the scaled objectives.
     3. Map every source point, ``t_i = phi(F_source[i])``.
     4. For each, find ``x`` with ``phi(F_T(x))`` nearest to ``t_i`` with the inner solver
-       ``solver`` in ``inner.SOLVERS`` (options: ``inner.ESConfig`` / ``inner.SurrogateConfig``
-       fields), warm-started at ``X_source[i]``.
+       ``solver`` in ``inner.SOLVERS``, warm-started at ``X_source[i]``.
 
-    ``evaluate`` is any ``X -> (F, metrics)`` callable (see ``trgo_jax.sim``); with ``.jittable``
-    and ``.fn`` the ``es`` search runs as one compiled loop. ``gamma`` defaults to 0.3 here (kernel
-    width 1.3 pooled standard deviations with ``scale="standardize"``), wider than ``tca``'s 1.0,
-    so that the latent distance still guides the search from source gaits outside the target
-    samples' cloud (docs/transfer.md has the measurement).
+    ``settings``: ``GIGPConfig`` fields (``solver``, ``solver_options``, ``dim``, ``mu``, ``gamma``,
+    ``scale``, ``map``; defaults: ``es``, TCA). ``evaluate`` is any ``X -> (F, metrics)`` callable
+    (see ``trgo_jax.sim``); with ``.jittable`` and ``.fn`` the ``es`` search runs as one compiled
+    loop.
     """
-    cfg = inner.make_config(solver, solver_options)
+    config = GIGPConfig(**settings)
+    solver, cfg = config.solver, config.solver_config
     X_source = np.asarray(X_source, np.float64)
     F_source = np.asarray(F_source, np.float64)
     X_target = np.asarray(X_target, np.float64)
@@ -113,7 +156,7 @@ def tr_gigp(
             "sample more or closer to a working gait"
         )
     # the mask keeps one compiled TCA for any number of outliers
-    fit = tca(F_source, F_target, dim=dim, mu=mu, gamma=gamma, scale=scale, target_mask=kept)
+    fit = config.fit(F_source, F_target, kept)
     targets = np.asarray(fit.transform(F_source))
     if solver == "nearest":
         res = inner.nearest(fit, targets, F_target, kept)
