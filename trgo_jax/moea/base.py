@@ -60,6 +60,19 @@ def check_algorithm(algo, what: str = "algorithm"):
     return algo
 
 
+def pop_s_candidates(algo, state) -> tuple[jax.Array, jax.Array, jax.Array]:
+    """The pool a transfer source's POP_S is drawn from (its best by non-dominated sorting) after
+    a run of ``algo``: ``(X (P, D), F (P, M), valid (P,) bool)``, fixed shapes, jit- and vmap-able.
+    The algorithm's own ``pop_s_candidates(state)`` where it has one (MOPSO: repository and swarm,
+    since its population is the repository alone), else its population with every row valid
+    (NSGA-II, RM-MEDA)."""
+    own = getattr(algo, "pop_s_candidates", None)
+    if callable(own):
+        return own(state)
+    X, F = algo.population(state)
+    return X, F, jnp.ones(X.shape[0], bool)
+
+
 def require(cond: bool, name: str, msg: str) -> None:
     """Config validation: raise ValueError('<name>: <msg>') unless cond."""
     if not cond:

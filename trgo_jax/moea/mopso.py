@@ -23,7 +23,8 @@ identical penalty points fill a single slot.
 invalid slots filled by repeating the valid members in order (slot i holds valid member
 i mod n_valid), so hypervolume, IGD and the non-dominated set are those of the repository and
 objective means are those of the repository up to the repetition. `archive(state)` gives
-the raw arrays with the mask.
+the raw arrays with the mask. `pop_s_candidates(state)` adds the swarm to the repository, the
+pool a transfer source's POP_S is chosen from.
 """
 
 from __future__ import annotations
@@ -106,13 +107,20 @@ def _cell_counts(cell, valid, n_cells):
     return count[cell]
 
 
-def _unique_objectives(F, keep):
-    """keep & first occurrence of each distinct objective vector among the kept rows."""
-    n, m = F.shape
-    order = jnp.lexsort(tuple(F[:, j] for j in reversed(range(m))) + (~keep,))
-    Fs, ks = F[order], keep[order]
-    same = jnp.concatenate([jnp.zeros((1,), bool), jnp.all(Fs[1:] == Fs[:-1], axis=1) & ks[:-1]])
+def _unique_rows(A, keep):
+    """keep & first occurrence of each distinct row of A: (N, C) among the kept rows."""
+    n, m = A.shape
+    order = jnp.lexsort(tuple(A[:, j] for j in reversed(range(m))) + (~keep,))
+    As, ks = A[order], keep[order]
+    same = jnp.concatenate([jnp.zeros((1,), bool), jnp.all(As[1:] == As[:-1], axis=1) & ks[:-1]])
     return jnp.zeros((n,), bool).at[order].set(ks & ~same)
+
+
+def _compact(keep, X, F, size):
+    """The kept rows of X and F first, in order, in ``size`` slots (the unused ones repeat row 0),
+    and the (size,) mask of the kept slots."""
+    idx = jnp.nonzero(keep, size=size, fill_value=0)[0]
+    return X[idx], F[idx], jnp.arange(size) < jnp.sum(keep)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -133,7 +141,7 @@ class MOPSO:
         cX = jnp.concatenate([rep_X, X])
         cF = jnp.concatenate([rep_F, F])
         valid = jnp.concatenate([rep_valid, jnp.ones((X.shape[0],), bool)])
-        keep = _unique_objectives(cF, non_dominated_mask(cF, valid))
+        keep = _unique_rows(cF, non_dominated_mask(cF, valid))
         c = self.config
         cell = _grid_cells(cF, keep, c.n_grid, c.alpha)
         n_cells = self._n_cells(cF.shape[1])
@@ -150,8 +158,7 @@ class MOPSO:
             return keep.at[jax.random.categorical(sub, logits)].set(False), key
 
         keep, _ = jax.lax.while_loop(cond, body, (keep, key))
-        idx = jnp.nonzero(keep, size=a, fill_value=0)[0]
-        return cX[idx], cF[idx], jnp.arange(a) < jnp.sum(keep)
+        return _compact(keep, cX, cF, a)
 
     def init(self, key: jax.Array, X: jax.Array, F: jax.Array) -> MOPSOState:
         """X: (N, D) initial swarm in [0, 1], F: (N, M). Velocities start at 0, personal bests at
@@ -222,6 +229,16 @@ class MOPSO:
         a = state.rep_X.shape[0]
         src = jnp.arange(a) % jnp.maximum(jnp.sum(state.rep_valid), 1)
         return state.rep_X[src], state.rep_F[src]
+
+    def pop_s_candidates(self, state: MOPSOState) -> tuple[jax.Array, jax.Array, jax.Array]:
+        """The pool a transfer source's POP_S is drawn from (best by non-dominated sorting): the
+        repository and the current swarm, one row per distinct decision vector, with objectives.
+        X (A + N, D), F (A + N, M), valid (A + N,) bool, valid rows first. The repository holds
+        only non-dominated members, often fewer than POP_S; the swarm adds the later fronts."""
+        X = jnp.concatenate([state.rep_X, state.X])
+        F = jnp.concatenate([state.rep_F, state.F])
+        keep = _unique_rows(X, jnp.concatenate([state.rep_valid, jnp.ones(state.X.shape[0], bool)]))
+        return _compact(keep, X, F, X.shape[0])
 
 
 def mopso(**config) -> MOPSO:
