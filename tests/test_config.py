@@ -47,3 +47,14 @@ def test_robot_field_is_checked():
     with pytest.raises(config.ConfigError, match="sampling.*trot"):
         config.validate({**raw, "robot": "quadruped", "sampling": "tripod"})
     assert config.validate({**raw, "robot": "quadruped", "sampling": "trot"}).robot == "quadruped"
+
+
+def test_the_ablation_config_runs_every_strategy_of_the_registry():
+    from trgo_jax import transfer
+
+    cfg = config.load("ablation")
+    assert cfg.strategies == transfer.STRATEGIES and cfg.seeds == tuple(range(15))
+    assert (cfg.targets, cfg.algorithms, cfg.pop_size, cfg.generations) == (("E1",), ("nsga2",), 200, 100)
+    budgets = {s: sum(transfer.simulation_budget(s, cfg.pop_size, cfg.source.pop_s, **cfg.transfer).values())
+               for s in cfg.strategies}
+    assert budgets["best_of_k"] == budgets["trgo"] == 8100 and budgets["trgo_lean"] == 1000

@@ -81,16 +81,16 @@ def record(h: dict, gen: int, evals: int, wall: float, F_all: np.ndarray, valid:
 
 
 def write_cell(path, X: np.ndarray, F: np.ndarray, hist: dict, pop_metrics: dict, info: dict,
-               pop_s: np.ndarray | None = None) -> None:
+               pop_s: tuple[np.ndarray, np.ndarray] | None = None) -> None:
     """Write one finished cell: ``path`` (.npz: final population ``X``, ``F``, ``hist_*``,
-    ``pop_*`` and, for a source run, POP_S as ``pop_s_X``/``pop_s_F`` = rows ``pop_s``) and its
+    ``pop_*`` and, for a source run, POP_S = ``(X_s, F_s)`` as ``pop_s_X``/``pop_s_F``) and its
     JSON summary beside it (enough to rebuild the report). The .npz comes last: with the JSON,
     it marks the cell finished."""
     arrays = {"X": X, "F": F}
     arrays.update({f"hist_{k}": np.asarray(hist[k]) for k in HISTORY_KEYS})
     arrays.update({f"pop_{k}": pop_metrics[k] for k in METRIC_KEYS})
     if pop_s is not None:
-        arrays["pop_s_X"], arrays["pop_s_F"] = X[pop_s], F[pop_s]
+        arrays["pop_s_X"], arrays["pop_s_F"] = pop_s
     arrays["info"] = np.array(json.dumps(info))
     final = final_to_json(F, {k: pop_metrics[k] for k in FINAL_METRICS})
     summary = dict(info, history={k: hist[k] for k in HISTORY_KEYS if k != "F"}, final=final)

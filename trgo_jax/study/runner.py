@@ -258,7 +258,7 @@ class Engine:
                 self._save_checkpoint(ck, unit, states, us)
             if halt:
                 raise Stopped(unit.uid)
-        self._write_results(unit, states, pop, us)
+        self._write_results(unit, alg, states, pop, us)
         ck.unlink(missing_ok=True)
         if self.sink is not None:
             self._stream(self._log_best_gaits, unit)
@@ -303,10 +303,13 @@ class Engine:
         return restored
 
     # ---- results
-    def _write_results(self, unit: Unit, states, pop, us: UnitState) -> None:
+    def _write_results(self, unit: Unit, alg, states, pop, us: UnitState) -> None:
+        from trgo_jax.moea.base import pop_s_candidates
         from trgo_jax.transfer import best_by_nds
 
         popX, popF, valid = (np.asarray(a) for a in pop(states))
+        if unit.phase == "source":  # POP_S: the best of the algorithm's pool (MOPSO: repository and swarm)
+            cX, cF, cv = (np.asarray(a) for a in jax.vmap(lambda s: pop_s_candidates(alg, s))(states))
         ev = self.evaluator(unit.terrain)
         name = terrain_name(unit.terrain)
         for i, seed in enumerate(unit.seeds):
@@ -318,9 +321,12 @@ class Engine:
                     **simulation_of(ev), "penalty": float(ev.penalty), "code": self.code_version,
                     "machine": self.machine, "segments": us.computed_segments(),
                     "hv_ref": list(self.cfg.hv_reference(name))}
-            F = popF[i][v]
-            pop_s = best_by_nds(F, self.cfg.source.pop_s) if unit.phase == "source" else None
-            records.write_cell(self.run.result_path(unit.phase, cid), popX[i][v], F, us.hist[i],
+            pop_s = None
+            if unit.phase == "source":
+                X, F = cX[i][cv[i]], cF[i][cv[i]]
+                best = best_by_nds(F, self.cfg.source.pop_s)
+                pop_s = (X[best], F[best])
+            records.write_cell(self.run.result_path(unit.phase, cid), popX[i][v], popF[i][v], us.hist[i],
                                {k: us.pop_metrics[i][k][v] for k in METRIC_KEYS}, info, pop_s)
 
     def _log_best_gaits(self, unit: Unit) -> None:

@@ -16,7 +16,9 @@ __all__ = ["STRATEGY_LABEL", "ALGORITHM_LABEL", "quantile", "fmt_num", "fmt_mid"
            "terrain_section",
            "fixed_target_markdown", "anytime_markdown", "front_quality_markdown"]
 
-STRATEGY_LABEL = {"random": "Random", "platdata": "PlatData", "trgo": "Tr-GO"}
+STRATEGY_LABEL = {"random": "Random", "platdata": "PlatData", "trgo": "Tr-GO", "mutation": "POP_S+mutation",
+                  "best_of_k": "Best-of-k", "trgo_lean": "Tr-GO lean", "trgo_surrogate": "Tr-GO surrogate",
+                  "trgo_nearest": "Tr-GO nearest", "trgo_identity": "Tr-GO identity map"}
 ALGORITHM_LABEL = {"nsga2": "NSGA-II", "rmmeda": "RM-MEDA", "mopso": "MOPSO"}
 OBJECTIVE_LABEL = {"stability": "St", "velocity": "1/Wv"}
 

@@ -272,7 +272,7 @@ def _check_modules(cfg: SweepConfig) -> None:
         _check_terrain("source.terrain" if name == cfg.source.terrain else "targets", name)
     _check_kwargs("simulation", cfg.simulation, sim.make_evaluator)
     _check_kwargs("transfer", cfg.transfer, transfer.initial_population)
-    if "trgo" in cfg.strategies:
+    if "trgo" in cfg.strategies:  # the config's own inner-solver settings, as trgo runs them
         from trgo_jax.transfer import inner
 
         solver = cfg.transfer.get("solver", "es")
@@ -293,6 +293,12 @@ def _check_modules(cfg: SweepConfig) -> None:
         if isinstance(dim, bool) or not isinstance(dim, int) or not 1 <= dim <= cfg.source.pop_s:
             _fail("transfer.dim", dim, f"an integer in [1, source.pop_s = {cfg.source.pop_s}] "
                   "(TCA's latent dimension, default 20: set it for small POP_S)")
+    for name in cfg.strategies:  # each strategy's own settings over the config's, simulated nowhere
+        if transfer.REGISTRY[name].base in ("trgo", "best_of_k"):
+            try:
+                transfer.simulation_budget(name, cfg.pop_size, cfg.source.pop_s, **cfg.transfer)
+            except (TypeError, ValueError) as err:
+                raise ConfigError(f"config field 'transfer' (strategy {name}): {err}") from None
     used = set(cfg.algorithms) | {cfg.source_algorithm(a) for a in cfg.algorithms}
     for alg in sorted(used):
         params = cfg.algorithm_params.get(alg, {})

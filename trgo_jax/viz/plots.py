@@ -16,7 +16,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-COLORS = {"random": "tab:red", "platdata": "black", "trgo": "tab:green"}
+COLORS = {"random": "tab:red", "platdata": "black", "trgo": "tab:green", "mutation": "tab:purple",
+          "best_of_k": "tab:orange", "trgo_lean": "tab:olive", "trgo_surrogate": "tab:cyan",
+          "trgo_nearest": "tab:brown", "trgo_identity": "tab:pink"}  # tab:blue: the benchmark line
 LABELS = {"random": "Random", "platdata": "PlatData", "trgo": "Tr-GO"}
 
 
