@@ -114,19 +114,19 @@ def base(tmp_path_factory):
     return {"root": root, "cfg": cfg, "env": env, "run": run}
 
 
-def test_trgo_report_rebuilds_a_run_folder_from_anywhere(base, tmp_path):
+def test_trgo_report_rebuilds_a_run_folder_from_anywhere(base, tmp_path, monkeypatch, capsys):
+    from trgo_jax import cli
+
     run = _copy(base, tmp_path / "run")
     (run / "report.md").unlink()
     (run / "summary.csv").unlink()
-    out = subprocess.run([trgo(), "report", "run"], cwd=tmp_path, env=base["env"], capture_output=True,
-                         text=True, timeout=TIMEOUT)
-    assert out.returncode == 0, out.stderr[-3000:]
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["report", "run"]) == 0
     assert (run / "report.md").read_text().startswith("# Sweep report: tiny")
     rows = (run / "summary.csv").read_text().splitlines()
     assert len(rows) == 1 + 3 and rows[0].startswith("terrain,algorithm,strategy,seed")
-    missing = subprocess.run([trgo(), "report", "nowhere"], cwd=tmp_path, env=base["env"], capture_output=True,
-                             text=True, timeout=TIMEOUT)
-    assert missing.returncode == 2 and "nowhere: no such run folder" in missing.stderr
+    assert cli.main(["report", "nowhere"]) == 2
+    assert "nowhere: no such run folder" in capsys.readouterr().err
 
 
 def _copy(base, dest: Path) -> Path:

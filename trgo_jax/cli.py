@@ -39,16 +39,17 @@ def main(argv: list[str] | None = None) -> int:
     if command not in COMMANDS:
         print(f"error: unknown command {command!r}; allowed: {', '.join(COMMANDS)}\n\n{_usage()}", file=sys.stderr)
         return 2
-    stop.install("stopping after the current cell" if command == "replay" else None)  # before JAX starts
-    if command == "sweep":
-        from trgo_jax.study.sweep import main as run
-    elif command == "report":
-        from trgo_jax.study.sweep import report_main as run
-    elif command == "replay":
-        from trgo_jax.study.replay import main as run
-    else:
-        from trgo_jax.study.compare import main as run
-    return run(rest)
+    # the handlers go in before the command imports JAX (and come out after it, for callers in-process)
+    with stop.handling("stopping after the current cell" if command == "replay" else None):
+        if command == "sweep":
+            from trgo_jax.study.sweep import main as run
+        elif command == "report":
+            from trgo_jax.study.sweep import report_main as run
+        elif command == "replay":
+            from trgo_jax.study.replay import main as run
+        else:
+            from trgo_jax.study.compare import main as run
+        return run(rest)
 
 
 if __name__ == "__main__":
