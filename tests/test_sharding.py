@@ -45,7 +45,7 @@ FOUR = textwrap.dedent("""
     X0 = jax.random.uniform(jax.random.PRNGKey(0), (64, 30))
     F0 = prob(X0)
     pop = parallel.mesh()
-    for make in (nsga2, mopso, rmmeda):
+    for make in [{"nsga2": nsga2, "mopso": mopso, "rmmeda": rmmeda}[a] for a in sys.argv[1].split(",")]:
         algo = make()
         run = jax.jit(lambda k, X, F: algo.population(driver.run(algo, k, prob, X, F, 10)[0]))
         key = jax.random.PRNGKey(1)
@@ -56,10 +56,13 @@ FOUR = textwrap.dedent("""
     XS = jax.random.uniform(jax.random.PRNGKey(3), (4, 32, 30))
     runs = jax.jit(jax.vmap(lambda k, X: algo.population(driver.run(algo, k, prob, X, prob(X), 10)[0])))
     ref = runs(keys, XS)
-    print("=", "seeds", same(ref, runs(*parallel.shard((keys, XS), parallel.mesh(axes=("seed",)), "seed"))))
-    grid = parallel.mesh((2, 2), ("seed", "pop"))
-    print("=", "seeds_x_pop", same(ref, runs(parallel.shard(keys, grid, "seed"),
-                                        parallel.shard(XS, grid, "seed", "pop"))), flush=True)
+    if sys.argv[2] == "seeds":
+        print("=", "seeds", same(ref, runs(*parallel.shard((keys, XS), parallel.mesh(axes=("seed",)), "seed"))))
+    else:
+        grid = parallel.mesh((2, 2), ("seed", "pop"))
+        print("=", "seeds_x_pop", same(ref, runs(parallel.shard(keys, grid, "seed"),
+                                            parallel.shard(XS, grid, "seed", "pop"))))
+    sys.stdout.flush()
 """)
 
 # the mjx part of the 4-device checks, in a process of its own so that it runs beside FOUR
@@ -110,7 +113,7 @@ def results(tmp_path_factory):
     root = tmp_path_factory.mktemp("sharding")
     kw = dict(stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     four_env = _env(f"--xla_force_host_platform_device_count=4 {SCHEDULER}")
-    four = subprocess.Popen([sys.executable, "-c", FOUR], env=four_env, **kw)
+    four = subprocess.Popen([sys.executable, "-c", FOUR, "nsga2,mopso", "seeds"], env=four_env, **kw)
     four_mjx = subprocess.Popen([sys.executable, "-c", FOUR_MJX, str(root / "four.npz")], env=four_env, **kw)
     four_mjx_out = _finish(four_mjx)  # one of the two cores goes on to the one-device reference
     one = subprocess.Popen([sys.executable, "-c", ONE, str(root / "one.npz")], env=_env(SCHEDULER), **kw)
@@ -121,13 +124,21 @@ def results(tmp_path_factory):
 
 def test_sharded_and_unsharded_algorithm_runs_give_bit_identical_populations(results):
     out, _ = results
-    assert out[:10] == ["nsga2", "True", "mopso", "True", "rmmeda", "True", "seeds", "True",
-                        "seeds_x_pop", "True"], out
+    assert out[:6] == ["nsga2", "True", "mopso", "True", "seeds", "True"], out
+
+
+@pytest.mark.slow
+def test_rmmeda_and_a_seeds_by_population_grid_are_bit_identical_sharded():
+    """The rest of the 4-device checks (a minute more on 2 cores: run with -m slow)."""
+    env = _env(f"--xla_force_host_platform_device_count=4 {SCHEDULER}")
+    proc = subprocess.Popen([sys.executable, "-c", FOUR, "rmmeda", "grid"], env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    assert _finish(proc) == ["rmmeda", "True", "seeds_x_pop", "True"]
 
 
 def test_mjx_objectives_on_4_devices_equal_one_device(results):
     out, root = results
-    assert out[10] == "mjx_saved", out[10:]
+    assert out[6] == "mjx_saved", out[6:]
     four, one = np.load(root / "four.npz"), np.load(root / "one.npz")
     assert sorted(four.files) == sorted(one.files)
     assert not np.array_equal(one["F"][0], one["F"][1])  # distinct gaits, not a degenerate batch
