@@ -2,9 +2,13 @@
 compile the most XLA programs go first, so that the short ones fill in around them rather than
 one long file finishing alone at the end."""
 
-# the slowest files first (each about a minute or more on 2 cores)
-FIRST = ("test_sim.py", "test_pool.py", "test_sharding.py", "test_sweep_resume.py", "test_contact.py",
-         "test_faults.py")
+# the slowest files first, longest first (seconds on 2 cores, `--durations=0` summed by file:
+# pool 160, sim 118, sharding 116, contact 110, sweep_resume 109, faults 89, moea_algorithms 71,
+# transfer_strategies 34, viz_rerun 31, minimize 27, moea_operators 26): the longest-first order
+# keeps the two workers' loads within a short file of each other
+FIRST = ("test_pool.py", "test_sim.py", "test_sharding.py", "test_contact.py", "test_sweep_resume.py",
+         "test_faults.py", "test_moea_algorithms.py", "test_transfer_strategies.py", "test_viz_rerun.py",
+         "test_minimize.py", "test_moea_operators.py")
 
 
 def pytest_collection_modifyitems(session, config, items):
