@@ -311,3 +311,30 @@ def test_package_exports_and_import_stays_light():
     out = subprocess.run([sys.executable, "-c", "import sys, trgo_jax; print('jax' in sys.modules)"],
                          capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+@pytest.mark.parametrize("pure", [True, False])
+def test_compile_generation_runs_minimizes_generations(pure):
+    """A loop over compile_generation's programs (the study runner's) continues a state exactly as
+    minimize does, for a pure function and around a host evaluation, over a batch of seeds."""
+    from trgo_jax.moea.optimize import compile_generation
+
+    keys = jax.random.split(jax.random.key(5), 2)
+    host = lambda X: np.asarray(SMALL.fn(X))  # noqa: E731 - the host evaluator of both loops
+    start = minimize(SMALL, "test-hill", key=keys, generations=1, pop_size=8)
+    want = minimize(SMALL if pure else host, start.algorithm, key=keys, generations=3, state=start.state,
+                    evaluation="jit" if pure else "host")
+    state = start.state
+    if pure:
+        step = compile_generation(start.algorithm, state, keys, SMALL.fn)
+        for g in (2, 3, 4):
+            state, (_, X_new, F_new, _) = step(state, jax.vmap(lambda k: jax.random.fold_in(k, g))(keys))
+    else:
+        ask, tell = compile_generation(start.algorithm, state, keys)
+        for g in (2, 3, 4):
+            X_new, asked = ask(jax.vmap(lambda k: jax.random.fold_in(k, g))(keys), state)
+            F_new = jnp.asarray(host(np.asarray(X_new).reshape(-1, 4)).reshape(2, 8, 2), X_new.dtype)
+            state = tell(asked, X_new, F_new)
+    assert X_new.shape == (2, 8, 4) and F_new.shape == (2, 8, 2)
+    for a, b in zip(jax.tree.leaves(state), jax.tree.leaves(want.state)):
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))

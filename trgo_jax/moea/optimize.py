@@ -47,7 +47,7 @@ from trgo_jax.moea.driver import generation, split_output
 from trgo_jax.moea.indicators import hypervolume
 from trgo_jax.moea.operators import non_dominated_mask
 
-__all__ = ["minimize", "MinimizeResult", "GenerationInfo", "EVALUATIONS"]
+__all__ = ["minimize", "compile_generation", "MinimizeResult", "GenerationInfo", "EVALUATIONS"]
 
 EVALUATIONS = ("auto", "jit", "host")
 DEFAULT_POP_SIZE = 100
@@ -366,6 +366,33 @@ def _stats(algo, state, ref, batched):
 @partial(jax.jit, static_argnames=("algo", "fn", "batched"))
 def _step(algo, fn, state, key, ref, batched):
     """One generation, ask -> evaluate -> tell, as one program: (state, (stats, X_new, F_new,
-    metrics))."""
-    step = generation(algo, lambda X: _checked(fn, X), lambda a, s: _stats_one(a, s, ref), offspring=True)
-    return _vmap_if(step, batched)(state, key)
+    metrics)). A batch of seeds is evaluated as one call on all S x N rows, as a host evaluator
+    sees it (a simulator batches rows, not seeds)."""
+    if not batched:
+        step = generation(algo, lambda X: _checked(fn, X), lambda a, s: _stats_one(a, s, ref), offspring=True)
+        return step(state, key)
+    X, state = jax.vmap(algo.ask)(key, state)
+    F, metrics = _checked(fn, X.reshape((-1, X.shape[-1])))
+    lead = X.shape[:-1]
+    F, metrics = F.reshape(lead + F.shape[1:]), {k: v.reshape(lead + v.shape[1:]) for k, v in metrics.items()}
+    state = jax.vmap(algo.tell)(state, X, F)
+    return state, (jax.vmap(lambda s: _stats_one(algo, s, ref))(state), X, F, metrics)
+
+
+def compile_generation(algorithm, state, key, fn=None):
+    """:func:`minimize`'s generation, compiled ahead of time for a state and key (or S keys) of
+    these shapes, for a caller with its own loop (``trgo_jax.study.runner``: checkpoints, pooled
+    evaluation, wall times without compilation). fn, pure JAX ``X -> F`` or ``(F, metrics)``:
+    ``step(state, key) -> (state, (stats, X_new, F_new, metrics))``. fn None (a host evaluator):
+    ``(ask(key, state) -> (X_new, asked), tell(asked, X_new, F_new) -> state)``."""
+    batched = _check_key(key) is not None
+    algo = _static(check_algorithm(algorithm, "algorithm must be an algorithm object; got"))
+    if fn is not None:
+        compiled = _step.lower(algo, _static(fn), state, key, None, batched).compile()
+        return lambda state, key: compiled(state, key, None)
+    X_new, asked = jax.eval_shape(partial(_ask, algo, batched=batched), key, state)
+    n_obj = jax.eval_shape(partial(_population, algo, batched=batched), state)[1].shape[-1]
+    F_new = jax.ShapeDtypeStruct(X_new.shape[:-1] + (n_obj,), X_new.dtype)
+    ask = _ask.lower(algo, key, state, batched).compile()
+    tell = _tell.lower(algo, asked, X_new, F_new, batched).compile()
+    return (lambda key, state: ask(key, state)), (lambda asked, X, F: tell(asked, X, F))

@@ -24,7 +24,6 @@ import jax.numpy as jnp
 import numpy as np
 
 from trgo_jax import robots
-from trgo_jax.moea.driver import split_output
 from trgo_jax.moea.indicators import first_front
 
 from . import checkpoint, integrity, records, stop
@@ -137,7 +136,7 @@ class Engine:
     def step_fns(self, unit: Unit, alg, states, keys):
         """Ahead-of-time compiled (step, population); compile time is never charged.
 
-        jittable: step(keys, states) -> (states, X, F, metrics), the whole generation.
+        jittable: step(states, keys) -> (states, (stats, X, F, metrics)), the whole generation.
         host: step = (ask, tell) around a host evaluation.
         """
         jit_eval = self.jittable() and self.pool is None
@@ -149,25 +148,13 @@ class Engine:
             return self._compiled[sig]
 
     def _compile_step(self, unit: Unit, alg, states, keys, jit_eval: bool):
-        ask, tell = jax.vmap(alg.ask), jax.vmap(alg.tell)
+        """trgo_jax.minimize's generation (moea.optimize.compile_generation), compiled ahead of time."""
+        from trgo_jax.moea.optimize import compile_generation
+
         pop = jax.jit(jax.vmap(records.population_view(alg))).lower(states).compile()
         if jit_eval:
-            fn = self.evaluator(unit.terrain).fn
-
-            def generation(keys, states):
-                X, states = ask(keys, states)
-                F, m = split_output(fn(X.reshape((-1, X.shape[-1]))))
-                F = F.reshape(X.shape[:2] + (F.shape[-1],)).astype(X.dtype)
-                states = tell(states, X, F)
-                return states, X, F, {k: v.reshape(X.shape[:2]) for k, v in m.items()}
-
-            fns = ("jit", jax.jit(generation).lower(keys, states).compile(), pop)
-        else:
-            Xs, st = jax.eval_shape(ask, keys, states)
-            Fs = jax.ShapeDtypeStruct(Xs.shape[:2] + (2,), Xs.dtype)
-            fns = ("host", (jax.jit(ask).lower(keys, states).compile(),
-                            jax.jit(tell).lower(st, Xs, Fs).compile()), pop)
-        return fns
+            return "jit", compile_generation(alg, states, keys, self.evaluator(unit.terrain).fn), pop
+        return "host", compile_generation(alg, states, keys), pop
 
     # ---- one unit
     def run_unit(self, unit: Unit) -> None:
@@ -225,7 +212,7 @@ class Engine:
             prevX = np.asarray(pop(states)[0])
             t0, e0 = time.perf_counter(), self._excess()
             if kind == "jit":
-                states, Xn, Fn, mn = step(gkeys, states)
+                states, (_, Xn, Fn, mn) = step(states, gkeys)
                 jax.block_until_ready(states)
             else:
                 ask, tell = step
