@@ -199,17 +199,17 @@ class Engine:
             states, us = restored
             us.segments.append(self._segment(us.gen, us.gen))
             say(f"resumed {unit.uid} at generation {us.gen}")
-        if self.sink is not None:
-            self._stream(self._log_sink, unit, states, alg, us, True)
-
         kind, step, pop = self.step_fns(unit, alg, states, keys)
+        popX, popF, valid = (np.asarray(a) for a in pop(states))
+        if self.sink is not None:
+            self._stream(self._log_sink, unit, popF, valid, us, True)
         if self.progress is not None:
             self.progress.set_postfix_str(unit.uid, refresh=False)
             self.progress.update(us.gen)
         ev = self.evaluator(unit.terrain)
         for g in range(us.gen + 1, G + 1):
             gkeys = jax.vmap(lambda k: jax.random.fold_in(k, g))(keys)
-            prevX = np.asarray(pop(states)[0])
+            prevX = popX  # the population the offspring join: the last generation's, read once
             t0, e0 = time.perf_counter(), self._excess()
             if kind == "jit":
                 states, (_, Xn, Fn, mn) = step(states, gkeys)
@@ -237,7 +237,7 @@ class Engine:
             us.gen = g
             us.segments[-1]["to"] = g
             if self.sink is not None:
-                self._stream(self._log_sink, unit, states, alg, us)
+                self._stream(self._log_sink, unit, popF, valid, us)
             if self.progress is not None:
                 self.progress.update(1)
             halt = g < G and stop.requested()  # read once: a signal between two reads would skip the save
@@ -332,13 +332,13 @@ class Engine:
                                                        **self.cfg.simulation)
                 self.sink.log_trajectory(cell.path, pos, quat, dt)
 
-    def _log_sink(self, unit: Unit, states, alg, us: UnitState, terrain: bool = False) -> None:
-        """Stream the generation just finished to Rerun (host data only, outside the timing)."""
-
+    def _log_sink(self, unit: Unit, popF: np.ndarray, valid: np.ndarray, us: UnitState,
+                  terrain: bool = False) -> None:
+        """Stream the generation just finished (its population's objectives and validity, as the
+        history recorded them) to Rerun: host data only, outside the timing."""
         from trgo_jax import terrains
         from trgo_jax.viz.rerun_sink import cell_path
 
-        _, popF, valid = (np.asarray(a) for a in jax.vmap(records.population_view(alg))(states))
         name = terrain_name(unit.terrain)
         ref = self.cfg.hv_reference(name)
         for i, seed in enumerate(unit.seeds):
