@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Whole-body contact on an NVIDIA GPU: the Warp tests, throughput before/after (t, p, j, n), fidelity
-# of Warp against C MuJoCo (f), terrain calibration with Warp and C MuJoCo (d), contacts per world (c).
+# of Warp against C MuJoCo (f), terrain calibration with Warp and C MuJoCo (d), contacts per world (c),
+# the time of each of MuJoCo Warp's functions in a step (w).
 # Usage on the offline GPU host, after job_env.sh and warp_install.sh:
 #   bash tools/offline_gpu/contact_bench.sh "t p f d c j n"   (results under $OUT/r, default ./out/r)
 set -o pipefail
@@ -32,5 +33,7 @@ for s in $steps; do
   c) timeout 200 python3 -m benchmarks.contacts --backend native --gaits 1024 --episode 5 --terrains E1,E2,E3,E2_h1.0,E1_oct11 --out $R/contacts_native 2>&1 | q | tail -9
      timeout 200 python3 -m benchmarks.contacts --backend mjx --impl warp --gaits 1024 --episode 5 --terrains E1,E2,E3,E2_h1.0,E1_oct11 --out $R/contacts_warp 2>&1 | q | tail -9
      timeout 300 python3 -m benchmarks.contacts --backend mjx --impl jax --max-contacts 100 --gaits 256 --episode 5 --terrains E2,E2_h1.0 --out $R/contacts_jax_uncapped 2>&1 | q | tail -9 ;;
+  w) timeout 300 python3 -m benchmarks.warp_profile --terrains E2,E1 --contact body,feet --worlds 16384 \
+       --out $R/warp_profile 2>&1 | q | tail -40 ;;
   esac
 done
