@@ -357,3 +357,25 @@ def test_time_limit_stops_gracefully_and_resumes_to_the_same_numbers(runs, tmp_p
         ca, cd = _cell(runs["A"], name), _cell(d, name)
         for k in ("X", "F", "hist_evals", "hist_f1_mean", "hist_hv"):
             assert np.array_equal(ca[k], cd[k]), (name, k)
+
+
+def test_throughput_records_count_every_simulation_once(runs):
+    """C stopped gracefully and resumed: its two processes' records together simulated exactly
+    the episodes its results charge (no resumed generation was lost, none counted twice)."""
+    from trgo_jax.study import throughput
+
+    c = runs["C"]
+    recs = throughput.load(c)
+    assert len(recs) == 2, [r["date"] for r in recs]
+    charged = 0
+    for folder in (c / "cells", c / "source"):
+        for p in folder.glob("*.npz"):
+            with np.load(p) as z:
+                charged += int(z["hist_evals"][-1])
+    assert sum(r["gaits"] for r in recs) == charged
+    for r in recs:
+        assert r["steps_per_episode"] == 100 and r["steps"] == 100 * r["gaits"]  # 0.5 s / 5 ms
+        assert r["backend"] == "native" and r["wall_s"] > 0 and r["steps_per_s"] == r["steps"] / r["wall_s"]
+    total = throughput.totals(recs)
+    assert len(total) == 1 and total[0]["processes"] == 2 and total[0]["gaits"] == charged
+    assert "## Throughput" in (runs["A"] / "report.md").read_text()

@@ -26,9 +26,11 @@ chunk_restore() {
   else (cd "$carry" && tar cf - --exclude=./jaxcache --exclude=./jaxcache.tgz .) | tar xf - -C "$run"; fi
 }
 
-# chunk_pack RUN OUT: number RUN's state and pack it into OUT/state.tgz (after chunk_restore)
+# chunk_pack RUN OUT: number RUN's state and pack it into OUT/state.tgz (after chunk_restore),
+# with every sweep process's throughput record
 chunk_pack() {
   local run=$1 out=$2
   echo $(( (machine_seq > carried_seq ? machine_seq : carried_seq) + 1 )) > "$run/chunk_seq"
-  tar czf "$out/state.tgz" -C "$run" config.yaml source checkpoints external_cells.txt chunk_seq
+  mkdir -p "$run/throughput"  # the sweep processes' throughput records (trgo_jax.study.throughput)
+  tar czf "$out/state.tgz" -C "$run" config.yaml source checkpoints external_cells.txt chunk_seq throughput
 }

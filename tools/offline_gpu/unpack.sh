@@ -35,6 +35,7 @@ fi
 [ "$carried" -le $((64 * 1048576)) ] || echo "warning: .whl, the tracked files and $carry come to $carried bytes, over the 64 MiB a job uploads" >&2
 if ls "$F"/cells.tgz.part-* >/dev/null 2>&1; then cat "$F"/cells.tgz.part-* | tar xz -C "$full"; fi
 tar xzf "$F/state.tgz" -C "$full" config.yaml source
+tar xzf "$F/state.tgz" -C "$full" throughput 2>/dev/null || true  # states packed before the records existed have none
 # Warp's kernel cache (a Warp study): too large to travel beside .warpC and the state, so the
 # first jobs on a freshly started host bring it apart (README.md here) into /tmp/wp
 if [ -f "$F/warpcache.tgz" ]; then mkdir -p "runs/${cfg}_warpcache" && cp "$F/warpcache.tgz" "runs/${cfg}_warpcache/" \

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import integrity, tables
+from . import integrity, tables, throughput
 from .paper import beside_the_paper
 from .provenance import computed_on, host_description, provenance
 from .results import final_stats, groups, load_cells, penalty_of, value_at_evals
@@ -107,6 +107,7 @@ def write_report(root: Path, cfg, cells: list[dict], sources: list[dict], rows: 
                              "hypervolume", "success", "best Wv"], srows), ""]
 
     lines += beside_the_paper(cells, rows, penalty)
+    lines += throughput.section(root)
     by_terrain: dict = {}
     for r in rows:
         by_terrain.setdefault(r["terrain"], []).append(r)

@@ -52,6 +52,7 @@ class Engine:
         self._compiled: dict[tuple, Any] = {}
         self._lock = threading.Lock()
         self.pool = None  # an EvaluationPool when units run concurrently (mjx)
+        self.simulated = 0  # gaits simulated by this process's units (study.throughput)
         self.code_version = code_version()
         self.machine = machine_name()
         self.robot = robots.get_robot(cfg.robot)
@@ -75,6 +76,15 @@ class Engine:
 
         evs = {t: self._own_evaluator(t) for t in terrains}
         self.pool = EvaluationPool(evs, max_batch=max_batch)
+
+    def count(self, gaits: int) -> None:
+        with self._lock:
+            self.simulated += int(gaits)
+
+    def physics(self) -> tuple[str, int]:
+        """(implementation, physics steps per episode) of the evaluators (all built alike)."""
+        ev = self._own_evaluator(self.cfg.source.terrain)
+        return (ev.impl if ev.backend == "mjx" else "-"), int(ev.steps_per_episode)
 
     def _excess(self) -> float:
         """Seconds this thread waited on pooled simulations beyond its share (see sim.pool)."""
@@ -181,6 +191,7 @@ class Engine:
                 inits = [self.initial(unit, s, init_keys[i]) for i, s in enumerate(unit.seeds)]
             Xi = jnp.asarray(np.stack([x[0] for x in inits]), jnp.float32)
             Fi = jnp.asarray(np.stack([x[1] for x in inits]), jnp.float32)
+            self.count(sum(x[3] for x in inits))
             states = jax.jit(jax.vmap(alg.init))(keys, Xi, Fi)
             us = UnitState(0, [{k: [] for k in HISTORY_KEYS} for _ in unit.seeds], [],
                            [x[3] for x in inits], [x[4] for x in inits], [self._segment(-1, 0)])
@@ -226,6 +237,7 @@ class Engine:
             wall = (time.perf_counter() - t0 - (self._excess() - e0)) / S
             Xn = np.asarray(Xn)
             n_new = Xn.shape[1]
+            self.count(S * n_new)
             popX, popF, valid = (np.asarray(a) for a in pop(states))
             for i in range(S):
                 m_new = records.metrics_np({k: np.asarray(v).reshape(S, n_new)[i] for k, v in mn.items()}, n_new)

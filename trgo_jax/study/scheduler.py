@@ -6,7 +6,7 @@ from __future__ import annotations
 import sys
 import time
 
-from . import integrity, stop
+from . import integrity, stop, throughput
 from .console import say
 from .grid import Unit, expand, needs_source, shard
 from .runner import Engine, Stopped
@@ -93,6 +93,7 @@ def run_sweep(engine: Engine, k: int, n: int, rerun_mode: str = "off", progress:
             say(f"unit {u.uid} failed: {failed[u.uid]} (traceback in {err_file}; a rerun retries it)")
 
     t_start = time.perf_counter()
+    phases: list[dict] = []
     with tqdm(total=total, unit="gen", desc=f"{cfg.name} [{k}/{n}]", disable=not progress,
               dynamic_ncols=True, file=sys.stderr) as bar:
         engine.progress = bar
@@ -105,8 +106,10 @@ def run_sweep(engine: Engine, k: int, n: int, rerun_mode: str = "off", progress:
                 if not units or stop.requested():
                     continue
                 engine.start_pool(sorted({u.terrain for u in units}, key=str), max_batch)
+                t_phase = time.perf_counter()
                 run_concurrently(units, run_one, engine.pool)
                 p, engine.pool = engine.pool, None
+                phases.append(throughput.pool_phase(phase, p, time.perf_counter() - t_phase))
                 rate = p.steady_steps_per_s()
                 steady = (f"steady {rate:,.0f} steps/s" if rate > 0 else
                           "no steady rate (every shape ran once)")
@@ -123,8 +126,16 @@ def run_sweep(engine: Engine, k: int, n: int, rerun_mode: str = "off", progress:
         engine.sink.close()
     run.compact()
     finished = sum(run.done(u) for u in todo)
-    say(f"{finished} of {len(todo)} unit(s) finished in {time.perf_counter() - t_start:.1f} s "
+    wall = time.perf_counter() - t_start
+    say(f"{finished} of {len(todo)} unit(s) finished in {wall:.1f} s "
         f"({len(needed) + len(mine) - len(todo)} done before, {len(failed)} failed)")
+    if engine.simulated:
+        impl, spe = engine.physics()
+        throughput.write_record(run.root, machine=engine.machine, code=engine.code_version, backend=engine.backend,
+                                impl=impl, units=len(todo), finished=finished, wall_s=wall, gaits=engine.simulated,
+                                steps_per_episode=spe, phases=phases)
+        say(f"sustained {engine.simulated * spe / wall:,.0f} physics steps/s over the {wall:.0f} s "
+            f"({engine.simulated:,} gaits x {spe} steps)")
     if stop.requested() and finished + len(failed) < len(todo):  # something is left to resume
         unstarted = len(todo) - finished - len(stopped) - len(failed)
         failed = {**failed, STOPPED: f"{len(stopped)} unit(s) checkpointed, {unstarted} not started"}
