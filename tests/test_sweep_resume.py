@@ -308,10 +308,15 @@ def test_report_only_uses_the_folders_own_config(runs, tmp_path):
 
 
 def test_report_from_the_json_alone(runs, tmp_path):
-    """A committed results folder keeps each cell's JSON, not its .npz: --report-only rebuilds the
-    same summary and report from the JSON (histories and the final population's F and metrics)."""
+    """A committed results folder keeps each cell's JSON, not its .npz (``trgo publish``): its
+    report rebuilds to the same summary and report from the JSON (histories and the final
+    population's F and metrics)."""
     f = tmp_path / "json_only"
-    shutil.copytree(runs["A"], f, ignore=shutil.ignore_patterns("*.npz", "checkpoints", "plots"))
+    publish = [sys.executable, "-m", "trgo_jax.cli", "publish", str(runs["A"]), str(f)]
+    out = subprocess.run(publish, cwd=REPO, env=_env(tmp_path / "cache"), capture_output=True, text=True, timeout=240)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert not list(f.rglob("*.npz")) and len(list((f / "cells").glob("*.json"))) == 3
+    assert (f / "config.yaml").read_bytes() == (runs["A"] / "config.yaml").read_bytes()
     for name in ("report.md", "summary.csv"):
         (f / name).unlink()
     out = subprocess.run([sys.executable, "-m", "experiments.sweep", "--out", str(f), "--report-only"],
@@ -336,6 +341,17 @@ def test_report_from_the_json_alone(runs, tmp_path):
                          cwd=REPO, env=_env(tmp_path / "cache"), capture_output=True, text=True, timeout=240)
     assert out.returncode == 2 and f"{CELLS[0]}.json, ...) have neither their .npz nor the final" in out.stderr
     assert (f / "report.md").read_text() == before
+
+
+def test_publish_refuses_an_unfinished_study_before_writing(runs, tmp_path):
+    run = tmp_path / "unfinished"
+    shutil.copytree(runs["A"], run)
+    shutil.copy(run / "source" / "nsga2__s0.npz", run / "checkpoints" / "E1__nsga2__trgo__s0.npz")
+    from trgo_jax.study.publish import main
+
+    dest = tmp_path / "dest"
+    assert main([str(run), str(dest)]) == 2 and not dest.exists()
+    assert main([str(tmp_path), str(dest)]) == 2 and not dest.exists()  # not a run folder
 
 
 def test_time_limit_stops_gracefully_and_resumes_to_the_same_numbers(runs, tmp_path):

@@ -1,10 +1,11 @@
-"""The ``trgo`` command: ``trgo sweep | report | replay | compare``, from any directory.
+"""The ``trgo`` command: ``trgo sweep | report | replay | compare | publish``, from any directory.
 
     trgo sweep                          # the built-in demo study (minutes on a laptop CPU)
     trgo sweep --config paper --backend mjx
     trgo report runs/demo               # rebuild a run folder's summary, plots and report
     trgo replay runs/demo --rerun save:demo.rrd
     trgo compare runs/a runs/b
+    trgo publish runs/demo docs/results/demo   # the compact results a repository keeps
 
 ``trgo COMMAND --help`` lists each command's options. Signal handlers are installed before JAX is
 imported (trgo_jax.study.stop), so Ctrl-C stops gracefully from the first line on.
@@ -19,6 +20,7 @@ COMMANDS = {
     "report": "rebuild summary.csv, plots/ and report.md of a run folder from its finished cells",
     "replay": "replay a run folder's stored results into Rerun",
     "compare": "compare two run folders of one protocol, group by group",
+    "publish": "copy a run folder's results in compact form (JSON, report) into a folder to commit",
 }
 
 
@@ -47,6 +49,8 @@ def main(argv: list[str] | None = None) -> int:
             from trgo_jax.study.sweep import report_main as run
         elif command == "replay":
             from trgo_jax.study.replay import main as run
+        elif command == "publish":
+            from trgo_jax.study.publish import main as run
         else:
             from trgo_jax.study.compare import main as run
         return run(rest)
