@@ -395,3 +395,21 @@ def test_throughput_records_count_every_simulation_once(runs):
     total = throughput.totals(recs)
     assert len(total) == 1 and total[0]["processes"] == 2 and total[0]["gaits"] == charged
     assert "## Throughput" in (runs["A"] / "report.md").read_text()
+
+
+def test_report_against_another_reference(runs, tmp_path):
+    """trgo report --reference random: the paired tables with Random as the reference, Tr-GO and
+    PlatData tested against it; an absent strategy is named, exit 2."""
+    f = tmp_path / "ref"
+    shutil.copytree(runs["A"], f, ignore=shutil.ignore_patterns("locks"))
+    from trgo_jax.study.sweep import report_main
+
+    assert report_main([str(f), "--reference", "random"]) == 0
+    text = (f / "report_vs_random.md").read_text()
+    assert text.startswith("# tiny: every strategy against Random")
+    assert "cost to reach Random's benchmark" in text and "| Random | ratio, evaluations |" in text
+    rows = [l for l in text.splitlines() if l.startswith("| NSGA-II |")]
+    assert any("| Tr-GO |" in l for l in rows) and any("| PlatData |" in l for l in rows)
+    table3 = text.split("### Table III, paired by seed: the same")[0]
+    assert "| NSGA-II | stability (St) | Random |" not in table3  # the reference is not tested against itself
+    assert report_main([str(f), "--reference", "best_of_k"]) == 2

@@ -248,3 +248,37 @@ def write_all(root: Path, cfg) -> Path:
                      quality=analysis.front_quality(cells, penalty=penalty))
         plots.update(write_analysis_plots(root / "plots", study["runtimes"], study["curves"]))
     return write_report(root, cfg, cells, sources, rows, plots, skipped, study)
+
+
+def write_against(root: Path, cfg, reference: str) -> Path:
+    """``report_vs_REFERENCE.md``: the paired analysis of every terrain (Table III charged and not,
+    runtimes to the common target, anytime curves, final-population quality) with ``reference``
+    instead of Tr-GO as the strategy every other is tested against. Raises ValueError naming the
+    strategies present when the folder holds no cell of ``reference``."""
+    from trgo_jax.study import analysis
+    from trgo_jax.viz.analysis_plots import write_analysis_plots
+
+    root = Path(root)
+    cells = load_cells(root, "target", [])
+    present = order({c["strategy"] for c in cells}, list(cfg.strategies))
+    if reference not in present:
+        raise ValueError(f"--reference: no finished cell of strategy {reference!r}; strategies here: "
+                         f"{', '.join(present) or 'none'}")
+    penalty, bg = penalty_of(cells), cfg.benchmark_generation
+    study = dict(table3=analysis.paired_table3(cells, bg, reference=reference),
+                 table3_free=analysis.paired_table3(cells, bg, charged=False, reference=reference),
+                 runtimes=analysis.fixed_target_runtimes(cells, reference=reference),
+                 curves=analysis.anytime_curves(cells, key="hv"),
+                 quality=analysis.front_quality(cells, penalty=penalty, reference=reference))
+    plots = write_analysis_plots(root / "plots", study["runtimes"], study["curves"])
+    label = STRATEGY_LABEL.get(reference, reference)
+    lines = [f"# {cfg.name}: every strategy against {label}", "",
+             f"The paired tables of `report.md` with {label} as the reference: each strategy's seeds "
+             f"against {label}'s, Holm-adjusted within each table, with the A/A placebo row. Written "
+             f"{_dt.datetime.now(_dt.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')} from {len(cells)} target cells.", ""]
+    for terrain in order({c["terrain"] for c in cells}, [terrain_name(t) for t in cfg.targets]):
+        lines += [f"## {terrain}", "", tables.terrain_section(terrain, **study, plots=plots, level=3,
+                                                              reference=reference), ""]
+    path = root / f"report_vs_{reference}.md"
+    integrity.write_text(path, "\n".join(lines) + "\n", record=False)
+    return path

@@ -87,11 +87,26 @@ def report_main(argv: list[str] | None = None) -> int:
                                 "report.md from its finished cells.")
     p.add_argument("run_dir", help="a run folder written by trgo sweep (or a committed results folder)")
     p.add_argument("--config", default=None, help="report with this config instead of the folder's own")
+    p.add_argument("--reference", action="append", default=[], metavar="STRATEGY",
+                   help="also write report_vs_STRATEGY.md: the paired tables with STRATEGY instead of Tr-GO "
+                        "as the reference (repeatable)")
     args = p.parse_args(argv)
     if not Path(args.run_dir).is_dir():
         print(f"error: {args.run_dir}: no such run folder", file=sys.stderr)
         return 2
-    return main(["--out", args.run_dir, "--report-only"] + (["--config", args.config] if args.config else []))
+    status = main(["--out", args.run_dir, "--report-only"] + (["--config", args.config] if args.config else []))
+    if status != 0 or not args.reference:
+        return status
+    from . import config, report
+
+    cfg = config.load(args.config or str(Path(args.run_dir) / RunFolder.CONFIG))
+    for ref in args.reference:
+        try:
+            print(f"report: {report.write_against(Path(args.run_dir), cfg, ref)}")
+        except ValueError as err:
+            print(f"error: {err}", file=sys.stderr)
+            return 2
+    return 0
 
 
 def _check_rerun(mode: str) -> str:

@@ -203,14 +203,16 @@ def front_quality_markdown(rows: Sequence[dict], terrain: str, reference: str = 
 
 
 def terrain_section(terrain: str, table3=(), table3_free=(), runtimes=(), curves=(), quality=(),
-                    plots: dict | None = None, level: int = 3) -> str:
+                    plots: dict | None = None, level: int = 3, reference: str = "trgo") -> str:
     """One terrain's analysis as a block of Markdown subsections (heading level `level`): the
     paired Table III charged and not charged, runtimes to the common target, anytime curves
     and final-population quality, each table followed by the figures of `plots` (as returned by
     `trgo_jax.viz.analysis_plots.write_analysis_plots`, linked as ``plots/<file name>``).
-    Sections whose rows are empty are left out."""
+    Sections whose rows are empty are left out. ``reference``: the strategy the tables compare
+    with (the analysis's)."""
     h = "#" * level
     plots = plots or {}
+    ref = STRATEGY_LABEL.get(reference, reference)
 
     def figures(kind: str, rows) -> list[str]:
         out = []
@@ -221,14 +223,14 @@ def terrain_section(terrain: str, table3=(), table3_free=(), runtimes=(), curves
         return out
 
     parts = [
-        (table3, "Table III, paired by seed: cost to reach Tr-GO's benchmark, initial population "
-         "charged", table3_markdown, None),
+        (table3, f"Table III, paired by seed: cost to reach {ref}'s benchmark, initial population "
+         "charged", lambda r, t: table3_markdown(r, t, reference=ref), None),
         (table3_free, "Table III, paired by seed: the same, initial population not charged",
-         table3_markdown, None),
-        (runtimes, "Runtime to a common target", fixed_target_markdown, "ecdf"),
+         lambda r, t: table3_markdown(r, t, reference=ref), None),
+        (runtimes, "Runtime to a common target", lambda r, t: fixed_target_markdown(r, t, reference=ref), "ecdf"),
         (curves, "Anytime curves", anytime_markdown, "anytime"),
         (quality, "Final populations: normalised hypervolume, IGD+ and walking means",
-         front_quality_markdown, None),
+         lambda r, t: front_quality_markdown(r, t, reference=ref), None),
     ]
     lines: list[str] = []
     for rows, title, render, kind in parts:
