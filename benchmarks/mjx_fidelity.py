@@ -1,7 +1,8 @@
 """Fidelity of cheaper ``mjx`` settings, measured with ``mjx`` itself (on the CPU).
 
 For N random gaits (5 s episodes) on one terrain: Spearman rank correlation of f1 and f2 of each
-``mjx`` setting against C MuJoCo (``native``, 100:50) and against the first setting listed (the
+``mjx`` setting against C MuJoCo (``native``, 100:50, with the setting's contact model: a
+``contact=feet`` setting against feet-only C MuJoCo) and against the first setting listed (the
 GPU default before 8:8), and how many gaits' objectives are bit-identical to it. A setting is
 ``ITER:LS`` with an optional ``benchmarks.throughput`` variant, e.g. ``8:16,max_contacts=12``.
 Unlike ``benchmarks.throughput --fidelity`` (C MuJoCo, whose solver stops at convergence), this
@@ -49,7 +50,15 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--repeat-check", action="store_true", help="evaluate each setting twice and compare")
     args = p.parse_args(argv)
     X = gait.sample(jax.random.PRNGKey(1), args.n)
-    ref = make_evaluator(args.terrain, backend="native", episode_s=5.0)(X)[0]
+    refs: dict[str, np.ndarray] = {}
+
+    def reference(kw: dict) -> np.ndarray:
+        """C MuJoCo at 100:50 on the same model: the setting's contact model (whole body or feet)."""
+        contact = kw.get("physics", {}).get("contact", "body")
+        if contact not in refs:
+            physics = {} if contact == "body" else {"contact": contact}
+            refs[contact] = make_evaluator(args.terrain, backend="native", episode_s=5.0, physics=physics)(X)[0]
+        return refs[contact]
     dev = ", ".join(sorted({d.device_kind for d in jax.devices()}))
     print(f"{cpu_model()} ({dev}); terrain {args.terrain}, {args.n} random gaits, 5 s episodes")
     if os.environ.get("XLA_FLAGS"):
@@ -72,7 +81,7 @@ def main(argv: list[str] | None = None) -> None:
         first = F if first is None else first
         same = int(np.all(F == first, axis=1).sum())
         label = text if "impl=" in text else f"{text},impl={ev.impl}"  # impl 'auto' resolved
-        print(f"| {label} | {wall:.0f} | {rho(ref)} | {rho(first)} | {same} of {args.n} |{again}", flush=True)
+        print(f"| {label} | {wall:.0f} | {rho(reference(kw))} | {rho(first)} | {same} of {args.n} |{again}", flush=True)
 
 
 def repeat_columns(F: np.ndarray, G: np.ndarray, rho) -> str:
