@@ -93,7 +93,7 @@ def test_builtin_configs_are_valid():
     paper = config.load("paper")
     assert (paper.source.pop_size, paper.source.generations, paper.source.pop_s) == (200, 100, 100)
     assert (paper.pop_size, paper.generations, paper.benchmark_generation) == (200, 100, 10)
-    assert paper.targets == ("E1", "E2", "E3") and len(paper.seeds) == 5
+    assert paper.targets == ("E1", "E2", "E3") and len(paper.seeds) == 10
     assert set(paper.algorithms) == set(schema.ALGORITHMS) and set(paper.strategies) == set(schema.PAPER_STRATEGIES)
     assert config.load(None).name == "demo"
     # the Warp failure study is failure.yaml's protocol on MuJoCo Warp,

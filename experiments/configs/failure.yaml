@@ -5,8 +5,8 @@
 name: failure
 description: >-
   Failure study (paper Tables IV-V): NSGA-II, Random/PlatData/Tr-GO, on E1/E3 hills with 6, 8, 11
-  octaves and E2 rocks of height 0.6, 0.8, 1.0; population 200, 100 generations, 5 seeds.
-seeds: 5
+  octaves and E2 rocks of height 0.6, 0.8, 1.0; population 200, 100 generations, 10 seeds.
+seeds: 10
 backend: auto
 simulation:
   episode_s: 5.0

@@ -1,4 +1,5 @@
-# The paper's protocol (Section IV), with 5 seeds instead of one run per condition.
+# The paper's protocol (Section IV), with 10 seeds instead of one run per condition (the tests
+# pair seeds: with 5, the smallest attainable p is 0.0625).
 # Source: NSGA-II / RM-MEDA / MOPSO on flat ground E0, population 200, 100 generations from a
 # random population, POP_S = the best 100 by non-dominated sorting (each target algorithm uses
 # the source evolved by the same algorithm). Targets: E1, E2, E3 x 3 algorithms x 3 strategies,
@@ -8,8 +9,8 @@ name: paper
 description: >-
   Full Tr-GO protocol (paper Section IV): source on E0 (population 200, 100 generations,
   POP_S = best 100), targets E1-E3 x NSGA-II/RM-MEDA/MOPSO x Random/PlatData/Tr-GO,
-  population 200, 100 generations, 5 seeds, 5 s episodes.
-seeds: 5
+  population 200, 100 generations, 10 seeds, 5 s episodes.
+seeds: 10
 backend: auto
 sampling: tripod
 simulation:
