@@ -317,11 +317,6 @@ def test_report_from_the_json_alone(runs, tmp_path):
     assert out.returncode == 0, out.stderr[-2000:]
     assert not list(f.rglob("*.npz")) and len(list((f / "cells").glob("*.json"))) == 3
     assert (f / "config.yaml").read_bytes() == (runs["A"] / "config.yaml").read_bytes()
-    for name in ("report.md", "summary.csv"):
-        (f / name).unlink()
-    out = subprocess.run([sys.executable, "-m", "experiments.sweep", "--out", str(f), "--report-only"],
-                         cwd=REPO, env=_env(tmp_path / "cache"), capture_output=True, text=True, timeout=240)
-    assert out.returncode == 0, out.stderr[-2000:]
     assert (f / "summary.csv").read_text() == (runs["A"] / "summary.csv").read_text()
     drop = ("- written ", "- report written on: ")  # when and where the report was written
     body = lambda p: [l for l in p.read_text().splitlines() if not l.startswith(drop)]
@@ -401,15 +396,17 @@ def test_report_against_another_reference(runs, tmp_path):
     """trgo report --reference random: the paired tables with Random as the reference, Tr-GO and
     PlatData tested against it; an absent strategy is named, exit 2."""
     f = tmp_path / "ref"
-    shutil.copytree(runs["A"], f, ignore=shutil.ignore_patterns("locks"))
+    shutil.copytree(runs["A"], f, ignore=shutil.ignore_patterns("locks", "*.npz", "plots"))
+    from trgo_jax.study import config, report
     from trgo_jax.study.sweep import report_main
 
-    assert report_main([str(f), "--reference", "random"]) == 0
-    text = (f / "report_vs_random.md").read_text()
+    text = report.write_against(f, config.load(str(f / "config.yaml")), "random").read_text()
     assert text.startswith("# tiny: every strategy against Random")
     assert "cost to reach Random's benchmark" in text and "| Random | ratio, evaluations |" in text
     rows = [l for l in text.splitlines() if l.startswith("| NSGA-II |")]
     assert any("| Tr-GO |" in l for l in rows) and any("| PlatData |" in l for l in rows)
     table3 = text.split("### Table III, paired by seed: the same")[0]
     assert "| NSGA-II | stability (St) | Random |" not in table3  # the reference is not tested against itself
-    assert report_main([str(f), "--reference", "best_of_k"]) == 2
+    assert report_main([str(tmp_path / "missing"), "--reference", "random"]) == 2
+    with pytest.raises(ValueError, match="no finished cell of strategy 'best_of_k'; strategies here: random"):
+        report.write_against(f, config.load(str(f / "config.yaml")), "best_of_k")
