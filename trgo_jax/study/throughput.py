@@ -60,17 +60,19 @@ def load(root: Path) -> list[dict]:
 
 def totals(records: list[dict]) -> list[dict]:
     """Per (machine, backend, impl): wall time, gaits, steps and sustained steps/s over all its
-    sweep processes, and the steps-weighted steady pool rate where one was measured."""
+    sweep processes; ``compile_s`` the pools' compile time (None where no record has pool phases:
+    the native path does not count it)."""
     by: dict[tuple, dict] = {}
     for r in records:
         k = (r["machine"], r["backend"], r.get("impl", "jax"))
         t = by.setdefault(k, {"machine": k[0], "backend": k[1], "impl": k[2], "processes": 0, "wall_s": 0.0,
-                              "gaits": 0, "steps": 0, "compile_s": 0.0})
+                              "gaits": 0, "steps": 0, "compile_s": None})
         t["processes"] += 1
         t["wall_s"] += r["wall_s"]
         t["gaits"] += r["gaits"]
         t["steps"] += r["steps"]
-        t["compile_s"] += sum(p.get("compile_s", 0.0) for p in r.get("phases", []))
+        if r.get("phases"):  # the batched path counts compilation; the others do not
+            t["compile_s"] = (t["compile_s"] or 0.0) + sum(p.get("compile_s", 0.0) for p in r["phases"])
     for t in by.values():
         t["steps_per_s"] = t["steps"] / t["wall_s"] if t["wall_s"] > 0 else 0.0
     return list(by.values())
@@ -82,7 +84,7 @@ def section(root: Path) -> list[str]:
     if not recs:
         return []
     rows = [[t["machine"], t["backend"] + (f" ({t['impl']})" if t["backend"] == "mjx" else ""),
-             str(t["processes"]), fmt_num(t["wall_s"], "s"), fmt_num(t["compile_s"], "s"), f"{t['gaits']:,}",
+             str(t["processes"]), fmt_num(t["wall_s"], "s"), "–" if t["compile_s"] is None else fmt_num(t["compile_s"], "s"), f"{t['gaits']:,}",
              f"{t['steps']:,}", f"{t['steps_per_s']:,.0f}"] for t in totals(recs)]
     return ["## Throughput", "",
             md_table(["machine", "backend", "sweep processes", "wall s", "of which compiling s", "gaits simulated",
