@@ -18,11 +18,14 @@ import numpy as np
 
 from . import integrity
 
+# f1_mean/f2_mean: over the whole population, the penalty included; *_walking: over the rows that
+# neither fell nor reversed, with their share walking_fraction (NaN means where none walks)
 HISTORY_KEYS = ("gen", "evals", "wall_s", "f1_mean", "f2_mean", "f1_min", "f2_min", "hv",
-                "success_rate", "offspring_success_rate", "front_size", "F")  # F: (N, 2) population objectives
+                "success_rate", "offspring_success_rate", "front_size", "f1_mean_walking", "f2_mean_walking",
+                "walking_fraction", "F")  # F: (N, 2) population objectives
 METRIC_KEYS = ("wv", "fs", "dtheta", "dx", "dy", "displacement", "fell", "reversed", "reached", "success", "stuck",
                "body_contact")
-VERSION = 1
+VERSION = 2  # 2: the walking means and share in the history
 
 
 @dataclass

@@ -76,6 +76,10 @@ def record(h: dict, gen: int, evals: int, wall: float, F_all: np.ndarray, valid:
     h["success_rate"].append(float(np.mean(pm["success"])))
     h["offspring_success_rate"].append(float(np.mean(offspring_success)))
     h["front_size"].append(int(np.sum(first_front(F))))
+    walking = ~(np.asarray(pm["fell"], bool) | np.asarray(pm["reversed"], bool)) & np.all(np.isfinite(F), axis=1)
+    h["f1_mean_walking"].append(float(F[walking, 0].mean()) if walking.any() else float("nan"))
+    h["f2_mean_walking"].append(float(F[walking, 1].mean()) if walking.any() else float("nan"))
+    h["walking_fraction"].append(float(walking.mean()))
     # float32: the objectives come from float32 populations, so nothing is lost
     h["F"].append(np.where(valid[:, None], F_all, np.nan).astype(np.float32))
 
