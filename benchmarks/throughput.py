@@ -2,6 +2,8 @@
 
     python -m benchmarks.throughput                      # small CPU default (about a minute)
     python -m benchmarks.throughput --variants "default;contact=feet"   # what whole-body contact costs
+    python -m benchmarks.throughput --backends mjx --mjx-batches 32 --solvers 8:8 \
+        --variants "impl=jax,collider=proxies;impl=jax,contact=feet"          # MJX-JAX's contact proxies
     python -m benchmarks.throughput --backends mjx --batches 1024,4096,8192,16384 --terrains E1
     python -m benchmarks.throughput --solvers 100:50,4:8,2:4 --fidelity 256   # GPU tuning
 
@@ -156,7 +158,7 @@ def parse_variant(text: str) -> tuple[str, dict]:
             physics[k] = float(v)
         elif k == "max_contacts":
             physics[k] = int(v)
-        elif k == "contact":
+        elif k in ("contact", "collider"):
             physics[k] = v
         elif k == "unroll":
             kw["unroll"] = int(v)
@@ -164,7 +166,7 @@ def parse_variant(text: str) -> tuple[str, dict]:
             kw["impl"] = v
         else:
             raise SystemExit(f"--variants: unknown key {k!r}; allowed: dt, joint_limits, cone, solver, foot_radius, "
-                             "max_contacts, contact, unroll, impl")
+                             "max_contacts, contact, collider, unroll, impl")
     if physics:
         kw["physics"] = physics
     return text, kw

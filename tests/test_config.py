@@ -49,6 +49,18 @@ def test_robot_field_is_checked():
     assert config.validate({**raw, "robot": "quadruped", "sampling": "trot"}).robot == "quadruped"
 
 
+def test_physics_options_are_checked_by_name():
+    raw = config.resolve(config._find("demo"))
+    sim = lambda physics: {**raw, "simulation": {**raw.get("simulation", {}), "physics": physics}}
+    with pytest.raises(config.ConfigError, match=r"simulation\.physics\.collider.*auto, exact, proxies"):
+        config.validate(sim({"collider": "spheres"}))
+    with pytest.raises(config.ConfigError, match=r"simulation\.physics\.contact.*body, feet"):
+        config.validate(sim({"contact": "torso"}))
+    with pytest.raises(config.ConfigError, match=r"simulation\.physics\.contacts.*collider"):
+        config.validate(sim({"contacts": 12}))
+    assert config.validate(sim({"collider": "proxies"})).simulation["physics"] == {"collider": "proxies"}
+
+
 def test_the_ablation_config_runs_every_strategy_of_the_registry():
     from trgo_jax import transfer
 

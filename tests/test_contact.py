@@ -98,13 +98,17 @@ def _run_native(contact="body"):
     return out
 
 
-@functools.lru_cache(maxsize=1)
-def _run_mjx():
+# MJX-JAX's colliders: sphere proxies (its default) and the exact geoms (a compile of minutes here)
+MJX_COLLIDERS = ["proxies", pytest.param("exact", marks=pytest.mark.slow)]
+
+
+@functools.lru_cache(maxsize=2)
+def _run_mjx(collider="proxies"):
     """The same scenarios on MJX-JAX, one compiled rollout for all (terrain and initial state
     are arguments)."""
     out = {}
     for name, (ter, state, x) in _scenarios().items():
-        ev = make_evaluator(ter, backend="mjx", episode_s=EPISODE)
+        ev = make_evaluator(ter, backend="mjx", episode_s=EPISODE, physics={"collider": collider})
         d = mujoco.MjData(ev.model)
         d.qpos[:] = _states(ev.model)[state]
         mujoco.mj_forward(ev.model, d)
@@ -164,8 +168,9 @@ def test_native_contact_counts_stay_within_mujocos_cap(native_runs):
         assert np.all(sens[:, robot.SENSOR_TOUCH][:, 0] <= cap)
 
 
-def test_mjx_whole_body_contact():
-    runs = _run_mjx()
+@pytest.mark.parametrize("collider", MJX_COLLIDERS)
+def test_mjx_whole_body_contact(collider):
+    runs = _run_mjx(collider)
     _check_physics(runs, "mjx")
     # the stopped leg moves the torso as in C MuJoCo (short-horizon parity of the sweep)
     native_sweep = _run_native("body")["sweep"][0]
@@ -173,8 +178,9 @@ def test_mjx_whole_body_contact():
     assert err < 0.01, err
 
 
-def test_mjx_contacts_never_exceed_the_cap():
-    runs = _run_mjx()
+@pytest.mark.parametrize("collider", MJX_COLLIDERS)
+def test_mjx_contacts_never_exceed_the_cap(collider):
+    runs = _run_mjx(collider)
     for name, (sens, _, slots) in runs.items():
         assert slots == mjx_backend.MJX_MAX_CONTACTS
         assert np.all(sens[:, robot.SENSOR_TOUCH][:, 0] <= mjx_backend.MJX_MAX_CONTACTS), name

@@ -22,6 +22,7 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
+from trgo_jax.robots import proxies
 from trgo_jax.robots.base import SensorLayout
 
 HFIELD_Z = 1.6  # m, elevation range of the heightfield
@@ -34,6 +35,9 @@ PARK_DEPTH = 100.0
 SOLVERS = ("Newton", "CG")
 CONTACTS = ("body", "feet")  # which robot geoms collide with the terrain: all of them, or the feet
 CONES = ("pyramidal", "elliptic")
+# which geoms carry the robot's terrain contact: the robot's own ("exact"), or spheres standing for
+# its capsules and boxes (trgo_jax.robots.proxies), cheap for MJX-JAX's heightfield collider
+COLLIDERS = ("exact", "proxies")
 
 
 def check_options(solver: str, cone: str, max_contacts, terrains, contact: str) -> None:
@@ -48,6 +52,17 @@ def check_options(solver: str, cone: str, max_contacts, terrains, contact: str) 
         raise ValueError(f"terrains must be a positive integer, got {terrains!r}")
     if contact not in CONTACTS:
         raise ValueError(f"contact must be one of {CONTACTS}, got {contact!r}")
+
+
+def compile_model(xml: str, collider: str = "exact",
+                  layout: proxies.ProxyLayout = proxies.ProxyLayout()) -> mujoco.MjModel:
+    """``xml`` compiled with the robot's own geoms colliding (``"exact"``) or with sphere proxies
+    laid out by ``layout`` in place of its colliding capsules and boxes (``"proxies"``)."""
+    if collider not in COLLIDERS:
+        raise ValueError(f"collider must be one of {COLLIDERS}, got {collider!r}")
+    if collider == "exact":
+        return mujoco.MjModel.from_xml_string(xml)
+    return proxies.compile_with_proxies(xml, layout)
 
 
 def options_xml(timestep: float, solver: str, cone: str, solver_iterations: int, ls_iterations: int,

@@ -20,7 +20,10 @@ is the mirror image of the left). Joint conventions, the same on both sides:
 Every robot geom collides with the terrain (``contact="body"``, the default): the torso box, the
 coxa, femur and tibia capsules and the sphere feet, so that rocks trip the legs and can
 high-centre the body; no robot geom collides with another (no self-collision). ``contact="feet"``
-keeps only the feet, a lighter model for speed studies and plumbing tests. The contact counts are
+keeps only the feet, a lighter model for speed studies and plumbing tests. ``collider="proxies"``
+lets spheres (:data:`PROXIES`, :mod:`trgo_jax.robots.proxies`) carry the torso's and the leg
+segments' contact in place of the box and capsules, which MJX-JAX's heightfield collider makes
+expensive; ``trgo_jax.sim.pick_collider`` chooses it for MJX-JAX. The contact counts are
 bounded per backend (``trgo_jax.sim.mjx_backend``: MJX-JAX keeps the deepest
 ``MJX_MAX_CONTACTS``, MuJoCo Warp's buffer holds ``WARP_CONTACTS_PER_WORLD`` a world; C MuJoCo caps
 a heightfield pair at ``mjMAXCONPAIR``). Contact sensors count the robot's contacts and each
@@ -50,6 +53,7 @@ import mujoco
 import numpy as np
 
 import trgo_jax.robots.arena as arena
+from trgo_jax.robots import proxies
 from trgo_jax.robots.base import Robot
 from trgo_jax.robots.sinusoid import SinusoidalGait
 
@@ -62,6 +66,11 @@ HIP_X = (0.30, 0.0, -0.30)  # front, middle, rear
 
 SERVOS = arena.Servos(kp=60.0, force_limit=15.0, damping=1.5, armature=0.02)
 KP, FORCE_LIMIT, DAMPING, ARMATURE = SERVOS.kp, SERVOS.force_limit, SERVOS.damping, SERVOS.armature
+
+# Contact proxies (collider="proxies"): 6 spheres a leg (hip, coxa-femur joint, femur middle, knee,
+# two on the tibia; the foot covers its end) and 53 under the torso's bottom face, 95 spheres with
+# the feet, every one within a 2 x 2 cell subgrid of MJX-JAX's heightfield collider on 4.7 cm cells.
+PROXIES = proxies.ProxyLayout(capsule_pitch=0.06, box_radius=0.02, box_edge_pitch=0.06, box_interior_pitch=0.12)
 
 TIMESTEP = 0.005  # s
 FRICTION = 1.0
@@ -236,7 +245,8 @@ def standing_height(half_size: float, grid: int, foot_radius: float = FOOT_RADIU
 def build_model(terrain, solver_iterations: int = 100, ls_iterations: int = 50,
                 timestep: float = TIMESTEP, solver: str = "Newton", cone: str = "pyramidal",
                 joint_limits: bool = True, foot_radius: float = FOOT_RADIUS,
-                max_contacts: int | None = None, terrains: int = 1, contact: str = "body") -> mujoco.MjModel:
+                max_contacts: int | None = None, terrains: int = 1, contact: str = "body",
+                collider: str = "exact") -> mujoco.MjModel:
     """The hexapod on ``terrain`` (a :class:`trgo_jax.terrains.Terrain` or anything with
     ``heights (R, C)`` in metres and ``half_size``), as a compiled ``mujoco.MjModel``.
 
@@ -249,17 +259,21 @@ def build_model(terrain, solver_iterations: int = 100, ls_iterations: int = 50,
 
     ``terrains`` > 1: room for that many terrains of this grid, ``terrain`` in the first slot
     (:func:`mjcf`; fill the others with :func:`set_slot_heights`).
+
+    ``collider``: ``"exact"`` (the geoms above collide) or ``"proxies"`` (spheres laid out by
+    :data:`PROXIES` collide in place of the torso box and the leg capsules:
+    :mod:`trgo_jax.robots.proxies`).
     """
     heights, half = arena.terrain_heights(terrain)
     grid = heights.shape[0]
     # The keyframe stands on z = 0 for every terrain; initial_qpos() lifts it above the terrain.
     # (key_qpos is a static field of an MJX model: a terrain-dependent value would recompile.)
     z0 = standing_height(half, grid, foot_radius)
-    m = mujoco.MjModel.from_xml_string(
+    m = arena.compile_model(
         mjcf(half, grid, torso_z=z0, solver_iterations=solver_iterations, ls_iterations=ls_iterations,
              timestep=timestep, solver=solver, cone=cone, joint_limits=joint_limits,
-             foot_radius=foot_radius, max_contacts=max_contacts, terrains=terrains, contact=contact)
-    )
+             foot_radius=foot_radius, max_contacts=max_contacts, terrains=terrains, contact=contact),
+        collider, PROXIES)
     arena.fill_heights(m, heights)
     return m
 
@@ -299,6 +313,6 @@ ROBOT = Robot(
     name="hexapod", n_params=N_PARAMS, n_actuators=N_JOINTS, build_model=build_model, targets=GAIT.targets,
     initial_qpos=initial_qpos, sensors=SENSORS, sample=sample, template=tripod, standing=standing,
     fall_tilt_deg=FALL_TILT_DEG, timestep=TIMESTEP,
-    physics_options=("solver", "cone", "joint_limits", "foot_radius", "max_contacts", "contact"),
+    physics_options=("solver", "cone", "joint_limits", "foot_radius", "max_contacts", "contact", "collider"),
     sample_modes=SAMPLE_MODES,
 )

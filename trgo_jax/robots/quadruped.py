@@ -114,15 +114,17 @@ def standing_height(half_size: float, grid: int) -> float:
 
 def build_model(terrain, solver_iterations: int = 100, ls_iterations: int = 50, timestep: float = TIMESTEP,
                 solver: str = "Newton", cone: str = "pyramidal", max_contacts: int | None = None,
-                terrains: int = 1, contact: str = "body") -> mujoco.MjModel:
+                terrains: int = 1, contact: str = "body", collider: str = "exact") -> mujoco.MjModel:
     """The quadruped on ``terrain`` (anything with ``heights (G, G)`` m and ``half_size``), as a
-    compiled ``mujoco.MjModel``; keyframe ``home`` stands on z = 0 (:func:`initial_qpos` lifts it)."""
+    compiled ``mujoco.MjModel``; keyframe ``home`` stands on z = 0 (:func:`initial_qpos` lifts it).
+    ``collider="proxies"``: spheres collide in place of the torso box and the leg capsules
+    (:mod:`trgo_jax.robots.proxies`, its default layout)."""
     heights, half = arena.terrain_heights(terrain)
     z0 = standing_height(half, heights.shape[0])
-    m = mujoco.MjModel.from_xml_string(
+    m = arena.compile_model(
         mjcf(half, heights.shape[0], torso_z=z0, solver_iterations=solver_iterations, ls_iterations=ls_iterations,
              timestep=timestep, solver=solver, cone=cone, max_contacts=max_contacts, terrains=terrains,
-             contact=contact))
+             contact=contact), collider)
     arena.fill_heights(m, heights)
     return m
 
@@ -165,6 +167,6 @@ def sample(key: jax.Array, n: int, mode: str = "trot", sigma: float = 0.15) -> n
 ROBOT = Robot(
     name="quadruped", n_params=N_PARAMS, n_actuators=N_JOINTS, build_model=build_model, targets=GAIT.targets,
     initial_qpos=initial_qpos, sensors=SENSORS, sample=sample, template=trot, standing=standing,
-    fall_tilt_deg=FALL_TILT_DEG, timestep=TIMESTEP, physics_options=("solver", "cone", "max_contacts", "contact"),
+    fall_tilt_deg=FALL_TILT_DEG, timestep=TIMESTEP, physics_options=("solver", "cone", "max_contacts", "contact", "collider"),
     sample_modes=SAMPLE_MODES,
 )

@@ -7,6 +7,8 @@ per-individual metrics) out.
 """
 
 from trgo_jax.objectives import Evaluation
-from trgo_jax.sim.evaluator import BACKENDS, IMPLS, Evaluator, make_evaluator, pick_backend, pick_impl
+from trgo_jax.sim.evaluator import (BACKENDS, COLLIDERS, IMPLS, Evaluator, make_evaluator, pick_backend, pick_collider,
+                                    pick_impl)
 
-__all__ = ["BACKENDS", "IMPLS", "Evaluation", "Evaluator", "make_evaluator", "pick_backend", "pick_impl"]
+__all__ = ["BACKENDS", "COLLIDERS", "IMPLS", "Evaluation", "Evaluator", "make_evaluator", "pick_backend", "pick_collider",
+           "pick_impl"]

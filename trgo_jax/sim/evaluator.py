@@ -18,6 +18,7 @@ from trgo_jax.robots import DEFAULT_ROBOT, Robot, get_robot
 
 BACKENDS = ("auto", "mjx", "native")
 IMPLS = ("auto", "jax", "warp")  # MJX's implementations (backend mjx); see pick_impl
+COLLIDERS = ("auto", "exact", "proxies")  # physics option collider; see pick_collider
 SAMPLE_HZ = 100.0  # IMU sampling rate of the objectives (paper: 100 Hz)
 # Decision vectors within this of the unit box are clipped into it (float round-off of a
 # variation operator, a float32 round trip), farther ones refused.
@@ -76,6 +77,24 @@ def pick_impl(impl: str = "auto", backend: str = "mjx", device_kind: str | None 
     return "warp" if warp_installed and "nvidia" in device_kind.lower() else "jax"
 
 
+def pick_collider(collider: str = "auto", backend: str = "native", impl: str = "jax",
+                  contact: str = "body") -> str:
+    """Which geoms carry the robot's terrain contact (the physics option ``collider``): ``"exact"``,
+    the robot's own, or ``"proxies"``, spheres in place of its capsules and boxes
+    (:mod:`trgo_jax.robots.proxies`).
+
+    ``auto``: proxies for MJX-JAX (``backend="mjx"``, ``impl="jax"``) with the whole body in
+    contact, whose heightfield collider tests every prism of a geom's square subgrid (the proxy
+    model runs 3x faster there, docs/simulation.md); the exact geoms for C MuJoCo and MuJoCo Warp,
+    which prune prisms by bounding box, and for the feet-only model (its feet are spheres already).
+    An explicit choice is kept on every backend."""
+    if collider not in COLLIDERS:
+        raise ValueError(f"collider must be one of {', '.join(COLLIDERS)}, got {collider!r}")
+    if collider != "auto":
+        return collider
+    return "proxies" if backend == "mjx" and impl == "jax" and contact == "body" else "exact"
+
+
 @dataclasses.dataclass
 class Evaluator:
     """``F, metrics = ev(X)``: an :class:`~trgo_jax.objectives.Evaluation` of gaits of ``robot``.
@@ -104,6 +123,7 @@ class Evaluator:
     sim_seconds: float = 0.0
     steps_per_episode: int = 0
     impl: str = "jax"  # mjx: MJX's implementation ("jax" or "warp")
+    collider: str = "exact"  # which geoms carry the terrain contact: "exact" or "proxies" (pick_collider)
     episode: Any = None  # the static episode settings (trgo_jax.sim.mjx_backend.Episode)
 
     @property
@@ -191,8 +211,9 @@ def make_evaluator(
     ``chunk``: individuals per rollout call (bounds memory). ``timestep``: physics step (s,
     default the robot's); it must divide the 10 ms sampling period. ``physics``: extra options of
     the robot's ``build_model`` (its ``physics_options``; the hexapod's: ``contact`` "body" or
-    "feet", ``solver``, ``cone``, ``joint_limits``, ``foot_radius``, ``max_contacts``) for speed
-    and fidelity studies. ``unroll`` (``mjx``): loop unrolling of the
+    "feet", ``collider`` "auto", "exact" or "proxies" (:func:`pick_collider`; default auto:
+    sphere proxies on MJX-JAX, the exact geoms elsewhere), ``solver``, ``cone``, ``joint_limits``,
+    ``foot_radius``, ``max_contacts``) for speed and fidelity studies. ``unroll`` (``mjx``): loop unrolling of the
     rollout, a speed study.
     ``impl`` (``mjx``): MJX's implementation, ``"jax"``, ``"warp"`` (MuJoCo Warp through MJX:
     NVIDIA GPUs or the CPU; needs ``warp-lang``, the ``warp`` extra) or ``"auto"`` (default: Warp
@@ -236,6 +257,10 @@ def make_evaluator(
     if unknown:
         raise ValueError(f"unknown physics options {sorted(unknown)} for robot {robot.name!r}; "
                          f"allowed: {', '.join(robot.physics_options)}")
+    collider = "exact"
+    if "collider" in robot.physics_options:
+        collider = pick_collider(physics.get("collider", "auto"), backend, impl, physics.get("contact", "body"))
+        physics["collider"] = collider
     from trgo_jax.sim.mjx_backend import Episode
 
     episode = Episode(samples=int(round(episode_s * SAMPLE_HZ)), sub=int(round(1.0 / (SAMPLE_HZ * timestep))),
@@ -254,7 +279,7 @@ def make_evaluator(
         run, fn, traj, steps = mjx_backend.make_run(impl=impl, **common)
     return Evaluator(terrain=terrain, backend=backend, episode_s=episode_s, omega=omega, penalty=penalty,
                      solver=solver, rollout=run, fn=fn, sensor_rollout=traj, steps_per_episode=steps,
-                     model=run.model, robot=robot, impl=impl, episode=episode)
+                     model=run.model, robot=robot, impl=impl, collider=collider, episode=episode)
 
 
 def samples_to_metrics(episode):

@@ -122,6 +122,24 @@ def _check_kwargs(field_name: str, kwargs: Any, fn) -> dict:
     return dict(kwargs)
 
 
+def _check_physics(physics: Any, robot) -> None:
+    """simulation.physics: options of the robot's model (its ``physics_options``), the named ones
+    among their allowed values."""
+    from trgo_jax.robots import arena
+    from trgo_jax.sim.evaluator import COLLIDERS
+
+    if not isinstance(physics, dict):
+        _fail("simulation.physics", physics, f"a mapping of {robot.name} physics options: "
+              + ", ".join(robot.physics_options))
+    for key in physics:
+        if key not in robot.physics_options:
+            _fail(f"simulation.physics.{key}", key, ", ".join(robot.physics_options))
+    choices = {"collider": COLLIDERS, "contact": arena.CONTACTS, "solver": arena.SOLVERS, "cone": arena.CONES}
+    for key, allowed in choices.items():
+        if key in physics and physics[key] not in allowed:
+            _fail(f"simulation.physics.{key}", physics[key], ", ".join(allowed))
+
+
 def validate(raw: dict, *, check_modules: bool = True) -> SweepConfig:
     """Validate a raw YAML mapping and resolve defaults. Raises ConfigError.
 
@@ -194,6 +212,8 @@ def validate(raw: dict, *, check_modules: bool = True) -> SweepConfig:
         _fail("sampling", sampling, ", ".join(modes))
     if "robot" in simulation:
         _fail("simulation.robot", simulation["robot"], "the top-level field robot instead")
+    if "physics" in simulation:
+        _check_physics(simulation["physics"], robots.get_robot(robot))
     source = SourceConfig(
         terrain=src_terrain,
         algorithm=src_alg,
