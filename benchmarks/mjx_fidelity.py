@@ -4,12 +4,18 @@ For N random gaits (5 s episodes) on one terrain: Spearman rank correlation of f
 ``mjx`` setting against C MuJoCo (``native``, 100:50, with the setting's contact model: a
 ``contact=feet`` setting against feet-only C MuJoCo) and against the first setting listed (the
 GPU default before 8:8), and how many gaits' objectives are bit-identical to it. A setting is
-``ITER:LS`` with an optional ``benchmarks.throughput`` variant, e.g. ``8:16,max_contacts=12``.
+``ITER:LS`` with an optional ``benchmarks.throughput`` variant, e.g. ``8:16,max_contacts=12``, and
+each row names the collider it resolved to (``collider=proxies``: MJX-JAX's default).
 Unlike ``benchmarks.throughput --fidelity`` (C MuJoCo, whose solver stops at convergence), this
 sees MJX's fixed iteration counts.
 
     python -m benchmarks.mjx_fidelity E2 128 --settings "8:16;8:16,max_contacts=12;8:8;8:4"
     python -m benchmarks.mjx_fidelity E2 2048 --settings "8:8;100:50,impl=warp" --repeat-check
+    python -m benchmarks.mjx_fidelity E2 256 --settings "8:8,collider=proxies;native,collider=proxies"
+
+A setting ``native,...`` is C MuJoCo at its default solver with that variant (the proxies' geometry
+alone, without MJX's numerics). The reference is always the setting's contact model with the
+robot's exact geoms (C MuJoCo's default collider).
 
 ``--repeat-check`` evaluates each setting a second time and reports how the two evaluations agree:
 rows bit-identical, rank correlation, and the median and largest relative change of f1 / f2 (a
@@ -35,9 +41,12 @@ from trgo_jax import gait
 from trgo_jax.sim.evaluator import make_evaluator
 
 
-def parse_setting(text: str) -> tuple[int, int, dict]:
-    """``"8:16,max_contacts=12"`` -> (8, 16, make_evaluator kwargs of the variant)."""
+def parse_setting(text: str) -> tuple[int | None, int | None, dict]:
+    """``"8:16,max_contacts=12"`` -> (8, 16, make_evaluator kwargs of the variant);
+    ``"native,collider=proxies"`` -> (None, None, kwargs): C MuJoCo at its default solver."""
     head, _, variant = text.strip().partition(",")
+    if head == "native":
+        return None, None, parse_variant(variant)[1]
     it, ls = (int(v) for v in head.split(":"))
     return it, ls, parse_variant(variant)[1]
 
@@ -72,15 +81,16 @@ def main(argv: list[str] | None = None) -> None:
     for text in args.settings.split(";"):
         it, ls, kw = parse_setting(text)
         t0 = time.perf_counter()
-        ev = make_evaluator(args.terrain, backend="mjx", episode_s=5.0, solver_iterations=it, ls_iterations=ls,
-                            **kw)
+        ev = make_evaluator(args.terrain, backend="mjx" if it else "native", episode_s=5.0, solver_iterations=it,
+                            ls_iterations=ls, **kw)
         F = ev(X)[0]
         wall = time.perf_counter() - t0
         rho = lambda A: " / ".join(f"{spearmanr(A[:, k], F[:, k]).statistic:.3f}" for k in (0, 1))
         again = repeat_columns(F, ev(X)[0], rho) if args.repeat_check else ""
         first = F if first is None else first
         same = int(np.all(F == first, axis=1).sum())
-        label = text if "impl=" in text else f"{text},impl={ev.impl}"  # impl 'auto' resolved
+        label = text if "impl=" in text or ev.backend == "native" else f"{text},impl={ev.impl}"  # 'auto' resolved
+        label += "" if "collider=" in text else f",collider={ev.collider}"
         print(f"| {label} | {wall:.0f} | {rho(reference(kw))} | {rho(first)} | {same} of {args.n} |{again}", flush=True)
 
 

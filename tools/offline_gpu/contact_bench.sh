@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Whole-body contact on an NVIDIA GPU: the Warp tests, throughput before/after (t, p, j, n), fidelity
+# Whole-body contact on an NVIDIA GPU: the Warp tests, throughput before/after (t, p, j, n; j: MJX-JAX's
+# exact geoms, its sphere proxies and feet only, and the proxies' rank fidelity against C MuJoCo), fidelity
 # of Warp against C MuJoCo (f), terrain calibration with Warp and C MuJoCo (d), contacts per world (c),
 # the time of each of MuJoCo Warp's functions in a step (w).
 # Usage on the offline GPU host, after job_env.sh and warp_install.sh:
@@ -19,8 +20,10 @@ for s in $steps; do
        --solvers 100:50 --repeat 2 --variants "impl=warp" --no-reference --out $R/tp_warp_body 2>&1 | q | tail -8
      timeout 200 python3 -m benchmarks.throughput --backends mjx --mjx-batches 24576 --terrains E2,E1 --episode 5 \
        --solvers 100:50 --repeat 2 --variants "impl=warp,contact=feet" --no-reference --out $R/tp_warp_feet 2>&1 | q | tail -6 ;;
-  j) timeout 400 python3 -m benchmarks.throughput --backends mjx --mjx-batches 8192 --terrains E2 --episode 2 \
-       --solvers 8:8 --repeat 1 --variants "impl=jax;impl=jax,contact=feet" --no-reference --out $R/tp_jax 2>&1 | q | tail -12 ;;
+  j) timeout 900 python3 -m benchmarks.throughput --backends mjx --mjx-batches 8192 --terrains E2,E1 --episode 2 \
+       --solvers 8:8 --repeat 1 --variants "impl=jax,collider=exact;impl=jax,collider=proxies;impl=jax,contact=feet" \
+       --no-reference --out $R/tp_jax 2>&1 | q | tail -12
+     for t in E1 E2; do timeout 600 python3 -m benchmarks.mjx_fidelity $t 1024 --settings "8:8,impl=jax,collider=proxies" 2>&1 | q | tee $R/fidelity_jax_proxies_$t.md | tail -4; done ;;
   n) timeout 300 python3 -m benchmarks.throughput --backends native --batches 1024 --terrains E1,E2 --episode 5 \
        --repeat 1 --variants "default;contact=feet" --out $R/tp_native 2>&1 | q | tail -20 ;;
   f) for t in E1 E2; do timeout 300 python3 -m benchmarks.mjx_fidelity $t 1024 --settings "100:50,impl=warp" 2>&1 | q | tee $R/fidelity_warp_$t.md | tail -8; done ;;
