@@ -12,8 +12,8 @@ percentile and maximum per world, and the share of samples at each cap:
   are what the caps of the batched simulators are measured against: the share of its samples
   above MuJoCo Warp's ``WARP_CONTACTS_PER_WORLD`` is what Warp's buffer would drop;
 - MJX-JAX emits 4 slots per heightfield pair and keeps the ``MJX_MAX_CONTACTS`` deepest: run
-  with ``--max-contacts 100`` (every slot of the 25 robot geoms) to see how often more than the
-  cap are active, and with the default to see the cap at work.
+  with ``--max-contacts 244`` (every slot of the 61 proxy spheres, MJX-JAX's default collider) to
+  see how often more than the cap are active, and with the default to see the cap at work.
 
 Writes ``OUT.json`` and ``OUT.md`` (default ``runs/benchmarks/contacts-<backend>-<device>``).
 """
@@ -36,7 +36,8 @@ from trgo_jax.sim import make_evaluator, mjx_backend
 
 
 def measure(name: str, X: np.ndarray, args) -> dict:
-    physics = {} if args.max_contacts is None else {"max_contacts": args.max_contacts}
+    physics = ({} if args.max_contacts is None else {"max_contacts": args.max_contacts}) | (
+        {} if args.collider == "auto" else {"collider": args.collider})
     ev = make_evaluator(name, backend=args.backend, impl=args.impl, episode_s=args.episode, physics=physics)
     t0 = time.perf_counter()
     sens = np.asarray(ev.sensor_rollout(ev.validate(X)))
@@ -44,7 +45,8 @@ def measure(name: str, X: np.ndarray, args) -> dict:
     touch = sens[..., robot.SENSOR_TOUCH]
     total = touch[..., 0]
     body = total - touch[..., 1:].sum(-1)
-    row = {"terrain": name, "backend": ev.backend, "impl": ev.impl, "gaits": len(X), "samples": total.size,
+    row = {"terrain": name, "backend": ev.backend, "impl": ev.impl, "collider": ev.collider, "gaits": len(X),
+           "samples": total.size,
            "mean": float(total.mean()), "p99": float(np.percentile(total, 99)), "max": int(total.max()),
            "body_mean": float(body.mean()), "body_max": int(body.max()), "wall_s": wall}
     for cap_name, cap in (("mjx_cap", mjx_backend.MJX_MAX_CONTACTS), ("warp_cap", mjx_backend.WARP_CONTACTS_PER_WORLD)):
@@ -58,11 +60,12 @@ def markdown(result: dict) -> str:
              f"`{result['command']}`, {result['date']}. {result['gaits']} random tripod-like gaits, "
              f"{result['episode_s']} s, contact counts at every 100 Hz sample. Caps: MJX-JAX keeps "
              f"{result['mjx_cap']}, MuJoCo Warp's buffer holds {result['warp_cap']} a world.", "",
-             "| terrain | backend | impl | mean | p99 | max | non-foot mean | non-foot max | "
+             "| terrain | backend | impl | collider | mean | p99 | max | non-foot mean | non-foot max | "
              "share > MJX cap | share > Warp cap |",
-             "| --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+             "| --- | --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
     for r in result["rows"]:
-        lines.append(f"| {r['terrain']} | {r['backend']} | {r['impl']} | {r['mean']:.1f} | {r['p99']:.0f} | "
+        lines.append(f"| {r['terrain']} | {r['backend']} | {r['impl']} | {r.get('collider', 'exact')} | "
+                     f"{r['mean']:.1f} | {r['p99']:.0f} | "
                      f"{r['max']} | {r['body_mean']:.2f} | {r['body_max']} | {r['over_mjx_cap']:.4f} | "
                      f"{r['over_warp_cap']:.4f} |")
     return "\n".join(lines) + "\n"
@@ -76,6 +79,7 @@ def main(argv=None) -> dict:
     p.add_argument("--gaits", type=int, default=64)
     p.add_argument("--episode", type=float, default=2.0)
     p.add_argument("--max-contacts", type=int, default=None, help="MJX-JAX's cap (default MJX_MAX_CONTACTS)")
+    p.add_argument("--collider", default="auto", help="auto, exact or proxies (trgo_jax.sim.pick_collider)")
     p.add_argument("--out", default=None)
     args = p.parse_args(argv)
     dev = device_name()

@@ -21,7 +21,7 @@ for s in $steps; do
      timeout 200 python3 -m benchmarks.throughput --backends mjx --mjx-batches 24576 --terrains E2,E1 --episode 5 \
        --solvers 100:50 --repeat 2 --variants "impl=warp,contact=feet" --no-reference --out $R/tp_warp_feet 2>&1 | q | tail -6 ;;
   j) timeout 900 python3 -m benchmarks.throughput --backends mjx --mjx-batches 8192 --terrains E2,E1 --episode 2 \
-       --solvers 8:8 --repeat 1 --variants "impl=jax,collider=exact;impl=jax,collider=proxies;impl=jax,contact=feet" \
+       --solvers 8:8 --repeat 1 --variants "impl=jax,collider=exact,max_contacts=48;impl=jax,collider=proxies;impl=jax,contact=feet" \
        --no-reference --out $R/tp_jax 2>&1 | q | tail -12
      for t in E1 E2; do timeout 600 python3 -m benchmarks.mjx_fidelity $t 1024 --settings "8:8,impl=jax,collider=proxies" 2>&1 | q | tee $R/fidelity_jax_proxies_$t.md | tail -4; done ;;
   n) timeout 300 python3 -m benchmarks.throughput --backends native --batches 1024 --terrains E1,E2 --episode 5 \
@@ -35,7 +35,7 @@ for s in $steps; do
        --out $R/terrain_difficulty_native 2>&1 | q | tail -5 ;;
   c) timeout 200 python3 -m benchmarks.contacts --backend native --gaits 1024 --episode 5 --terrains E1,E2,E3,E2_h1.0,E1_oct11 --out $R/contacts_native 2>&1 | q | tail -9
      timeout 200 python3 -m benchmarks.contacts --backend mjx --impl warp --gaits 1024 --episode 5 --terrains E1,E2,E3,E2_h1.0,E1_oct11 --out $R/contacts_warp 2>&1 | q | tail -9
-     timeout 300 python3 -m benchmarks.contacts --backend mjx --impl jax --max-contacts 100 --gaits 256 --episode 5 --terrains E2,E2_h1.0 --out $R/contacts_jax_uncapped 2>&1 | q | tail -9 ;;
+     timeout 300 python3 -m benchmarks.contacts --backend mjx --impl jax --max-contacts 244 --gaits 256 --episode 5 --terrains E2,E2_h1.0 --out $R/contacts_jax_uncapped 2>&1 | q | tail -9 ;;
   w) timeout 300 python3 -m benchmarks.warp_profile --terrains E2,E1 --contact body,feet --worlds 16384 \
        --out $R/warp_profile 2>&1 | q | tail -40 ;;
   esac

@@ -124,15 +124,15 @@ def rollout_sensors(mx, d0, X, *, samples, sub, omega, unroll=1, robot: str | Ro
     return jax.vmap(one)(X)
 
 
-# Contact caps. Every robot geom collides with the terrain (contact "body"; the hexapod: 1 box and
-# 18 capsules besides the 6 sphere feet).
-# - MJX-JAX emits exactly 4 contact slots per heightfield pair (100 for 25 geoms) and keeps the
-#   MJX_MAX_CONTACTS deepest (MuJoCo's `max_contact_points`); the constraint solver sees only those.
+# Contact caps. Every robot geom collides with the terrain (contact "body"; the hexapod: 61 spheres
+# with MJX-JAX's proxies, sim.pick_collider, else a box, 18 capsules and 6 sphere feet).
+# - MJX-JAX emits 4 contact slots per heightfield pair (244 proxies, 100 exact) and keeps the
+#   MJX_MAX_CONTACTS deepest (`max_contact_points`): at most 14 / 20 were active on E2 (docs/simulation.md).
 # - MuJoCo Warp sizes its contact buffer over all worlds (WARP_CONTACTS_PER_WORLD a world) and its
 #   constraint rows per world (WARP_NJMAX); a heightfield pair yields up to mjMAXCONPAIR (50)
 #   contacts, as in C MuJoCo, and contacts past the buffer are dropped (Warp reports an overflow).
 # What each cap drops is measured by `python -m benchmarks.contacts` (benchmarks/results/contacts-*).
-MJX_MAX_CONTACTS = 48
+MJX_MAX_CONTACTS = 24
 WARP_CONTACTS_PER_WORLD = 96
 WARP_NJMAX = 4 * WARP_CONTACTS_PER_WORLD + 64  # pyramidal rows of every contact + joint limits
 # The most worlds of one Warp program in a pooled sweep (sim.pool.default_max_batch). Warp allocates
