@@ -6,7 +6,7 @@ where on it. This is what the contact proxies (``trgo_jax.robots.proxies``) must
 For ``--gaits`` random tripod-like gaits of 5 s, every contact of a non-foot geom at every
 ``--every``-th physics step, in the geom's frame: for the torso box, the face it lies on (the one
 its point is nearest to, as a share of the half-extent) and, on the four side faces, whether it is
-in the lower or the upper half; for a capsule, in which fifth of its length (end caps included)
+in the lower or the upper half and how high above the bottom the highest lies; for a capsule, in which fifth of its length (end caps included)
 from the parent's end (the start of its ``fromto``). A tibia's far cap lies inside its foot, so
 C MuJoCo reports contacts of it where the foot sinks in by more than their radii's difference. Writes ``OUT.json`` and ``OUT.md`` (default
 ``runs/benchmarks/contact_places-<device>``).
@@ -51,6 +51,7 @@ def places(name: str, X: np.ndarray, every: int) -> dict:
     half = np.asarray(robot.TORSO_SIZE) / 2
     counts = {"torso": {}, **{p: np.zeros(5, int) for p in PARTS[1:]}}
     touching = dict.fromkeys(PARTS, 0)
+    side_top = 0.0  # m: the highest contact on a side face of the torso, above its bottom
     for i in range(len(X)):
         mujoco.mj_resetDataKeyframe(m, d, 0)
         d.qpos[:] = robot.initial_qpos(m)
@@ -69,8 +70,11 @@ def places(name: str, X: np.ndarray, every: int) -> dict:
                 seen.add(part)
                 local = d.geom_xmat[g].reshape(3, 3).T @ (c.pos - d.geom_xpos[g])
                 if part == "torso":
-                    key = " ".join(filter(None, _face(local, half)))
+                    face, level = _face(local, half)
+                    key = " ".join(filter(None, (face, level)))
                     counts["torso"][key] = counts["torso"].get(key, 0) + 1
+                    if level:
+                        side_top = max(side_top, float(local[2] + half[2]))
                 else:  # capsule: a fromto capsule's local z points from its end to its start
                     r, hl = m.geom_size[g, :2]
                     s = np.clip((hl + r - local[2]) / (2 * (hl + r)), 0.0, 1.0 - 1e-9)
@@ -79,7 +83,7 @@ def places(name: str, X: np.ndarray, every: int) -> dict:
                 touching[part] += 1
     samples = len(X) * len(range(0, steps, every))
     return {"terrain": name, "gaits": len(X), "samples": samples, "touching": touching,
-            "torso": counts["torso"], **{p: counts[p].tolist() for p in PARTS[1:]}}
+            "torso": counts["torso"], "torso_side_top_m": side_top, **{p: counts[p].tolist() for p in PARTS[1:]}}
 
 
 def markdown(result: dict) -> str:
@@ -87,13 +91,15 @@ def markdown(result: dict) -> str:
              f"`{result['command']}`, {result['date']}. {result['gaits']} random tripod-like gaits, 5 s, "
              f"contacts at every {result['every']}th step.", "",
              "| terrain | samples | samples with torso / coxa / femur / tibia contact | torso contacts by face | "
+             "highest on a torso side, above its bottom (cm) | "
              "coxa / femur / tibia contacts by fifth of the length (from the parent's end) |",
-             "| --- | ---: | --- | --- | --- |"]
+             "| --- | ---: | --- | --- | ---: | --- |"]
     for r in result["rows"]:
         t = r["touching"]
         faces = ", ".join(f"{k} {v}" for k, v in sorted(r["torso"].items(), key=lambda kv: -kv[1])) or "none"
         caps = "; ".join(f"{p} {'/'.join(map(str, r[p]))}" for p in PARTS[1:])
-        lines.append(f"| {r['terrain']} | {r['samples']} | {' / '.join(str(t[p]) for p in PARTS)} | {faces} | {caps} |")
+        lines.append(f"| {r['terrain']} | {r['samples']} | {' / '.join(str(t[p]) for p in PARTS)} | {faces} | "
+                     f"{100 * r['torso_side_top_m']:.1f} | {caps} |")
     return "\n".join(lines) + "\n"
 
 

@@ -50,10 +50,10 @@ class ProxyLayout:
     lowest face and ``box_interior_pitch`` inside it (the largest spacings; the spheres divide each
     length evenly)."""
 
-    capsule_pitch: float = 0.06
+    capsule_pitch: float = 0.08
     box_radius: float = 0.02
-    box_edge_pitch: float = 0.06
-    box_interior_pitch: float = 0.12
+    box_edge_pitch: float = 0.1
+    box_interior_pitch: float = 0.2
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
@@ -108,10 +108,9 @@ def _box_points(half: np.ndarray, rot: np.ndarray, layout: ProxyLayout) -> tuple
 
 def _on_joints(m: mujoco.MjModel, body: int, pos: np.ndarray) -> bool:
     """Whether ``pos`` (body frame) stays put relative to the parent for every joint of ``body``."""
-    joints = range(m.body_jntadr[body], m.body_jntadr[body] + m.body_jntnum[body])
     if not m.body_jntnum[body]:
         return False
-    for j in joints:
+    for j in range(m.body_jntadr[body], m.body_jntadr[body] + m.body_jntnum[body]):
         d = pos - m.jnt_pos[j]
         if m.jnt_type[j] == _HINGE:
             if np.linalg.norm(np.cross(d, m.jnt_axis[j])) > _TOL:

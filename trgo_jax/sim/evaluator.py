@@ -84,10 +84,10 @@ def pick_collider(collider: str = "auto", backend: str = "native", impl: str = "
     (:mod:`trgo_jax.robots.proxies`).
 
     ``auto``: proxies for MJX-JAX (``backend="mjx"``, ``impl="jax"``) with the whole body in
-    contact, whose heightfield collider tests every prism of a geom's square subgrid (the proxy
-    model runs 3x faster there, docs/simulation.md); the exact geoms for C MuJoCo and MuJoCo Warp,
-    which prune prisms by bounding box, and for the feet-only model (its feet are spheres already).
-    An explicit choice is kept on every backend."""
+    contact, whose heightfield collider tests every prism of a geom's square subgrid, near the
+    ground or not (what each costs and how it ranks gaits: docs/simulation.md); the exact geoms for
+    C MuJoCo and MuJoCo Warp, which prune prisms by bounding box, and for the feet-only model (its
+    feet are spheres already). An explicit choice is kept on every backend."""
     if collider not in COLLIDERS:
         raise ValueError(f"collider must be one of {', '.join(COLLIDERS)}, got {collider!r}")
     if collider != "auto":

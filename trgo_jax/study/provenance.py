@@ -63,9 +63,11 @@ def host_description() -> str:
 
 
 def simulation_of(ev) -> dict:
-    """What a cell records of its physics: backend, MJX implementation, solver and robot."""
+    """What a cell records of its physics: backend, MJX implementation, solver, robot and which
+    geoms carried the terrain contact (``collider``: the robot's own or sphere proxies)."""
     return {"backend": str(ev.backend), "solver": ":".join(str(v) for v in getattr(ev, "solver", ())),
-            "impl": str(getattr(ev, "impl", "jax")), "robot": ev.robot.name}
+            "impl": str(getattr(ev, "impl", "jax")), "robot": ev.robot.name,
+            "collider": str(getattr(ev, "collider", "exact"))}
 
 
 def provenance(result: dict, field: str) -> list[str]:
