@@ -4,6 +4,9 @@ growing height and hills of growing amplitude and octaves.
     python -m benchmarks.terrain_difficulty                     # small CPU default (~2 min)
     python -m benchmarks.terrain_difficulty --gaits 512 --episode 5 --out benchmarks/results/terrain_difficulty-cpu
     python -m benchmarks.terrain_difficulty --backend mjx --gaits 2048 --episode 5   # on a GPU
+    python -m benchmarks.terrain_difficulty --gaits 1024 --episode 5 --rock-heights 1.2,2,3,4 \
+        --boulder-heights 2,3,4 --hill-amplitudes 0.8,1.0 --octaves 3 --steep-half-sizes 2,1.5,1.2,1 \
+        --out benchmarks/results/terrain_difficulty-falls   # the falling regime
 
 For every point: ``--gaits`` gaits drawn by ``trgo_jax.gait.sample(mode="tripod")`` (seeded,
 the same gaits at every point), one episode each, and the share that fall (roll over or blow
@@ -11,8 +14,11 @@ up), reverse, get stuck (no progress over the last 40 % of the episode), reach t
 ahead (0.1 m/s x T, upright: the paper's success) and the mean fraction of the episode a
 torso, coxa, femur or tibia geom touched the terrain (``trgo_jax.objectives``). The points:
 flat ground (E0); rocks as in E2 (same seed, count and radii) with their maximum height swept
-in paper units times ``--height-scale`` metres; hills as in E1 (same seed) with the amplitude
-swept at each of ``--octaves``; and, with ``--named``, every terrain under ``terrains/``.
+in paper units times ``--height-scale`` metres; boulders (``--boulder-heights``: a tenth as many,
+three times as wide); hills as in E1 (same seed) with the amplitude swept at each of
+``--octaves``; steep hills (``--steep-half-sizes``: amplitude 1 m, the relief limit, on smaller
+fields); and, with ``--named``, every terrain under ``terrains/``. Each row also gives the slope
+of the surface within 1 m of the start, and the plot the share that falls against it.
 
 Rows are written to ``OUT.json`` and ``OUT.md`` as each finishes, and the plot to ``OUT.png``
 at the end (default ``OUT``: ``runs/benchmarks/terrain_difficulty-<device>``). A run stopped
@@ -38,6 +44,9 @@ from trgo_jax.sim import make_evaluator
 
 SHARES = ("fell", "reversed", "stuck", "success")
 E2_ROCKS = {"count": 400, "radius": [0.05, 0.15], "clear_radius": 0.4}
+# boulders: a tenth as many rocks, three times as wide, for the falling regime
+BIG_ROCKS = {"count": 40, "radius": [0.15, 0.45], "clear_radius": 0.4}
+SLOPE_RADIUS_M = 1.0  # slopes are measured within this distance of the start, where the gaits walk
 
 
 def points(args) -> list[tuple[str, str, float, dict]]:
@@ -46,10 +55,18 @@ def points(args) -> list[tuple[str, str, float, dict]]:
     for h in _floats(args.rock_heights):
         out.append(("rocks", f"rocks h{h:g}", h, {"seed": 2, "rocks": {
             "height": h, "height_scale": args.height_scale, **E2_ROCKS}}))
+    for h in _floats(args.boulder_heights):
+        out.append(("boulders", f"boulders h{h:g}", h, {"seed": 2, "rocks": {
+            "height": h, "height_scale": args.height_scale, **BIG_ROCKS}}))
     for o in [int(v) for v in args.octaves.split(",") if v.strip()]:
         for a in _floats(args.hill_amplitudes):
             out.append((f"hills, {o} octaves", f"hills o{o} a{a:g}", a,
                         {"seed": 1, "hills": {"octaves": o, "amplitude": a}}))
+    # steeper hills at the relief limit: the same 3-octave hills on a smaller field, so that each
+    # feature is narrower (octave o has 2^o lattice cells across the field)
+    for hs in _floats(args.steep_half_sizes):
+        out.append(("steep hills, 3 octaves, amplitude 1 m", f"steep hills half{hs:g}", hs,
+                    {"seed": 1, "half_size": hs, "hills": {"octaves": 3, "amplitude": 1.0}}))
     if args.named:
         for name in terrains.available():
             out.append(("named", name, 0.0, name))
@@ -58,6 +75,18 @@ def points(args) -> list[tuple[str, str, float, dict]]:
 
 def _floats(text: str) -> list[float]:
     return [float(v) for v in text.split(",") if v.strip()]
+
+
+def slope_deg(terrain, radius: float = SLOPE_RADIUS_M) -> dict[str, float]:
+    """Slope of the surface (degrees from horizontal, central differences on the grid) within
+    ``radius`` metres of the start: median, 90th percentile and maximum."""
+    gy, gx = np.gradient(np.asarray(terrain.heights, np.float64), terrain.cell)
+    angle = np.degrees(np.arctan(np.hypot(gx, gy)))
+    c = np.linspace(-terrain.half_size, terrain.half_size, angle.shape[0])
+    near = np.hypot(c[None, :], c[:, None]) <= radius
+    a = angle[near]
+    return {"slope_median_deg": float(np.median(a)), "slope_p90_deg": float(np.percentile(a, 90)),
+            "slope_max_deg": float(a.max())}
 
 
 def measure(terrain, X, args) -> dict:
@@ -69,6 +98,7 @@ def measure(terrain, X, args) -> dict:
     row["body_contact"] = float(np.mean(m["body_contact"]))
     row["median_dx"] = float(np.median(m["dx"]))
     row["relief_m"] = float(terrain.heights.max())
+    row.update(slope_deg(terrain))
     row["steps_per_s"] = X.shape[0] * ev.steps_per_episode / wall
     return row
 
@@ -105,18 +135,41 @@ def markdown(result: dict) -> str:
              f"{result['gaits']} random tripod-like gaits, {result['episode_s']} s episodes, "
              f"rock height scale {result['height_scale']} m per paper unit. Shares of the gaits; "
              "'reach' = upright at the target point ahead (0.1 m/s x T); 'body contact' = mean "
-             "fraction of the episode a non-foot geom touched the terrain.", "",
-             "| group | terrain | x | relief (m) | fell | reversed | stuck | reach | body contact | median dx (m) |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+             "fraction of the episode a non-foot geom touched the terrain; slopes within "
+             f"{SLOPE_RADIUS_M:g} m of the start (median / 90th percentile).", "",
+             "| group | terrain | x | relief (m) | slope (deg) | fell | reversed | stuck | reach | body contact | median dx (m) |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in result["rows"]:
-        lines.append(f"| {r['group']} | {r['label']} | {r['x']:g} | {r['relief_m']:.3f} | {r['fell']:.3f} | "
+        slope = (f"{r['slope_median_deg']:.0f} / {r['slope_p90_deg']:.0f}" if "slope_p90_deg" in r else "-")
+        lines.append(f"| {r['group']} | {r['label']} | {r['x']:g} | {r['relief_m']:.3f} | {slope} | {r['fell']:.3f} | "
                      f"{r['reversed']:.3f} | {r['stuck']:.3f} | {r['success']:.3f} | {r['body_contact']:.3f} | "
                      f"{r['median_dx']:.3f} |")
+    falls = fall_summary(result)
+    if falls:
+        lines += ["", "## Where the robot falls", "", falls]
     checks = verdict(result)
     if checks:
         lines += ["", "## The named terrains against the study's design", "",
                   "| check | holds |", "| --- | --- |"] + [f"| {t} | {'yes' if ok else 'no'} |" for t, ok in checks]
     return "\n".join(lines) + "\n"
+
+
+def fall_summary(result: dict) -> str:
+    """One sentence: the steepest point measured and the largest fall share, and whether half of
+    the random gaits fall anywhere."""
+    rows = [r for r in result["rows"] if "slope_p90_deg" in r and r["group"] != "named"]
+    if not rows:
+        return ""
+    worst = max(rows, key=lambda r: (r["fell"], r["slope_p90_deg"]))
+    steep = max(rows, key=lambda r: r["slope_p90_deg"])
+    half = [r for r in rows if r["fell"] >= 0.5]
+    first = min(half, key=lambda r: r["slope_p90_deg"]) if half else None
+    text = (f"Steepest point: {steep['label']} (90th-percentile slope {steep['slope_p90_deg']:.0f} deg, "
+            f"fell {steep['fell']:.3f}). Largest fall share: {worst['fell']:.3f} on {worst['label']} "
+            f"({worst['slope_p90_deg']:.0f} deg). ")
+    text += (f"At least half of the gaits fall from {first['label']} on ({first['slope_p90_deg']:.0f} deg)."
+             if first else "No point makes half of the gaits fall.")
+    return text
 
 
 def plot(result: dict, path: Path) -> None:
@@ -127,8 +180,8 @@ def plot(result: dict, path: Path) -> None:
 
     rows = result["rows"]
     groups = [g for g in dict.fromkeys(r["group"] for r in rows) if g not in ("flat", "named")]
-    hills = [g for g in groups if g.startswith("hills")]
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
+    hills = [g for g in groups if g.startswith("hills")]  # plotted against amplitude
+    fig, axes = plt.subplots(1, 4, figsize=(20, 4.2))
     flat = next((r for r in rows if r["group"] == "flat"), None)
     rocks = [r for r in rows if r["group"] == "rocks"]
     ax = axes[0]
@@ -148,6 +201,15 @@ def plot(result: dict, path: Path) -> None:
             ax.axhline(flat["success"], color="grey", ls=":", label="flat ground")
         ax.set(xlabel="hill amplitude (m)", ylabel="share of gaits", title=title, ylim=(-0.02, 1.02))
         ax.legend(fontsize=8)
+    ax = axes[3]
+    for g in groups:
+        rs = [r for r in rows if r["group"] == g and "slope_p90_deg" in r]
+        if rs:
+            ax.plot([r["slope_p90_deg"] for r in rs], [r["fell"] for r in rs], "-o", label=g)
+    ax.axhline(0.5, color="grey", ls=":", label="half of the gaits")
+    ax.set(xlabel=f"slope within {SLOPE_RADIUS_M:g} m of the start, 90th percentile (deg)",
+           ylabel="share of gaits that fall", title="falls against slope", ylim=(-0.02, 1.02))
+    ax.legend(fontsize=8)
     fig.suptitle(f"{result['gaits']} random tripod-like gaits, {result['episode_s']} s, {result['backend']}, "
                  f"{result['device']}", fontsize=9)
     fig.tight_layout()
@@ -164,7 +226,10 @@ def main(argv=None) -> dict:
     p.add_argument("--height-scale", type=float, default=terrains.ROCK_HEIGHT_SCALE,
                    help="metres per paper rock-height unit")
     p.add_argument("--rock-heights", default="0.2,0.5,0.8,1.0", help="paper units")
+    p.add_argument("--boulder-heights", default="", help="paper units: wide, sparse rocks (the falling regime)")
     p.add_argument("--hill-amplitudes", default="0.4,0.8", help="metres")
+    p.add_argument("--steep-half-sizes", default="",
+                   help="metres: 3-octave hills of amplitude 1 m on fields of these half sizes (steeper as they shrink)")
     p.add_argument("--octaves", default="6,11")
     p.add_argument("--named", action="store_true", help="also every terrain under terrains/")
     p.add_argument("--seed", type=int, default=0)

@@ -15,9 +15,9 @@ git log -1 --format=%H 2>/dev/null | tee $R/commit.txt
 for s in $steps; do
   case $s in
   t) timeout 400 python3 -m pytest -q -x -p no:cacheprovider tests/test_contact.py tests/test_sim.py -k "warp" 2>&1 | q | tail -30 | tee $R/tests_warp.txt ;;
-  p) timeout 300 python3 -m benchmarks.throughput --backends mjx --mjx-batches 16384,24576 --terrains E2,E1 --episode 5 \
+  p) timeout 300 python3 -m benchmarks.throughput --backends mjx --mjx-batches 16384,32768 --terrains E2,E1 --episode 5 \
        --solvers 100:50 --repeat 2 --variants "impl=warp" --no-reference --out $R/tp_warp_body 2>&1 | q | tail -8
-     timeout 200 python3 -m benchmarks.throughput --backends mjx --mjx-batches 24576 --terrains E2,E1 --episode 5 \
+     timeout 200 python3 -m benchmarks.throughput --backends mjx --mjx-batches 16384,32768 --terrains E2,E1 --episode 5 \
        --solvers 100:50 --repeat 2 --variants "impl=warp,contact=feet" --no-reference --out $R/tp_warp_feet 2>&1 | q | tail -6 ;;
   j) timeout 400 python3 -m benchmarks.throughput --backends mjx --mjx-batches 8192 --terrains E2 --episode 2 \
        --solvers 8:8 --repeat 1 --variants "impl=jax;impl=jax,contact=feet" --no-reference --out $R/tp_jax 2>&1 | q | tail -12 ;;
