@@ -210,3 +210,8 @@ def test_terrain_from_an_array_and_from_a_mapping():
     np.testing.assert_array_equal(same.heights, T.load("E2").heights)
     with pytest.raises(T.TerrainConfigError, match="mine.yaml: .*hills.octaves"):
         T.from_config({"hills": {"octaves": 0, "amplitude": 0.2}}, src="mine.yaml")
+
+
+def test_a_terrains_repr_is_one_short_line():
+    r = repr(T.load("E1"))
+    assert r.startswith("Terrain(name='E1'") and "128 x 128" in r and "\n" not in r and len(r) < 120

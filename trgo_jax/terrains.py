@@ -101,6 +101,11 @@ class Terrain:
     heights: np.ndarray
     config: dict
 
+    def __repr__(self) -> str:
+        n = self.heights.shape[0]
+        return (f"Terrain(name={self.name!r}, half_size={self.half_size:g} m, grid {n} x {n}, "
+                f"relief {float(self.heights.max()):.3f} m)")
+
     @property
     def cell(self) -> float:
         """Grid spacing in metres (same along x and y)."""

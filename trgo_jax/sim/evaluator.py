@@ -19,6 +19,9 @@ from trgo_jax.robots import DEFAULT_ROBOT, Robot, get_robot
 BACKENDS = ("auto", "mjx", "native")
 IMPLS = ("auto", "jax", "warp")  # MJX's implementations (backend mjx); see pick_impl
 SAMPLE_HZ = 100.0  # IMU sampling rate of the objectives (paper: 100 Hz)
+# the shortest episode: the objectives take standard deviations and the stuck test compares the
+# last 40 % of the samples with the rest, which needs a few samples on each side
+MIN_EPISODE_S = 0.1
 # Decision vectors within this of the unit box are clipped into it (float round-off of a
 # variation operator, a float32 round trip), farther ones refused.
 BOX_TOLERANCE = 1e-6
@@ -211,6 +214,9 @@ def make_evaluator(
     timestep = robot.timestep if timestep is None else timestep
     fall_tilt_deg = robot.fall_tilt_deg if fall_tilt_deg is None else fall_tilt_deg
     episode_s = _positive("episode_s", episode_s, "seconds")
+    if episode_s < MIN_EPISODE_S:
+        raise ValueError(f"episode_s must be at least {MIN_EPISODE_S} seconds ({int(MIN_EPISODE_S * SAMPLE_HZ)} "
+                         f"IMU samples at {SAMPLE_HZ:g} Hz), got {episode_s!r}")
     omega = _positive("omega", omega, "rad/s")
     penalty = _positive("penalty", penalty, "objective units")
     timestep = _positive("timestep", timestep, "seconds")

@@ -52,9 +52,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=None, help="run folder (default: runs/<config name>)")
     p.add_argument("--shard", default="0/1", help="K/N: run the K-th of N deterministic blocks of cells (0-based)")
     p.add_argument("--seeds", default=None,
-                   help="run only these of the config's seeds (comma-separated, e.g. 3,4); the run folder keeps "
-                        "the whole config and its report every finished cell, so a study can grow by seeds "
-                        "across calls (mjx batches a unit's seeds: the config's all would rerun the finished)")
+                   help="run only these of the config's seeds (comma-separated, e.g. 3,4). The run folder keeps "
+                        "the whole config and the report covers every finished cell, so a study can grow by "
+                        "seeds across calls. On mjx a unit simulates the seeds it is given together, so give "
+                        "only the seeds not yet run: a unit of all the config's seeds would run the finished "
+                        "ones again")
     p.add_argument("--backend", default=None, choices=BACKENDS, help="override the config's backend")
     p.add_argument("--rerun", default="off",
                    help="stream to Rerun: off | spawn | save:PATH | connect:URL (default off)")

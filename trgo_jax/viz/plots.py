@@ -50,8 +50,8 @@ def plot_fronts(path: Path, fronts: dict[str, list[np.ndarray]], title: str = ""
         label += f", {dropped} failed)" if dropped else ")"
         ax.scatter(P[:, 1], P[:, 0], s=14, facecolors="none", edgecolors=COLORS.get(strategy, None),
                    label=label, alpha=0.8)
-    ax.set_xlabel("stability St (f2)")
-    ax.set_ylabel("1 / walking velocity (f1)")
+    ax.set_xlabel(F2_LABEL)
+    ax.set_ylabel(F1_LABEL)
     ax.set_title(title)
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
@@ -60,6 +60,12 @@ def plot_fronts(path: Path, fronts: dict[str, list[np.ndarray]], title: str = ""
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+# St adds acceleration standard deviations (m/s^2, divided by 50) to roll and pitch RMS (rad);
+# Wv mixes speed (m/s) with a heading score in [0, 1], so 1/Wv is in s/m on a straight walk
+F2_LABEL = "stability St (f2: m/s² / 50 + rad; lower is better)"
+F1_LABEL = "1 / walking velocity Wv (f1: ≈ s/m; lower is better)"
 
 
 def y_scale(values, ratio: float = 30.0) -> str:
@@ -80,7 +86,8 @@ def plot_curves(path: Path, curves: dict[str, list[dict]], title: str = "",
     of a strategy up to the initial population's, so the median is taken per generation and
     drawn at the median evaluations).
     """
-    panels = (("f2_mean", "mean stability St (f2)"), ("f1_mean", "mean 1/Wv (f1)"), ("hv", "hypervolume"))
+    panels = (("f2_mean", "population mean of " + F2_LABEL), ("f1_mean", "population mean of " + F1_LABEL),
+              ("hv", "hypervolume (fixed reference point; higher is better)"))
     fig, axes = plt.subplots(1, 3, figsize=(14, 4))
     for ax, (key, label) in zip(axes, panels):
         for strategy, hs in curves.items():
