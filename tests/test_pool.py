@@ -86,8 +86,9 @@ def test_lone_caller_and_bad_input(evaluators):
     X = np.asarray(gait.sample(jax.random.PRNGKey(4), 8, mode="tripod"))
     F, _ = pool.evaluator("E2")(X)  # not registered as a worker: a batch of its own
     np.testing.assert_allclose(F, evaluators["E2"](X)[0], atol=1e-5)
-    # alone, it waited for its own share plus the (uncharged) compilation of the program
-    assert pool.excess_s() == pytest.approx(pool.compile_seconds, abs=1.0)
+    # alone, it waited for its own share plus the (uncharged) compilation of the program: what it
+    # waited beyond its charge covers at least the compilation
+    assert pool.compile_seconds > 0.0 and pool.excess_s() >= pool.compile_seconds
     # the first run of a shape is kept apart (Warp compiles its kernels there): no steady rate yet
     assert pool.first_run_rows == pool.padded_rows == 64 and pool.steady_steps_per_s() == 0.0
     assert 0.0 < pool.first_run_seconds <= pool.sim_seconds

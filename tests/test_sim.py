@@ -154,7 +154,7 @@ def test_bad_decision_vectors_get_clear_errors():
         make_evaluator("E0", backend="cuda")
     with pytest.raises(terrains.TerrainConfigError, match="unknown terrain 'E9'"):
         make_evaluator("E9", backend="native")
-    with pytest.raises(ValueError, match=r"episode_s must be at least 0.1 seconds .*got 0.005"):
+    with pytest.raises(ValueError, match=r"episode_s must be at least 0.02 seconds .*got 0.005"):
         make_evaluator("E0", backend="native", episode_s=0.005)
     assert ev.n_evals == 4  # the two edge batches; refused ones are not counted
 

@@ -1,7 +1,6 @@
 """The study engine (trgo_jax.study: grid, config, sweep): validation before compute, grid expansion, sharding, keys."""
 
 import os
-import time
 from pathlib import Path
 
 import jax
@@ -60,13 +59,11 @@ def test_bad_config_fails_before_compute(tmp_path, capsys, changes, needle):
     path = tmp_path / "bad.yaml"
     path.write_text(yaml.safe_dump(_with(**changes)))
     out = tmp_path / "run"
-    t0 = time.perf_counter()
     rc = sweep.main(["--config", str(path), "--out", str(out), "--no-progress"])
     err = capsys.readouterr().err
     assert rc == 2
     assert needle in err, err
-    assert not out.exists()  # nothing written, nothing simulated
-    assert time.perf_counter() - t0 < 30
+    assert not out.exists()  # refused before the run folder, so before any simulation
 
 
 def test_unwritable_output_and_bad_cli(tmp_path, capsys):

@@ -19,9 +19,9 @@ from trgo_jax.robots import DEFAULT_ROBOT, Robot, get_robot
 BACKENDS = ("auto", "mjx", "native")
 IMPLS = ("auto", "jax", "warp")  # MJX's implementations (backend mjx); see pick_impl
 SAMPLE_HZ = 100.0  # IMU sampling rate of the objectives (paper: 100 Hz)
-# the shortest episode: the objectives take standard deviations and the stuck test compares the
-# last 40 % of the samples with the rest, which needs a few samples on each side
-MIN_EPISODE_S = 0.1
+# the shortest episode, two IMU samples: the objectives take standard deviations and the stuck
+# test compares the last 40 % of the samples with the rest
+MIN_EPISODE_S = 0.02
 # Decision vectors within this of the unit box are clipped into it (float round-off of a
 # variation operator, a float32 round trip), farther ones refused.
 BOX_TOLERANCE = 1e-6
