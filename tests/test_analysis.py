@@ -9,7 +9,7 @@ import pytest
 
 from trgo_jax.study.results import final_stats, load_cells
 from trgo_jax.study.speedup import table3
-from trgo_jax.study import analysis, results, stats
+from trgo_jax.study import analysis, fronts, results, stats
 
 RESULTS = Path(__file__).resolve().parents[1] / "experiments" / "results"
 BG = 3  # benchmark generation of the synthetic tables
@@ -306,9 +306,9 @@ def test_front_quality_on_a_committed_run():
     cells = load_cells(RESULTS / "quick")
     rows = analysis.front_quality(cells, penalty=100.0)
     for (terrain, alg), by_s in results.groups(cells).items():
-        fronts = [c["F"] for seeds in by_s.values() for c in seeds.values()]
-        ideal, nadir = stats.pooled_reference(fronts, 100.0)
-        best = stats.normalised_hypervolume(stats.pooled_front(fronts, 100.0), ideal, nadir)
+        pops = [c["F"] for seeds in by_s.values() for c in seeds.values()]
+        ideal, nadir = fronts.pooled_reference(pops, 100.0)
+        best = fronts.normalised_hypervolume(fronts.pooled_front(pops, 100.0), ideal, nadir)
         for r in [r for r in rows if (r["terrain"], r["algorithm"]) == (terrain, alg) and not r["placebo"]]:
             v = r["values"]
             assert np.all((v["nhv"] >= 0) & (v["nhv"] <= best + 1e-6)) and np.all(v["igd_plus"] >= 0)

@@ -177,57 +177,6 @@ def test_placebo_cyclic_differences_sum_to_zero(s, seed):
     assert sorted(a) == sorted(b) == sorted(x)  # every seed on both sides, once
 
 
-# --------------------------------------------------------------------------- front quality
-
-PEN = 100.0
-
-
-def test_walking_mask_and_pooled_front():
-    F1 = np.array([[1.0, 10.0], [3.0, 4.0], [PEN, 2.0], [6.0, 11.0], [0.1, PEN]])
-    F2 = np.array([[5.0, 2.0], [3.0, 4.0], [PEN, PEN], [0.5, math.nan]])  # duplicate, fell, NaN
-    assert stats.walking_mask(F1, PEN).tolist() == [True, True, False, True, False]
-    assert stats.walking_mask(F2, PEN).tolist() == [True, True, False, False]
-    front = stats.pooled_front([F1, F2], PEN)
-    assert front.tolist() == [[1.0, 10.0], [3.0, 4.0], [5.0, 2.0]]
-    ideal, nadir = stats.pooled_reference([F1, F2], PEN)
-    assert ideal.tolist() == [1.0, 2.0] and nadir.tolist() == [5.0, 10.0]
-    # one point dominates all: the worst walking value, else the unit scale
-    ideal, nadir = stats.pooled_reference([np.array([[2.0, 3.0], [4.0, 3.0], [PEN, 1.0]])], PEN)
-    assert ideal.tolist() == [2.0, 3.0] and nadir.tolist() == [4.0, 4.0]
-    with pytest.raises(ValueError, match="walking"):
-        stats.pooled_front([np.full((3, 2), PEN)], PEN)
-
-
-def test_normalised_hypervolume_hand_value():
-    F = np.array([[1.0, 10.0], [3.0, 4.0], [5.0, 2.0]])
-    ideal, nadir = np.array([1.0, 2.0]), np.array([5.0, 10.0])
-    np.testing.assert_allclose(stats.normalise(F, ideal, nadir), [[0, 1], [0.5, 0.25], [1, 0]])
-    # widths 0.5, 0.5, 0.1 under heights 0.1, 0.85, 1.1 (reference 1.1, 1.1)
-    expect = 0.5 * 0.1 + 0.5 * 0.85 + 0.1 * 1.1
-    assert stats.normalised_hypervolume(F, ideal, nadir) == pytest.approx(expect, rel=1e-6)
-    G = np.concatenate([F, [[PEN, 2.0], [PEN, PEN], [math.inf, 0.0]]])  # penalised add nothing
-    assert stats.normalised_hypervolume(G, ideal, nadir) == pytest.approx(expect, rel=1e-6)
-    assert stats.normalised_hypervolume(np.zeros((0, 2)), ideal, nadir) == 0.0
-    with pytest.raises(ValueError, match="exceed"):
-        stats.normalise(F, nadir, ideal)
-    with pytest.raises(ValueError, match="shape"):
-        stats.normalise(F, [0.0], [1.0])
-
-
-@FAST
-@given(seeds)
-def test_normalised_hypervolume_invariant_to_objective_scale(seed):
-    rng = np.random.default_rng(seed)
-    fronts = [rng.random((12, 2)) for _ in range(3)]
-    scale, shift = rng.uniform(0.1, 20, 2), rng.uniform(-5, 5, 2)
-    hv = []
-    for fs in (fronts, [f * scale + shift for f in fronts]):
-        ideal, nadir = stats.pooled_reference(fs, PEN)
-        hv.append([stats.normalised_hypervolume(f, ideal, nadir) for f in fs])
-        assert all(0 <= h <= 1.21 + 1e-6 for h in hv[-1])
-    np.testing.assert_allclose(hv[0], hv[1], rtol=1e-4, atol=1e-6)
-
-
 # --------------------------------------------------------------------------- IGD+
 
 def test_igd_plus_hand_value_and_mask():
@@ -341,3 +290,37 @@ def test_bootstrap_band_reproducible_and_ordered(s, g, seed):
     assert np.all(b1.lo <= b1.hi)
     assert np.all(b1.lo >= C.min(0)) and np.all(b1.hi <= C.max(0))
     np.testing.assert_allclose(b1.median, np.median(C, axis=0))
+
+
+# --------------------------------------------------------------------------- one-sided Wilcoxon
+
+@FAST
+@given(st.integers(1, stats.EXACT_MAX_N), st.sampled_from(["greater", "less"]), seeds)
+def test_one_sided_wilcoxon_exact_matches_scipy_without_ties(n, alternative, seed):
+    rng = np.random.default_rng(seed)
+    d = rng.permutation(np.arange(1, n + 1)) * rng.choice([-1.0, 1.0], n) + rng.random(n) * 0.1
+    ref = scipy.stats.wilcoxon(d, alternative=alternative, method="exact")
+    r = stats.wilcoxon_paired(d, 0.0, alternative=alternative)
+    assert r.pvalue == pytest.approx(ref.pvalue, rel=1e-9)
+    assert r.statistic == pytest.approx(ref.statistic)  # W+, scipy's one-sided statistic
+
+
+@pytest.mark.parametrize("n", [5, 10])
+def test_one_sided_wilcoxon_smallest_p_and_both_tails(n):
+    d = np.arange(1.0, n + 1)
+    assert stats.wilcoxon_paired(d, 0.0, alternative="greater").pvalue == pytest.approx(2.0**-n, rel=1e-12)
+    assert stats.wilcoxon_paired(d, 0.0, alternative="less").pvalue == 1.0
+    # the two one-sided tails meet at the observed W+, so they sum to 1 + P(W+ = w+)
+    x = np.array([3.0, -1.0, 2.5, -4.0, 6.0, 0.5])
+    g, l = (stats.wilcoxon_paired(x, 0.0, alternative=a).pvalue for a in ("greater", "less"))
+    two = stats.wilcoxon_paired(x, 0.0).pvalue
+    assert two == pytest.approx(2 * min(g, l)) and g + l > 1
+
+
+def test_one_sided_wilcoxon_normal_approximation_matches_scipy():
+    d = np.random.default_rng(5).normal(0.3, 1.0, 40)
+    for alternative in ("greater", "less"):
+        ref = scipy.stats.wilcoxon(d, alternative=alternative, method="asymptotic")
+        assert stats.wilcoxon_paired(d, 0.0, alternative=alternative).pvalue == pytest.approx(ref.pvalue, rel=1e-9)
+    with pytest.raises(ValueError, match="alternative"):
+        stats.wilcoxon_paired(d, 0.0, alternative="above")

@@ -32,10 +32,9 @@ import numpy as np
 from trgo_jax.moea.indicators import igd_plus
 from trgo_jax.objectives import DEFAULT_PENALTY
 from trgo_jax.study.results import groups
+from trgo_jax.study.fronts import normalise, normalised_hypervolume, pooled_front, pooled_reference, walking_mask
 from trgo_jax.study.stats import (a12, bootstrap_band, cliffs_delta, ecdf, interpolate_to_grid,
-                                  magnitude, holm, normalise, normalised_hypervolume, placebo_pairs,
-                                  pooled_front, pooled_reference, runtime_to_target, walking_mask,
-                                  wilcoxon_paired)
+                                  magnitude, holm, placebo_pairs, runtime_to_target, wilcoxon_paired)
 
 __all__ = ["OBJECTIVES", "compare", "paired_table3", "median_final",
            "fixed_target_runtimes", "anytime_curves", "front_quality", "QUALITY_METRICS"]

@@ -4,14 +4,14 @@ Seeds are the unit of replication. The strategies of one seed share its source r
 strategies' per-seed values form pairs, and every table is tested pair by pair. Host code over
 numpy arrays, no jit; S = seeds, G = generations, B = budgets on a common axis, M = objectives.
 
-- paired test: `wilcoxon_paired`, Wilcoxon's signed-rank test with an exact null for n <= 25;
+- paired test: `wilcoxon_paired`, Wilcoxon's signed-rank test with an exact null for n <= 25,
+  two-sided or one-sided (the one-sided form is the building block of the equivalence test in
+  `trgo_jax.study.equivalence`);
 - effect sizes: `a12` (Vargha & Delaney 2000), `cliffs_delta` (Cliff 1993), `magnitude`
   (Romano et al. 2006), and the matched-pairs rank-biserial correlation (Kerby 2014) that the
   Wilcoxon result carries as the paired effect size;
 - multiplicity: `holm` (Holm 1979) over the comparisons of one table;
 - design control: `placebo_pairs`, an A/A comparison of one strategy with itself across seeds;
-- quality: `walking_mask`, `pooled_front`, `pooled_reference`, `normalise`,
-  `normalised_hypervolume`; IGD+ is `trgo_jax.moea.indicators.igd_plus`;
 - runtime to a fixed target: `runtime_to_target`, `ecdf` (the runtime distributions of COCO,
   Hansen et al. 2021);
 - anytime curves: `interpolate_to_grid`, `bootstrap_band` (percentile bootstrap, Efron &
@@ -22,23 +22,20 @@ from __future__ import annotations
 
 import numbers
 import warnings
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from typing import NamedTuple
 
 import numpy as np
 from scipy.stats import norm, rankdata
 
-from trgo_jax.moea.indicators import hypervolume
-from trgo_jax.moea.operators import non_dominated_mask
-
 __all__ = ["WilcoxonResult", "wilcoxon_paired", "a12", "cliffs_delta", "magnitude", "holm",
-           "placebo_pairs", "walking_mask", "pooled_front", "pooled_reference", "normalise",
-           "normalised_hypervolume", "runtime_to_target", "ecdf", "interpolate_to_grid", "Band",
-           "bootstrap_band", "EXACT_MAX_N", "MAGNITUDE_THRESHOLDS"]
+           "placebo_pairs", "runtime_to_target", "ecdf", "interpolate_to_grid", "Band",
+           "bootstrap_band", "EXACT_MAX_N", "MAGNITUDE_THRESHOLDS", "ALTERNATIVES"]
 
 EXACT_MAX_N = 25  # the exact null enumerates sums of at most 25 ranks (2^25 sign patterns)
 # |Cliff's delta| below each bound: negligible, small, medium; above the last: large
 MAGNITUDE_THRESHOLDS = (0.147, 0.33, 0.474)
+ALTERNATIVES = ("two-sided", "greater", "less")  # of a - b, as scipy.stats.wilcoxon's
 
 
 def _vector(x, name: str) -> np.ndarray:
@@ -51,30 +48,37 @@ def _vector(x, name: str) -> np.ndarray:
 # --------------------------------------------------------------------------- paired test
 
 class WilcoxonResult(NamedTuple):
-    statistic: float  # min(W+, W-), scipy's two-sided statistic
-    pvalue: float  # two-sided
+    statistic: float  # two-sided: min(W+, W-); one-sided: W+ (scipy's statistics)
+    pvalue: float  # of the alternative asked for
     n: int  # pairs with a nonzero difference (the ones that carry a sign)
     rank_biserial: float  # (W+ - W-) / (W+ + W-) in [-1, 1]; > 0: a tends to exceed b
 
 
-def wilcoxon_paired(a, b, zero_method: str = "wilcox") -> WilcoxonResult:
-    """Two-sided Wilcoxon signed-rank test of a - b over pairs (Wilcoxon 1945).
+def wilcoxon_paired(a, b, zero_method: str = "wilcox", alternative: str = "two-sided") -> WilcoxonResult:
+    """Wilcoxon signed-rank test of a - b over pairs (Wilcoxon 1945).
 
-    a, b: (S,) one value per seed, same seed order. A pair with a NaN is dropped; equal values,
-    infinities included ("never reached" on both sides), are a zero difference, and an infinite
-    difference ranks above every finite one. |a - b| is ranked with midranks for ties.
+    a, b: (S,) one value per seed, same seed order (b may be a scalar: a one-sample test of a
+    against it). A pair with a NaN is dropped; equal values, infinities included ("never
+    reached" on both sides), are a zero difference, and an infinite difference ranks above every
+    finite one. |a - b| is ranked with midranks for ties.
 
+    alternative: "two-sided" (default), "greater" (a - b tends to be positive: the p-value is
+    P(W+ >= w+) under the null) or "less" (P(W+ <= w+)), as scipy.stats.wilcoxon's.
     zero_method: "wilcox" (default, scipy's): zero differences are dropped before ranking;
     "pratt" (Pratt 1959): they are ranked, then left out of the sums. With n <= EXACT_MAX_N
     nonzero differences the p-value is exact: the null gives each nonzero difference either sign
     with probability 1/2, conditional on the observed (mid)ranks, so it stays exact under ties
     and zeros. Above that, the normal approximation with variance sum(r^2)/4 (the tie-corrected
     variance), no continuity correction. All-zero differences give p = 1 and n = 0.
-    The smallest exact p with n pairs is 2^(1-n): 0.0625 for 5, 0.00195 for 10.
+    The smallest exact p with n pairs is 2^(1-n) two-sided (0.0625 for 5, 0.00195 for 10) and
+    2^-n one-sided.
     """
     if zero_method not in ("wilcox", "pratt"):
         raise ValueError(f"zero_method must be 'wilcox' or 'pratt', got {zero_method!r}")
-    a, b = _vector(a, "a"), _vector(b, "b")
+    if alternative not in ALTERNATIVES:
+        raise ValueError(f"alternative must be one of {ALTERNATIVES}, got {alternative!r}")
+    a = _vector(a, "a")
+    b = np.broadcast_to(np.asarray(b, np.float64), a.shape) if np.ndim(b) == 0 else _vector(b, "b")
     if a.shape != b.shape:
         raise ValueError(f"a and b must pair seed by seed, got shapes {a.shape} and {b.shape}")
     keep = ~(np.isnan(a) | np.isnan(b))
@@ -91,23 +95,26 @@ def wilcoxon_paired(a, b, zero_method: str = "wilcox") -> WilcoxonResult:
     total, w_plus = float(r.sum()), float(r[positive].sum())
     w_minus = total - w_plus
     if n <= EXACT_MAX_N:
-        p = _exact_two_sided(r, w_plus)
+        counts = _null_counts(r)
+        w = int(np.rint(2 * w_plus))
+        low, high = counts[: w + 1].sum() / 2.0**n, counts[w:].sum() / 2.0**n  # P(W+ <= w), P(W+ >= w)
     else:
         z = (w_plus - total / 2) / np.sqrt(np.sum(r**2) / 4)
-        p = float(2 * norm.sf(abs(z)))
-    return WilcoxonResult(min(w_plus, w_minus), min(1.0, p), n, (w_plus - w_minus) / total)
+        low, high = float(norm.cdf(z)), float(norm.sf(z))
+    p = {"two-sided": 2 * min(low, high), "greater": high, "less": low}[alternative]
+    stat = min(w_plus, w_minus) if alternative == "two-sided" else w_plus
+    return WilcoxonResult(stat, min(1.0, float(p)), n, (w_plus - w_minus) / total)
 
 
-def _exact_two_sided(r: np.ndarray, w_plus: float) -> float:
-    """2 min(P(W+ <= w), P(W+ >= w)) under random signs on the ranks r (midranks: halves)."""
+def _null_counts(r: np.ndarray) -> np.ndarray:
+    """counts[s] = the number of the 2^n sign patterns on the ranks r (midranks: halves) with
+    2 W+ = s; exact in float64 up to 2^53."""
     k = np.rint(2 * r).astype(np.int64)  # midranks are multiples of 1/2
     counts = np.zeros(int(k.sum()) + 1)
     counts[0] = 1.0
-    for ki in k:  # counts[s] = number of sign patterns with 2 W+ = s; exact in float64 to 2^53
+    for ki in k:
         counts[ki:] = counts[ki:] + counts[:-ki]
-    w = int(np.rint(2 * w_plus))
-    tail = min(counts[: w + 1].sum(), counts[w:].sum())
-    return float(2 * tail / 2.0**r.size)
+    return counts
 
 
 # --------------------------------------------------------------------------- effect sizes
@@ -198,75 +205,6 @@ def placebo_pairs(values_by_seed, disjoint: bool = False):
     if numeric:
         return items[first], items[second]
     return [items[i] for i in first], [items[i] for i in second]
-
-
-# --------------------------------------------------------------------------- front quality
-
-def walking_mask(F, penalty: float) -> np.ndarray:
-    """F: (N, M) -> (N,) bool: finite and no objective at the penalty (fallen or reversed gaits
-    carry the penalty, `trgo_jax.objectives`)."""
-    F = np.asarray(F, np.float64)
-    if F.ndim != 2:
-        raise ValueError(f"F must have shape (N, M), got {F.shape}")
-    return np.all(np.isfinite(F), axis=1) & ~np.any(F == penalty, axis=1)
-
-
-def _walking_rows(fronts: Sequence, penalty: float) -> np.ndarray:
-    rows = [np.asarray(f, np.float64) for f in fronts]
-    if not rows:
-        raise ValueError("at least one front is needed")
-    P = np.concatenate([f[walking_mask(f, penalty)] for f in rows])
-    if P.shape[0] == 0:
-        raise ValueError("no walking row in any front: nothing to pool")
-    return P
-
-
-def pooled_front(fronts: Sequence, penalty: float) -> np.ndarray:
-    """The non-dominated set of the walking rows of all fronts, duplicates removed: (R, M).
-
-    fronts: (N_i, M) arrays, e.g. every strategy and seed of one terrain and algorithm. It is
-    the reference front for IGD+ and the source of `pooled_reference`.
-    """
-    P = np.unique(_walking_rows(fronts, penalty), axis=0)
-    return P[np.asarray(non_dominated_mask(P))]
-
-
-def pooled_reference(fronts: Sequence, penalty: float) -> tuple[np.ndarray, np.ndarray]:
-    """(ideal, nadir), each (M,): the componentwise min and max of `pooled_front`.
-
-    The nadir point is defined on the Pareto set, so it is taken on the pooled non-dominated
-    walking set. Normalised by these, the pooled front spans [0, 1]^M and the reference point
-    is 1.1 in every objective (Ishibuchi et al. 2018, "How to specify a reference point in
-    hypervolume calculation"). Where the front has no extent in an objective (one point
-    dominates all), the nadir there is the worst walking value, and ideal + 1 if all are equal.
-    """
-    W = _walking_rows(fronts, penalty)
-    P = pooled_front(fronts, penalty)
-    ideal, nadir, worst = P.min(axis=0), P.max(axis=0), W.max(axis=0)
-    nadir = np.where(nadir > ideal, nadir, np.where(worst > ideal, worst, ideal + 1.0))
-    return ideal, nadir
-
-
-def normalise(F, ideal, nadir) -> np.ndarray:
-    """(F - ideal) / (nadir - ideal), F: (..., M), ideal and nadir: (M,), nadir > ideal."""
-    F = np.asarray(F, np.float64)
-    ideal, nadir = np.asarray(ideal, np.float64), np.asarray(nadir, np.float64)
-    if ideal.shape != (F.shape[-1],) or nadir.shape != ideal.shape:
-        raise ValueError(f"ideal and nadir must have shape ({F.shape[-1]},), got {ideal.shape} "
-                         f"and {nadir.shape}")
-    if not np.all(nadir > ideal):
-        raise ValueError(f"nadir must exceed ideal in every objective, got {ideal} and {nadir}")
-    return (F - ideal) / (nadir - ideal)
-
-
-def normalised_hypervolume(F, ideal, nadir, ref: float = 1.1) -> float:
-    """Hypervolume of F (N, M) after `normalise`, reference point (ref, ..., ref).
-
-    In [0, ref^M] (1.21 for two objectives and 1.1): penalised and non-finite rows and points
-    beyond the reference add nothing. Exact (`trgo_jax.moea.indicators.hypervolume`, float32).
-    """
-    Z = normalise(F, ideal, nadir)
-    return float(hypervolume(Z, np.full(Z.shape[-1], ref)))
 
 
 # --------------------------------------------------------------------------- runtimes
