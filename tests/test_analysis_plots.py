@@ -9,7 +9,7 @@ from matplotlib.image import imread
 
 from trgo_jax.study.results import load_cells
 from test_analysis import cell, fixed_target_cells
-from trgo_jax.study import analysis
+from trgo_jax.study import analysis, quality
 from trgo_jax.viz import analysis_plots
 from trgo_jax.viz.plots import COLORS
 
@@ -19,8 +19,8 @@ QUICK = Path(__file__).resolve().parents[1] / "experiments" / "results" / "quick
 def test_ecdf_figure_plots_each_strategys_ecdf():
     rows = analysis.fixed_target_runtimes(fixed_target_cells(), grid=[0, 25, 30, 50, 60])
     fig = analysis_plots.ecdf_figure(rows, "E1", "nsga2")
-    assert [ax.get_title() for ax in fig.axes] == ["stability: mean <= 2", "velocity: mean <= 2"]
-    for ax, obj in zip(fig.axes, ("stability", "velocity")):
+    assert [ax.get_title() for ax in fig.axes] == ["stability: mean <= 2", "velocity: mean <= 2", "hypervolume: hv >= -2"]
+    for ax, obj in zip(fig.axes, ("stability", "velocity", "hypervolume")):
         lines = {ln.get_label().split(" (")[0]: ln for ln in ax.get_lines()}
         assert set(lines) == {"Random", "Tr-GO"}  # the placebo row has no curve
         for label, strategy in (("Random", "random"), ("Tr-GO", "trgo")):
@@ -29,12 +29,13 @@ def test_ecdf_figure_plots_each_strategys_ecdf():
             np.testing.assert_array_equal(lines[label].get_xdata(), [0, 25, 30, 50, 60])
             np.testing.assert_allclose(lines[label].get_ydata(), r["ecdf"])
             assert lines[label].get_drawstyle() == "steps-post"
-        np.testing.assert_allclose(lines["Random"].get_ydata(), [0, 0, 2 / 3, 2 / 3, 2 / 3])
+        if obj != "hypervolume":
+            np.testing.assert_allclose(lines["Random"].get_ydata(), [0, 0, 2 / 3, 2 / 3, 2 / 3])
 
 
 def test_anytime_figure_plots_median_and_band():
     cells = [cell("random", s, [1.0, 1.0, 1.0], hv=[c, c + 1, c + 2]) for s, c in enumerate([1.0, 2.0, 3.0])]
-    rows = analysis.anytime_curves(cells, grid=np.array([0, 10, 15, 20, 25, 30, 40]), n_boot=300)
+    rows = quality.anytime_curves(cells, grid=np.array([0, 10, 15, 20, 25, 30, 40]), n_boot=300)
     r = rows[0]
     fig = analysis_plots.anytime_figure(rows, "E1", "nsga2")
     ax = fig.axes[0]
@@ -51,7 +52,7 @@ def test_anytime_figure_plots_median_and_band():
 def test_write_analysis_plots_on_a_committed_run(tmp_path):
     cells = load_cells(QUICK)
     runtimes = analysis.fixed_target_runtimes(cells)
-    curves = analysis.anytime_curves(cells, n_boot=200)
+    curves = quality.anytime_curves(cells, n_boot=200)
     out = analysis_plots.write_analysis_plots(tmp_path, runtimes, curves, dpi=50)
     pairs = {(c["terrain"], c["algorithm"]) for c in cells}
     assert set(out) == {(t, a, k) for t, a in pairs for k in ("ecdf", "anytime")}
@@ -59,6 +60,6 @@ def test_write_analysis_plots_on_a_committed_run(tmp_path):
     for (terrain, alg, kind), path in out.items():
         assert path == tmp_path / f"{terrain}__{alg}__{kind}.png"
         img = imread(path)[..., :3]
-        assert img.shape[:2] == ((200, 500) if kind == "ecdf" else (200, 300))  # figsize x dpi
+        assert img.shape[:2] == ((200, 750) if kind == "ecdf" else (200, 300))  # figsize x dpi, 3 panels
         # Tr-GO's curve is drawn in its colour (the anytime band is a lighter tint of it)
         assert np.any(np.all(np.abs(img - green) < 0.02, axis=-1)), (terrain, alg, kind)

@@ -147,9 +147,53 @@ def test_summary_csv_and_report(tmp_path):
     text = report.write_report(tmp_path, cfg, cells, [], rows, plots).read_text()
     assert "Table III analogue" in text and "NSGA-II Tr-GO" in text
     assert "40 [40, 40]" in text  # evaluations to the velocity benchmark, both strategies
-    assert "1.00× [1.00×, 1.00×]" in text  # random / Tr-GO evaluations
-    assert "generations ratio (initial population not charged) | 3.00× [3.00×, 3.00×]" in text  # 6 / 2
     assert "plots/E1__nsga2__curves.png" in text
+
+
+@pytest.mark.parametrize("walking", [False, True])
+def test_report_with_the_paired_analysis(tmp_path, walking):
+    """Per terrain: the fixed targets first, Table III both ways in three accountings, hypervolume at
+    equal budgets, the final populations, then the per-strategy tables; the source run's cost is
+    stated. Cells that predate the walking-only means report without them."""
+    from trgo_jax.study import sections
+    from trgo_jax.study.config import validate
+
+    cfg = validate({"name": "t", "targets": ["E1"], "algorithms": ["nsga2"], "seeds": 3, "pop_size": 4,
+                    "generations": 6, "benchmark_generation": 2, "source": {"pop_size": 4, "pop_s": 2}},
+                   check_modules=False)
+    cells, sources = [], []
+    for seed in (0, 1, 2):
+        cells.append(_cell("trgo", seed, [10, 8, 6, 5, 4, 4, 4], [2, 1.5, 1.0, 1, 1, 1, 1], evals0=30))
+        cells.append(_cell("random", seed, [20, 15, 12, 10, 8, 7, 6], [3, 3, 2, 2, 1.2, 0.9, 0.8]))
+        src = _cell("random", seed, [5] * 9, [1] * 9, terrain="E0")  # 10 + 8 * 5 = 50 evaluations
+        sources.append(dict(src, phase="source"))
+    if walking:
+        for c in cells:
+            n = len(c["history"]["gen"])
+            c["history"].update(f1_mean_walking=np.full(n, 2.5), f2_mean_walking=np.full(n, 0.6),
+                                walking_fraction=np.full(n, 0.8))
+    study = sections.build_study(cells, 2, 100.0, sources=sources, source_algorithm=cfg.source_algorithm, n_boot=100)
+    text = report.write_report(tmp_path, cfg, cells, sources, speedup.table3(cells, 2), {}, study=study).read_text()
+    terrain = text.split("## E1")[1]
+    heads = [ln.split(":")[0] for ln in terrain.splitlines() if ln.startswith("### ")]
+    assert heads == ["### Fixed targets", "### Fixed targets", "### Table III, paired by seed",
+                     "### Table III, paired by seed", "### Table III, paired by seed",
+                     "### Hypervolume at equal charged evaluations and at the end", "### Anytime curves",
+                     "### Final populations", "### Table III analogue", "### Final populations (Tables IV-V analogue)"]
+    # the source run (50 evaluations a seed) serves Tr-GO alone here, so Tr-GO is charged all of it
+    assert "NSGA-II 50 evaluations a seed (median over 3 source runs), shared by 1 target cells of the seed, 50 each" in text
+    assert text.count("Source run's cost") == 3  # the source runs section and under both source-share tables
+    share = text.split("### Table III, paired by seed: the same, charged with the source run's share")[1]
+    row = next(ln for ln in share.splitlines() if ln.startswith("| NSGA-II | velocity (1/Wv) | Random | Tr-GO's |"))
+    # Tr-GO meets its benchmark at generation 2: 30 + 10 charged, + 50 from the source run
+    assert row.split(" | ")[7] == "90 [90, 90]"
+    assert "| A/A placebo: Tr-GO i vs i+1 |" in text and "A/A placebo: Random" not in text
+    if walking:
+        assert "6 (walking 2.5, 20% penalised)" in terrain  # Tr-GO's velocity benchmark, generation 2
+        assert "| benchmark population, walking-only mean |  | 2.5 [2.5, 2.5] |" in terrain
+    else:
+        assert "walking" not in terrain.split("### Table III analogue")[0].split("Costs charged")[0]
+        assert "| benchmark population, walking-only mean |  | n/a |" in terrain
 
 
 def test_beside_the_paper_tables():

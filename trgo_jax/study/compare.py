@@ -8,7 +8,7 @@ algorithm, strategy) that both folders hold, and for every metric gives both med
 and a paired comparison over the seeds both hold (seed i of one folder against seed i of the
 other: they start from the same keys): the two-sided Wilcoxon signed-rank p (exact), its
 Holm-adjusted value over the whole table, A12 and Cliff's delta with its magnitude
-(trgo_jax.study.analysis.compare).
+(trgo_jax.study.comparison.compare).
 
 Two runs of one protocol with different physics are never equal seed for seed (the gaits
 diverge), so the question is whether the differences lean one way. The smallest attainable
@@ -28,7 +28,7 @@ import sys
 from pathlib import Path
 
 from . import integrity
-from .analysis import compare as paired
+from .comparison import compare as paired
 from .stats import holm
 from .tables import ALGORITHM_LABEL, STRATEGY_LABEL, md_table
 

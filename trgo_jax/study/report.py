@@ -1,10 +1,12 @@
 """The report of a run folder: summary.csv, plots/ and report.md, rebuilt from its finished
 cells (``trgo report RUN``, or ``trgo sweep --report-only``).
 
-report.md gives where and with which code the cells were computed, the source runs, the paper's
-tables beside this run's numbers (trgo_jax.study.paper), and per target terrain the Table III
-analogue (trgo_jax.study.speedup), the final populations (Tables IV-V analogue), the paired
-analysis with its A/A placebo (trgo_jax.study.analysis, tables) and the plots.
+report.md gives where and with which code the cells were computed, the source runs and their
+cost, the paper's tables beside this run's numbers (trgo_jax.study.paper), and per target terrain
+the paired analysis against the reference (trgo_jax.study.sections: fixed targets first, Table
+III both ways in three accountings, hypervolume at equal budgets, final populations), then the
+per-strategy Table III analogue (trgo_jax.study.speedup) and final populations (Tables IV-V
+analogue), and the plots.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import integrity, tables, throughput
+from . import integrity, sections, throughput
 from .paper import beside_the_paper
 from .provenance import computed_on, host_description, provenance
 from .results import final_stats, groups, load_cells, penalty_of, value_at_evals
@@ -35,6 +37,21 @@ SUMMARY_FIELDS = ("terrain", "algorithm", "strategy", "seed", "generations", "ev
                   "walking_fraction", "f1_mean_walking", "f2_mean_walking", "best_wv",
                   "benchmark_f2", "gens_to_f2", "evals_to_f2", "wall_to_f2",
                   "benchmark_f1", "gens_to_f1", "evals_to_f1", "wall_to_f1")
+
+
+def _walking_mean(key: str):
+    """history, generation -> the walking-only mean of `key`'s objective there (NaN if not recorded)."""
+    wk = key.replace("_mean", "_mean_walking")
+
+    def value(h: dict, g: int) -> float:
+        return float(h[wk][min(g, len(h[wk]) - 1)]) if wk in h else math.nan
+    return value
+
+
+def _penalised(h: dict, g: int) -> float:
+    """history, generation -> the population's penalised share there (NaN if not recorded)."""
+    w = h.get("walking_fraction")
+    return 1.0 - float(w[min(g, len(w) - 1)]) if w is not None else math.nan
 
 
 def write_summary_csv(path: Path, cells: list[dict], rows: list[dict], penalty: float | None) -> None:
@@ -60,6 +77,7 @@ def write_summary_csv(path: Path, cells: list[dict], rows: list[dict], penalty: 
 def write_report(root: Path, cfg, cells: list[dict], sources: list[dict], rows: list[dict],
                  plots: dict, skipped: list | None = None, study: dict | None = None) -> Path:
     root = Path(root)
+    sources_text = sections.source_note(cells, sources, cfg.source_algorithm)
     expected = len(cfg.targets) * len(cfg.algorithms) * len(cfg.strategies) * len(cfg.seeds)
     penalty = penalty_of(cells + sources)
     lines = [f"# Sweep report: {cfg.name}", ""]
@@ -105,6 +123,8 @@ def write_report(root: Path, cfg, cells: list[dict], sources: list[dict], rows: 
                           fmt_num(st["hv"], "hv"), f"{st['success_rate']:.2f}", fmt_num(st["best_wv"], "g")])
         lines += [md_table(["algorithm", "seed", "evaluations", "wall s", "mean f1", "mean f2 (St)",
                              "hypervolume", "success", "best Wv"], srows), ""]
+        if sources_text:
+            lines += [sources_text, ""]
 
     lines += beside_the_paper(cells, rows, penalty)
     lines += throughput.section(root)
@@ -119,8 +139,11 @@ def write_report(root: Path, cfg, cells: list[dict], sources: list[dict], rows: 
         cols = [(a, s) for a in algs for s in strategies]
         header = ["objective", "to reach the benchmark"] + [
             f"{ALGORITHM_LABEL.get(a, a)} {STRATEGY_LABEL.get(s, s)}" for a, s in cols]
-        lines += [f"## {terrain}", "", f"### Table III analogue: cost to reach Tr-GO's generation-"
-                  f"{cfg.benchmark_generation} mean objective", ""]
+        lines += [f"## {terrain}", ""]
+        if study:
+            lines += [sections.terrain_section(terrain, **study, plots=plots, level=3, sources_text=sources_text), ""]
+        lines += [f"### Table III analogue: cost to reach Tr-GO's generation-{cfg.benchmark_generation} mean "
+                  "objective, per strategy", ""]
         if not trows:
             lines += ["(no Tr-GO cells finished for this terrain yet: no benchmark)", ""]
         else:
@@ -132,28 +155,23 @@ def write_report(root: Path, cfg, cells: list[dict], sources: list[dict], rows: 
                     body.append([f"{obj} ({sym})", label] + [
                         fmt_mid(index[(a, s, obj)][measure], kind) if (a, s, obj) in index else "n/a"
                         for a, s in cols])
-            for obj, _, sym in OBJECTIVES:
+            for obj, key, sym in OBJECTIVES:
                 body.append([f"{obj} ({sym})", "benchmark value"] + [
                     fmt_mid(index[(a, "trgo", obj)]["benchmark"], "g") if (a, "trgo", obj) in index and s == "trgo"
                     else "" for a, s in cols])
+                for label, kind, value in (("benchmark population, walking-only mean", "g", _walking_mean(key)),
+                                           ("benchmark population, penalised share", "%", _penalised)):
+                    body.append([f"{obj} ({sym})", label] + [
+                        fmt_mid([value(c["history"], cfg.benchmark_generation) for c in cells
+                                 if (c["terrain"], c["algorithm"], c["strategy"]) == (terrain, a, "trgo")], kind)
+                        if s == "trgo" else "" for a, s in cols])
             lines += [md_table(header, body), "",
                       "Median [25th, 75th percentile] over seeds; ∞: the strategy's population mean never "
                       "reached the benchmark. Evaluations and wall time include the initial population "
-                      "(random samples, POP_S re-evaluation, Tr-GIGP's target samples and inner solver).", ""]
-            sp_header = ["objective", "speed-up of Tr-GO"] + [
-                f"{ALGORITHM_LABEL.get(a, a)} {STRATEGY_LABEL.get(s, s)}" for a, s in cols if s != "trgo"]
-            sp_body = []
-            for obj, _, sym in OBJECTIVES:
-                for measure, label in (("speedup_evals", "evaluations ratio"), ("speedup_wall", "wall-time ratio"),
-                                       ("speedup_gens", "generations ratio (initial population not charged)")):
-                    sp_body.append([f"{obj} ({sym})", label] + [
-                        fmt_mid(index[(a, s, obj)][measure], "x") if (a, s, obj) in index else "n/a"
-                        for a, s in cols if s != "trgo"])
-            if len(sp_header) > 2:
-                lines += ["Speed-up = the strategy's cost / Tr-GO's cost for the same seed (> 1: Tr-GO is "
-                          "faster); the paired tests, effect sizes and the A/A placebo are in the tables "
-                          "below.", "", md_table(sp_header, sp_body), ""]
-
+                      "(random samples, POP_S re-evaluation, Tr-GIGP's target samples and inner solver). The "
+                      "benchmark is a population mean with the penalty included; beside it the same population's "
+                      "mean over walking individuals and its penalised share (n/a: not recorded in these cells). "
+                      "The paired tests, effect sizes, equivalence and the A/A placebo are in the tables above.", ""]
         lines += ["### Final populations (Tables IV-V analogue)", ""]
         fbody = []
         for a in algs:
@@ -186,8 +204,6 @@ def write_report(root: Path, cfg, cells: list[dict], sources: list[dict], rows: 
                   "many evaluations). 'walking': neither fallen nor reversed; the "
                   "St and 1/Wv columns are means over walking individuals (the paper's Tables IV-V), -1 "
                   "where no individual walks.", ""]
-        if study:
-            lines += [tables.terrain_section(terrain, **study, plots=plots, level=3), ""]
         for a in algs:
             for kind, title in (("fronts", "final fronts (best 100 by non-dominated sorting; paper Figs. 5, 7, 8)"),
                                 ("curves", "objective means and hypervolume against evaluations (paper Fig. 9)")):
@@ -239,46 +255,41 @@ def write_all(root: Path, cfg) -> Path:
     plots = make_plots(root, cells, cfg.benchmark_generation, penalty) if cells else {}
     study = None
     if cells:
-        from trgo_jax.study import analysis
         from trgo_jax.viz.analysis_plots import write_analysis_plots
 
-        bg = cfg.benchmark_generation
-        study = dict(table3=analysis.paired_table3(cells, bg), table3_free=analysis.paired_table3(cells, bg, charged=False),
-                     runtimes=analysis.fixed_target_runtimes(cells), curves=analysis.anytime_curves(cells, key="hv"),
-                     quality=analysis.front_quality(cells, penalty=penalty))
+        study = sections.build_study(cells, cfg.benchmark_generation, penalty, sources=sources,
+                                     source_algorithm=cfg.source_algorithm)
         plots.update(write_analysis_plots(root / "plots", study["runtimes"], study["curves"]))
     return write_report(root, cfg, cells, sources, rows, plots, skipped, study)
 
 
 def write_against(root: Path, cfg, reference: str) -> Path:
-    """``report_vs_REFERENCE.md``: the paired analysis of every terrain (Table III charged and not,
-    runtimes to the common target, anytime curves, final-population quality) with ``reference``
-    instead of Tr-GO as the strategy every other is tested against. Raises ValueError naming the
+    """``report_vs_REFERENCE.md``: the paired analysis of every terrain (`sections.build_study`:
+    fixed targets, Table III both ways in three accountings, hypervolume at equal budgets,
+    anytime curves, final populations) with ``reference`` instead of Tr-GO as the strategy every
+    other is tested against and whose seeds make the A/A placebo. Raises ValueError naming the
     strategies present when the folder holds no cell of ``reference``."""
-    from trgo_jax.study import analysis
     from trgo_jax.viz.analysis_plots import write_analysis_plots
 
     root = Path(root)
     cells = load_cells(root, "target", [])
+    sources = load_cells(root, "source", [])
     present = order({c["strategy"] for c in cells}, list(cfg.strategies))
     if reference not in present:
         raise ValueError(f"--reference: no finished cell of strategy {reference!r}; strategies here: "
                          f"{', '.join(present) or 'none'}")
-    penalty, bg = penalty_of(cells), cfg.benchmark_generation
-    study = dict(table3=analysis.paired_table3(cells, bg, reference=reference),
-                 table3_free=analysis.paired_table3(cells, bg, charged=False, reference=reference),
-                 runtimes=analysis.fixed_target_runtimes(cells, reference=reference),
-                 curves=analysis.anytime_curves(cells, key="hv"),
-                 quality=analysis.front_quality(cells, penalty=penalty, reference=reference))
+    study = sections.build_study(cells, cfg.benchmark_generation, penalty_of(cells + sources), reference=reference,
+                                 sources=sources, source_algorithm=cfg.source_algorithm)
     plots = write_analysis_plots(root / "plots", study["runtimes"], study["curves"])
+    sources_text = sections.source_note(cells, sources, cfg.source_algorithm)
     label = STRATEGY_LABEL.get(reference, reference)
     lines = [f"# {cfg.name}: every strategy against {label}", "",
              f"The paired tables of `report.md` with {label} as the reference: each strategy's seeds "
-             f"against {label}'s, Holm-adjusted within each table, with the A/A placebo row. Written "
+             f"against {label}'s, Holm-adjusted within each table, with {label}'s A/A placebo row. Written "
              f"{_dt.datetime.now(_dt.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')} from {len(cells)} target cells.", ""]
     for terrain in order({c["terrain"] for c in cells}, [terrain_name(t) for t in cfg.targets]):
-        lines += [f"## {terrain}", "", tables.terrain_section(terrain, **study, plots=plots, level=3,
-                                                              reference=reference), ""]
+        lines += [f"## {terrain}", "", sections.terrain_section(terrain, **study, plots=plots, level=3,
+                                                                reference=reference, sources_text=sources_text), ""]
     path = root / f"report_vs_{reference}.md"
     integrity.write_text(path, "\n".join(lines) + "\n", record=False)
     return path

@@ -1,5 +1,7 @@
-"""Markdown tables of a study's analysis (`trgo_jax.study.analysis`), one per terrain, compact
-enough for a results page to include: each is a table and a paragraph that says how to read it.
+"""Markdown tables of a study's cost analysis (`trgo_jax.study.analysis`: fixed targets and
+Table III), one per terrain, and the formatting every table of the study shares
+(`trgo_jax.study.quality_tables` renders the quality analysis). Each is a table and a one-line
+note of how to read it.
 
 Per-seed values are summarised as median [25th, 75th percentile] over seeds, infinities (never
 reached) included as values; ∞ marks them, n/a a value that cannot be computed.
@@ -12,28 +14,26 @@ from collections.abc import Sequence
 
 import numpy as np
 
-__all__ = ["STRATEGY_LABEL", "ALGORITHM_LABEL", "quantile", "fmt_num", "fmt_mid", "md_table", "order", "table3_markdown",
-           "terrain_section",
-           "fixed_target_markdown", "anytime_markdown", "front_quality_markdown"]
+from trgo_jax.study.comparison import verdict
+
+__all__ = ["STRATEGY_LABEL", "ALGORITHM_LABEL", "VIEW_NOTE", "quantile", "fmt_num", "fmt_mid", "md_table", "order",
+           "test_cells", "equivalence_cell", "tests_note", "strategy_cell", "rows_of", "fixed_target_markdown",
+           "table3_markdown"]
 
 STRATEGY_LABEL = {"random": "Random", "platdata": "PlatData", "trgo": "Tr-GO", "mutation": "POP_S+mutation",
                   "best_of_k": "Best-of-k", "trgo_lean": "Tr-GO lean", "trgo_surrogate": "Tr-GO surrogate",
                   "trgo_nearest": "Tr-GO nearest", "trgo_identity": "Tr-GO identity map"}
 ALGORITHM_LABEL = {"nsga2": "NSGA-II", "rmmeda": "RM-MEDA", "mopso": "MOPSO"}
-OBJECTIVE_LABEL = {"stability": "St", "velocity": "1/Wv"}
-
-_TESTS = ("A12 > 0.5 and Cliff's δ > 0: the strategy's values tend to be larger than the reference's "
-          "(magnitude by Romano et al. 2006); p: two-sided Wilcoxon signed-rank test by seed, exact "
-          "(the smallest attainable with n seeds is 2^(1-n): 0.0625 for 5, 0.00195 for 10); Holm: "
-          "adjusted over this table's comparisons, the A/A placebo row left out. A/A placebo: "
-          "{placebo} of seed i in the strategy's role against {placebo} of seed i + 1 in the "
-          "reference's (its reference column holds seed i + 1's values), computed like the other "
-          "rows: what seed-to-seed variation alone produces under this design.")
-
-
-def _tests_note(rows: Sequence[dict]) -> str:
-    placebo = next((r["strategy"] for r in rows if r["placebo"]), "random")
-    return _TESTS.format(placebo=_label(placebo, STRATEGY_LABEL))
+OBJECTIVE_LABEL = {"stability": "St", "velocity": "1/Wv", "hypervolume": "hv"}
+VIEW_NOTE = {
+    "charged": "Costs charged: the evaluations and wall time include every simulation of the initial population "
+               "(random samples, POP_S re-evaluated, target samples, inner solver).",
+    "uncharged": "Costs not charged: the initial population's evaluations and wall time are subtracted (the "
+                 "paper's hours cover the evolution only); a run's least cost is then 0.",
+    "source_share": "Costs charged with the source run's share: charged, plus the source run's evaluations and "
+                    "wall time divided by the target cells of its seed that start from POP_S (every strategy but "
+                    "Random, which gets nothing added).",
+}
 
 
 def _label(name: str, table: dict) -> str:
@@ -85,14 +85,63 @@ def order(names, preferred):
     return [n for n in preferred if n in names] + sorted(n for n in names if n not in preferred)
 
 
-def _test_cells(t: dict | None) -> list[str]:
+# --------------------------------------------------------------------------- shared cells
+
+def _med(values, kind: str = "g") -> str:
+    v = np.asarray(values, np.float64).ravel() if values is not None else np.zeros(0)
+    return "n/a" if v.size == 0 or np.all(np.isnan(v)) else fmt_num(quantile(v, 0.5), kind)
+
+
+def equivalence_cell(t: dict | None, invert: bool = False) -> str:
+    """"yes"/"no" of the TOST, its p, and the 95 % bootstrap interval: of the cost ratio a / b (the
+    exponentiated log-ratio; b / a with `invert`, as the reversed Table III shows its ratio) or
+    of the hypervolume difference; "" without an equivalence test. The margins are symmetric, so
+    inverting the ratio leaves the TOST as it is."""
+    eq = None if t is None else t.get("equivalence")
+    if eq is None:
+        return ""
+    if eq.n == 0:
+        return "n/a (no pair defined)"
+    if eq.scale == "log-ratio":
+        ends = (-eq.hi, -eq.lo) if invert else (eq.lo, eq.hi)
+        lo, hi = (fmt_num(math.exp(v), "x") for v in ends)
+    else:
+        lo, hi = (f"{v:+.3f}" if math.isfinite(v) else fmt_num(v) for v in (eq.lo, eq.hi))
+    return f"{'yes' if eq.equivalent else 'no'} (p {fmt_num(eq.p_tost, 'p')}) [{lo}, {hi}]"
+
+
+def test_cells(t: dict | None, invert: bool = False) -> list[str]:
+    """[A12, Cliff's δ, p, p (Holm), equivalence, verdict] of a `comparison.compare` result
+    (`invert`: as `equivalence_cell`)."""
     if t is None:
-        return ["", "", "", ""]
+        return ["", "", "", "", "", ""]
     delta = "n/a" if math.isnan(t["delta"]) else f"{t['delta']:+.2f} {t['magnitude']}"
-    return [fmt_num(t["a12"], "2"), delta, fmt_num(t["p"], "p"), fmt_num(t["p_holm"], "p")]
+    if t.get("budget_decided"):
+        p, q = f"none: {t['budget_decided']}", "not in family"
+    else:
+        p, q = fmt_num(t["p"], "p"), fmt_num(t["p_holm"], "p")
+    return [fmt_num(t["a12"], "2"), delta, p, q, equivalence_cell(t, invert), verdict(t)]
 
 
-def _strategy(r: dict) -> str:
+TEST_HEADER = ["A12", "Cliff's δ", "p", "p (Holm)"]
+
+
+def tests_note(rows: Sequence[dict], reference: str, margin: str = "±25 % in cost (the ratio within [0.8, 1.25])",
+               interval: str = "the paired median ratio") -> str:
+    """The sentence every tested table ends with: what A12, p, Holm, the equivalence column, the
+    verdict and the placebo row mean."""
+    return (f"A12 > 0.5, δ > 0: the strategy's values tend to be larger than {reference}'s (magnitude: "
+            "Romano et al. 2006); p: two-sided Wilcoxon signed-rank by seed, exact (smallest with n seeds: "
+            "2^(1-n), 0.00195 for 10); Holm: over this table's comparisons, the placebo and rows decided by "
+            f"the budget left out (p 'none': one side's least cost exceeds every cost of the other); "
+            f"equivalent: TOST (two one-sided exact signed-rank tests, Schuirmann 1987) within {margin}, "
+            f"margins fixed in advance, at 5 % per row, with the 95 % percentile-bootstrap interval of "
+            f"{interval}; verdict: a direction where Holm p <= 0.05, 'equivalent' only where the TOST says "
+            f"so, else 'inconclusive'. A/A placebo: {reference}'s seed i in the strategy's role against its "
+            "seed i + 1, computed like the other rows: what seed-to-seed variation alone gives.")
+
+
+def strategy_cell(r: dict) -> str:
     name = _label(r["strategy"], STRATEGY_LABEL)
     return f"A/A placebo: {name} i vs i+1" if r.get("placebo") else name
 
@@ -101,139 +150,75 @@ def _objective(name: str) -> str:
     return f"{name} ({OBJECTIVE_LABEL[name]})" if name in OBJECTIVE_LABEL else name
 
 
-def _rows_of(rows: Sequence[dict], terrain: str) -> list[dict]:
+def rows_of(rows: Sequence[dict], terrain: str) -> list[dict]:
     return [r for r in rows if r["terrain"] == terrain]
 
 
-def table3_markdown(rows: Sequence[dict], terrain: str, reference: str = "Tr-GO") -> str:
-    """`analysis.paired_table3` rows of one terrain (one view, charged or not) as Markdown."""
-    rows = _rows_of(rows, terrain)
-    if not rows:
-        return f"(no {reference} benchmark for {terrain}: no rows)"
-    body = [[_label(r["algorithm"], ALGORITHM_LABEL), _objective(r["objective"]), _strategy(r),
-             str(len(r["seeds"])), fmt_mid(r["evals"], "int"), fmt_mid(r["ref_evals"], "int"),
-             fmt_mid(r["ratio_evals"], "x"), fmt_mid(r["ratio_gens"], "x"), fmt_mid(r["ratio_wall_s"], "x"),
-             *_test_cells(r["test"])] for r in rows]
-    charged = rows[0]["charged"]
-    view = ("Charged: evaluations and wall time include every simulation of the initial population "
-            "(target samples, inner solver)." if charged else
-            "Not charged: the initial population's evaluations and wall time are subtracted (the "
-            "paper's hours cover the evolution only).")
-    note = (f"{view} Per seed, the benchmark is {reference}'s population mean of the objective at the "
-            f"benchmark generation; 'evaluations' is the first generation's cumulative count with the "
-            f"mean at or below it (∞: never). Ratios: strategy / {reference} per seed (> 1: {reference} "
-            f"is faster). The test compares the evaluations. " + _tests_note(rows))
-    return md_table(["algorithm", "objective", "strategy", "seeds", "evaluations", reference,
-                   "ratio, evaluations", "ratio, generations", "ratio, wall time", "A12", "Cliff's δ",
-                   "p", "p (Holm)"], body) + "\n\n" + note
+def _walking_cell(mean, penalised) -> str:
+    """"walking 1.62, 3 % penalised": medians over seeds; n/a where the history lacks them."""
+    if mean is None:
+        return ""
+    if np.all(np.isnan(np.asarray(mean, np.float64))) and np.all(np.isnan(np.asarray(penalised, np.float64))):
+        return "n/a"
+    return f"walking {_med(mean)}, {_med(penalised, '%')} penalised"
 
+
+# --------------------------------------------------------------------------- cost tables
 
 def fixed_target_markdown(rows: Sequence[dict], terrain: str, reference: str = "Tr-GO") -> str:
     """`analysis.fixed_target_runtimes` rows of one terrain as Markdown."""
-    rows = _rows_of(rows, terrain)
+    rows = rows_of(rows, terrain)
+    if not rows:
+        return f"(no fixed-target rows for {terrain})"
     body = []
     for r in rows:
         rt = r["runtimes"]
-        reached = "" if r["placebo"] else f"{int(np.sum(np.isfinite(rt)))}/{len(rt)}"
-        body.append([_label(r["algorithm"], ALGORITHM_LABEL), _objective(r["objective"]), fmt_num(r["target"]),
-                     _strategy(r), reached, "" if r["placebo"] else fmt_mid(rt, "int"), *_test_cells(r["test"])])
-    note = ("Target: common to all strategies of a terrain, algorithm and objective (by default the "
-            "median over Random's seeds of its final population mean). Runtime: charged evaluations "
-            "(initial population included) until the population mean is at or below the target (∞: "
-            f"never within the run); 'reached': seeds that got there. The test compares runtimes with "
-            f"{reference}'s. " + _tests_note(rows))
-    return md_table(["algorithm", "objective", "target", "strategy", "reached", "evaluations to target",
-                   "A12", "Cliff's δ", "p", "p (Holm)"], body) + "\n\n" + note
+        target = ("≥ " if r["sense"] == "max" else "≤ ") + fmt_num(r["target"], "hv" if r["sense"] == "max" else "g")
+        body.append([_label(r["algorithm"], ALGORITHM_LABEL), _objective(r["objective"]), target, strategy_cell(r),
+                     str(len(r["seeds"])), "" if r["placebo"] else f"{r['censored']}/{len(rt)}",
+                     "" if r["placebo"] else fmt_mid(rt, "int"),
+                     "" if r["placebo"] or r["sense"] == "max" else _walking_cell(r["walking_at_target"],
+                                                                                   r["penalised_at_target"]),
+                     *test_cells(r["test"])])
+    note = (f"{VIEW_NOTE[rows[0]['view']]} Target: common to all strategies of a terrain and algorithm, the median "
+            "over Random's seeds of its final value: of the population means of St and 1/Wv (penalty included; "
+            "reached at or below) and of the hypervolume against the fixed per-terrain reference point (reached "
+            "at or above). Evaluations: the cost at the first generation at the target, median [IQR] over seeds "
+            "with ∞ for runs that never got there; censored: those runs, which rank above every finite cost in "
+            "the tests. 'At the target': the walking-only mean and penalised share of the population that first "
+            f"met the target (medians). The test compares the costs with {reference}'s. " + tests_note(rows, reference))
+    return md_table(["algorithm", "objective", "target", "strategy", "seeds", "censored", "evaluations to target",
+                     "at the target", *TEST_HEADER, f"equivalent within ±25%? [95% CI of strategy / {reference}]",
+                     "verdict"],
+                    body) + "\n\n" + note
 
 
-def anytime_markdown(rows: Sequence[dict], terrain: str,
-                     fractions: Sequence[float] = (0.25, 0.5, 1.0)) -> str:
-    """`analysis.anytime_curves` rows of one terrain as Markdown: the median over seeds and its
-    95 % bootstrap band at the grid points at or below `fractions` of the common budget (the
-    largest at which every strategy of the algorithm has a value)."""
-    rows = _rows_of(rows, terrain)
+def table3_markdown(rows: Sequence[dict], terrain: str, reference: str = "Tr-GO") -> str:
+    """`analysis.paired_table3` rows of one terrain (one view, one or both directions) as Markdown."""
+    rows = rows_of(rows, terrain)
     if not rows:
-        return f"(no curves for {terrain})"
-    body, key = [], rows[0]["key"]
-    for alg in dict.fromkeys(r["algorithm"] for r in rows):
-        group = [r for r in rows if r["algorithm"] == alg]
-        g = group[0]["grid"]
-        ok = np.all([np.isfinite(r["median"]) for r in group], axis=0)
-        end = g[ok].max() if ok.any() else math.nan
-        cols = [int(np.flatnonzero(g <= f * end)[-1]) if ok.any() else None for f in fractions]
-        for r in group:
-            body.append([_label(alg, ALGORITHM_LABEL), _strategy(r), str(len(r["seeds"]))] + [
-                "n/a" if i is None else "–" if np.isnan(r["median"][i]) else
-                f"{fmt_num(r['median'][i], '4')} [{fmt_num(r['lo'][i], '4')}, {fmt_num(r['hi'][i], '4')}]"
-                for i in cols] + [fmt_num(end, "int")])
-    note = (f"Median over seeds of the per-generation `{key}` after the last generation completed within "
-            "the budget (charged evaluations, initial population included), with the 95 % percentile-"
-            "bootstrap band of the median, at fractions of the common budget (the largest at which "
-            "every strategy of the algorithm has a value); –: the strategy's initial population is "
-            "not complete at that budget.")
-    return md_table(["algorithm", "strategy", "seeds"] + [f"at {f:g} × common" for f in fractions]
-                  + ["common budget"], body) + "\n\n" + note
-
-
-def front_quality_markdown(rows: Sequence[dict], terrain: str, reference: str = "Tr-GO") -> str:
-    """`analysis.front_quality` rows of one terrain as Markdown."""
-    rows = _rows_of(rows, terrain)
-    tested = list(dict.fromkeys(m for r in rows for m in r["tests"]))
-    names = {"nhv": "HV", "igd_plus": "IGD+", "f1_walking": "1/Wv", "f2_walking": "St",
-             "penalised": "penalised"}
-    shown = (("nhv", "g"), ("igd_plus", "g"), ("f2_walking", "g"), ("f1_walking", "g"), ("penalised", "%"))
+        return f"(no {reference} benchmark for {terrain}: no rows)"
+    order_ = {d: i for i, d in enumerate(("paper", "reversed"))}
+    rows = sorted(rows, key=lambda r: (r["algorithm"], r["objective"], r["placebo"], r["strategy"],
+                                       order_[r["direction"]]))
     body = []
     for r in rows:
-        v = r["values"] or {}
-        summary = [fmt_mid(v[m], kind) if v else "" for m, kind in shown]
-        tests = [("" if t is None else f"A12 {fmt_num(t['a12'], '2')} ({t['magnitude']}), "
-                  f"p {fmt_num(t['p'], 'p')} → {fmt_num(t['p_holm'], 'p')}")
-                 for t in (r["tests"].get(m) for m in tested)]
-        body.append([_label(r["algorithm"], ALGORITHM_LABEL), _strategy(r), str(len(r["seeds"]))]
-                    + summary + tests)
-    note = ("Final populations. HV: hypervolume after normalising by the ideal and nadir of the pooled "
-            "walking front of every strategy and seed of the terrain and algorithm, reference point 1.1 "
-            "(at most 1.21; larger is better); IGD+: to that pooled front in the same space (0 is best). "
-            "St and 1/Wv: means over walking individuals (neither fallen nor reversed), with the "
-            f"penalised share beside them. Tests against {reference}: A12, magnitude of Cliff's δ, "
-            "p → Holm-adjusted p. " + _tests_note(rows))
-    return md_table(["algorithm", "strategy", "seeds", "HV (normalised)", "IGD+", "St (walking)",
-                   "1/Wv (walking)", "penalised"] + [f"{names[m]} vs {reference}" for m in tested],
-                  body) + "\n\n" + note
-
-
-def terrain_section(terrain: str, table3=(), table3_free=(), runtimes=(), curves=(), quality=(),
-                    plots: dict | None = None, level: int = 3, reference: str = "trgo") -> str:
-    """One terrain's analysis as a block of Markdown subsections (heading level `level`): the
-    paired Table III charged and not charged, runtimes to the common target, anytime curves
-    and final-population quality, each table followed by the figures of `plots` (as returned by
-    `trgo_jax.viz.analysis_plots.write_analysis_plots`, linked as ``plots/<file name>``).
-    Sections whose rows are empty are left out. ``reference``: the strategy the tables compare
-    with (the analysis's)."""
-    h = "#" * level
-    plots = plots or {}
-    ref = STRATEGY_LABEL.get(reference, reference)
-
-    def figures(kind: str, rows) -> list[str]:
-        out = []
-        for alg in dict.fromkeys(r["algorithm"] for r in rows if r["terrain"] == terrain):
-            p = plots.get((terrain, alg, kind))
-            if p is not None:
-                out += [f"![{_label(alg, ALGORITHM_LABEL)}, {kind}](plots/{p.name})", ""]
-        return out
-
-    parts = [
-        (table3, f"Table III, paired by seed: cost to reach {ref}'s benchmark, initial population "
-         "charged", lambda r, t: table3_markdown(r, t, reference=ref), None),
-        (table3_free, "Table III, paired by seed: the same, initial population not charged",
-         lambda r, t: table3_markdown(r, t, reference=ref), None),
-        (runtimes, "Runtime to a common target", lambda r, t: fixed_target_markdown(r, t, reference=ref), "ecdf"),
-        (curves, "Anytime curves", anytime_markdown, "anytime"),
-        (quality, "Final populations: normalised hypervolume, IGD+ and walking means",
-         lambda r, t: front_quality_markdown(r, t, reference=ref), None),
-    ]
-    lines: list[str] = []
-    for rows, title, render, kind in parts:
-        if any(r["terrain"] == terrain for r in rows):
-            lines += [f"{h} {title}", "", render(rows, terrain), ""] + (figures(kind, rows) if kind else [])
-    return "\n".join(lines)
+        owner = f"{reference}'s" if r["direction"] == "paper" else "its own"
+        walk = _walking_cell(r["benchmark_walking"], r["benchmark_penalised"])
+        bench = _med(r["benchmark"]) + ("" if walk == "n/a" else f" ({walk})")
+        body.append([_label(r["algorithm"], ALGORITHM_LABEL), _objective(r["objective"]), strategy_cell(r), owner,
+                     str(len(r["seeds"])), bench, fmt_mid(r["evals"], "int"), fmt_mid(r["ref_evals"], "int"),
+                     fmt_mid(r["ratio_evals"], "x"), fmt_mid(r["ratio_gens"], "x"), fmt_mid(r["ratio_wall_s"], "x"),
+                     *test_cells(r["test"], invert=r["direction"] == "reversed")])
+    note = (f"{VIEW_NOTE[rows[0]['view']]} Benchmark, per seed: the population mean of the objective (penalty "
+            f"included; beside it, where the cells record them, the same population's walking-only mean and "
+            f"penalised share, medians) at the "
+            f"benchmark generation of {reference} ({reference}'s, the paper's direction) or of the strategy (its "
+            "own, reversed); evaluations: the cost at the first generation at or below it (∞: never). Ratio: the "
+            "other side's cost over the benchmark owner's, per seed (paper: strategy / "
+            f"{reference}; reversed: {reference} / strategy), so > 1 favours the owner in both directions, which "
+            "reaches its own benchmark by construction. The test compares the evaluations. "
+            + tests_note(rows, reference, interval="the paired median ratio, oriented as the ratio column"))
+    return md_table(["algorithm", "objective", "strategy", "benchmark", "seeds", "benchmark mean", "evaluations",
+                     reference, "ratio, evaluations", "ratio, generations", "ratio, wall time", *TEST_HEADER,
+                     "equivalent within ±25%? [95% CI of the ratio]", "verdict"], body) + "\n\n" + note

@@ -35,12 +35,12 @@ def ecdf_figure(rows: Sequence[dict], terrain: str, algorithm: str) -> Figure:
     fig = Figure(figsize=(5 * max(1, len(objectives)), 4))
     axes = fig.subplots(1, max(1, len(objectives)), squeeze=False)[0]
     for ax, obj in zip(axes, objectives):
-        target = None
+        target, sense = None, "min"
         for r in (r for r in rows if r["objective"] == obj):
-            target = r["target"]
+            target, sense = r["target"], r.get("sense", "min")
             ax.step(r["grid"], r["ecdf"], where="post", color=COLORS.get(r["strategy"]), lw=1.8,
                     label=f"{STRATEGY_LABEL.get(r['strategy'], r['strategy'])} ({len(r['seeds'])} seeds)")
-        ax.set_title(f"{obj}: mean <= {target:.3g}")
+        ax.set_title(f"{obj}: " + (f"hv >= {target:.5g}" if sense == "max" else f"mean <= {target:.3g}"))
         ax.set_xlabel("evaluations, initial population charged")
         ax.set_ylabel("share of seeds at the target")
         ax.set_ylim(-0.02, 1.02)
