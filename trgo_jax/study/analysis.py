@@ -182,7 +182,8 @@ def fixed_target_runtimes(cells: Sequence[dict], target_fn: Callable[[dict, str]
         g = grid_of(by, grid, n_grid)
         for obj, key, sense in TARGETS:
             target = float(target_fn(by, key))
-            hit = {s: {k: _first(c["history"][key], target, sense) for k, c in seeds.items()} for s, seeds in by.items()}
+            hit = {s: {k: _first(c["history"][key], target, sense) for k, c in seeds.items()}
+                   for s, seeds in by.items()}
             rt = {s: {k: _cost(c, hit[s][k], view, shares)[1] for k, c in seeds.items()} for s, seeds in by.items()}
             base = dict(terrain=terrain, algorithm=alg, objective=obj, sense=sense, target=target, view=view, grid=g)
             for s, seeds in by.items():

@@ -34,9 +34,10 @@ def hv_budget_markdown(rows: Sequence[dict], terrain: str, reference: str = "Tr-
     note = ("Hypervolume of the population against the fixed per-terrain reference point (the history's `hv`), "
             "rescaled by the range of every strategy, seed and generation of the algorithm: 0 is the worst "
             f"population of the study, 1 its best ({fmt_num(r0['lo'], 'hv')} and {fmt_num(r0['hi'], 'hv')} for "
-            f"{_label(r0['algorithm'], ALGORITHM_LABEL)}), so ±0.02 is 2 % of the progress it spans. Equal budget: after each run's last generation completed "
-            "within the smallest final charged budget of the algorithm's runs (the evaluations column: where that "
-            "generation ended, initial population charged); end of run: after its last generation, whatever it "
+            f"{_label(r0['algorithm'], ALGORITHM_LABEL)}), so ±0.02 is 2 % of the progress it spans. Equal "
+            "budget: after each run's last generation completed within the smallest final charged budget of "
+            "the algorithm's runs (the evaluations column: where that generation ended, initial population "
+            "charged); end of run: after its last generation, whatever it "
             f"cost. The test compares the values with {reference}'s, larger is better. "
             + tests_note(rows, reference, margin=_HV_MARGIN, interval="the paired median difference"))
     return md_table(["algorithm", "at", "strategy", "seeds", "charged evaluations", "HV (rescaled)",
