@@ -136,8 +136,8 @@ def tests_note(rows: Sequence[dict], reference: str, margin: str = "±25 % in co
             f"the budget left out (p 'none': one side's least cost exceeds every cost of the other); "
             f"equivalent: TOST (two one-sided exact signed-rank tests, Schuirmann 1987) within {margin}, "
             f"margins fixed in advance, at 5 % per row, with the 95 % percentile-bootstrap interval of "
-            f"{interval}; verdict: a direction where Holm p <= 0.05, 'equivalent' only where the TOST says "
-            f"so, else 'inconclusive'. A/A placebo: {reference}'s seed i in the strategy's role against its "
+            f"{interval}; verdict: a direction where Holm p <= 0.05 (the placebo: its own p), 'equivalent' only "
+            f"where the TOST says so, else 'inconclusive'. A/A placebo: {reference}'s seed i in the strategy's role against its "
             "seed i + 1, computed like the other rows: what seed-to-seed variation alone gives.")
 
 
