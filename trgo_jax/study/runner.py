@@ -39,6 +39,12 @@ class Stopped(Exception):
     """Raised by a unit that checkpointed and returned early because a stop was requested."""
 
 
+@jax.jit
+def _generation_keys(keys: jax.Array, g) -> jax.Array:
+    """(S,) seed keys -> generation g's keys, ``fold_in(key, g)`` each (g traced: one program)."""
+    return jax.vmap(lambda k: jax.random.fold_in(k, g))(keys)
+
+
 class Engine:
     """Evaluators, compiled generation steps and the generation loop of one process."""
 
@@ -157,6 +163,15 @@ class Engine:
                 self._compiled[sig] = self._compile_step(unit, alg, states, keys, jit_eval)
             return self._compiled[sig]
 
+    def _init_fn(self, alg):
+        """The jitted, seed-vmapped ``alg.init``, one per algorithm config (a fresh ``jax.jit``
+        per unit would trace and compile it again for every unit)."""
+        with self._lock:
+            key = ("init", alg)
+            if key not in self._compiled:
+                self._compiled[key] = jax.jit(jax.vmap(alg.init))
+            return self._compiled[key]
+
     def _compile_step(self, unit: Unit, alg, states, keys, jit_eval: bool):
         """trgo_jax.minimize's generation (moea.optimize.compile_generation), compiled ahead of time."""
         from trgo_jax.moea.optimize import compile_generation
@@ -192,7 +207,7 @@ class Engine:
             Xi = jnp.asarray(np.stack([x[0] for x in inits]), jnp.float32)
             Fi = jnp.asarray(np.stack([x[1] for x in inits]), jnp.float32)
             self.count(sum(x[3] for x in inits))
-            states = jax.jit(jax.vmap(alg.init))(keys, Xi, Fi)
+            states = self._init_fn(alg)(keys, Xi, Fi)
             us = UnitState(0, [{k: [] for k in HISTORY_KEYS} for _ in unit.seeds], [],
                            [x[3] for x in inits], [x[4] for x in inits], [self._segment(-1, 0)])
             popX, popF, valid = (np.asarray(a) for a in jax.vmap(records.population_view(alg))(states))
@@ -219,7 +234,7 @@ class Engine:
             self.progress.update(us.gen)
         ev = self.evaluator(unit.terrain)
         for g in range(us.gen + 1, G + 1):
-            gkeys = jax.vmap(lambda k: jax.random.fold_in(k, g))(keys)
+            gkeys = _generation_keys(keys, g)
             prevX = popX  # the population the offspring join: the last generation's, read once
             t0, e0 = time.perf_counter(), self._excess()
             if kind == "jit":
