@@ -7,7 +7,9 @@ folder, fsync'd; then its SHA-256 is appended to the folder's ``SHA256SUMS`` (th
 ``sha256sum``, so ``sha256sum -c SHA256SUMS`` checks a folder by hand once it is compacted); then
 the file is renamed over its name. A crash at any point leaves at the name either the old file
 or the new one, each with its digest recorded; the digest is recorded before the rename, so a
-reader in another process that sees the new file also finds its digest.
+reader in another process that sees the new file also finds its digest. A write that fails
+(a full disk raises :class:`OutOfSpace`, which names the folder and the bytes it needed) removes
+its temporary file, and cuts off a digest line it could not append whole.
 
 :func:`verify` accepts a file whose digest was recorded for its name ("finished" means
 verified, not present). A file that has no digest recorded for its name (copied in from
@@ -24,12 +26,15 @@ of files that were replaced or deleted.
 
 from __future__ import annotations
 
+import errno
 import fcntl
 import hashlib
 import io
 import json
 import os
+import shutil
 import string
+import threading
 import time
 from contextlib import contextmanager
 from pathlib import Path
@@ -82,25 +87,71 @@ def recorded(folder: Path) -> dict[str, list[str]]:
 
 
 def _record(folder: Path, name: str, h: str) -> None:
+    """Append one digest line. A line that cannot be written whole (a full disk) is cut off
+    again, so SHA256SUMS never holds a torn line that the next append would run into."""
     with _locked(folder):
-        with open(Path(folder) / SUMS, "a") as f:
-            f.write(f"{h}  {name}\n")
-            f.flush()
-            os.fsync(f.fileno())
+        fd = os.open(Path(folder) / SUMS, os.O_RDWR | os.O_APPEND | os.O_CREAT, 0o644)
+        try:
+            end = os.lseek(fd, 0, os.SEEK_END)
+            # a line cut off by a crash is ended first, so that it spoils no other line
+            line = ("\n" if end and os.pread(fd, 1, end - 1) != b"\n" else "") + f"{h}  {name}\n"
+            try:
+                data = line.encode()
+                while data:
+                    data = data[os.write(fd, data):]
+                os.fsync(fd)
+            except OSError:
+                os.ftruncate(fd, end)
+                raise
+        finally:
+            os.close(fd)
+
+
+class OutOfSpace(OSError):
+    """A write found its filesystem full (ENOSPC, EDQUOT). Its message names the folder, the file
+    and the bytes the write needed; nothing of the write is left behind."""
+
+    def __init__(self, path: Path, needed: int, err: OSError):
+        folder = Path(path).parent
+        try:
+            free = f"{shutil.disk_usage(folder).free:,} bytes free"
+        except OSError:
+            free = "free space unknown"
+        super().__init__(err.errno, f"no space left on the device of {folder} (writing {Path(path).name} "
+                                    f"needs {needed:,} bytes; {free})", str(path))
+
+    def __str__(self) -> str:
+        return self.strerror
+
+
+NO_SPACE = (errno.ENOSPC, errno.EDQUOT)
+
+
+def out_of_space(err: BaseException) -> bool:
+    """Whether ``err`` says a filesystem is full (write_bytes raises OutOfSpace; other writers,
+    a plot's, raise OSError ENOSPC)."""
+    return isinstance(err, OSError) and err.errno in NO_SPACE
 
 
 def write_bytes(path: Path, data: bytes, record: bool = True) -> None:
     """Write ``data`` to ``path`` atomically (temporary file, fsync, rename); with ``record``,
-    its SHA-256 goes to the folder's SHA256SUMS first."""
+    its SHA-256 goes to the folder's SHA256SUMS first. A write that fails removes its temporary
+    file; a full filesystem raises :class:`OutOfSpace`."""
     path = Path(path)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    with open(tmp, "wb") as f:
-        f.write(data)
-        f.flush()
-        os.fsync(f.fileno())
-    if record:
-        _record(path.parent, path.name, digest(data))
-    os.replace(tmp, path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{threading.get_ident()}.tmp")
+    try:
+        with open(tmp, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        if record:
+            _record(path.parent, path.name, digest(data))
+        os.replace(tmp, path)
+    except OSError as err:
+        tmp.unlink(missing_ok=True)
+        if out_of_space(err) and not isinstance(err, OutOfSpace):
+            raise OutOfSpace(path, len(data), err) from None
+        raise
 
 
 def write_text(path: Path, text: str, record: bool = True) -> None:
@@ -180,17 +231,32 @@ def quarantine(path: Path, root: Path) -> Path:
 def repair(root: Path, folders: list[Path], patterns: tuple[str, ...], say) -> list[Path]:
     """Verify every file matching ``patterns`` in ``folders`` of run folder ``root``; move each
     that fails into quarantine, naming it and why in one line through ``say``. Returns the
-    original paths of the files moved."""
+    original paths of the files moved.
+
+    Another shard may write into the folder meanwhile: a file it removes (a checkpoint of a unit
+    it finished) is not damage, and one it replaces after the check (atomically, its digest
+    recorded) is a new file, not the one that failed; neither is moved."""
     moved = []
     for folder in folders:
         for pattern in patterns:
             for path in sorted(Path(folder).glob(pattern)):
+                try:
+                    before = os.stat(path)
+                except FileNotFoundError:
+                    continue
                 problem = verify(path)
-                if problem is not None:
+                if problem is None:
+                    continue
+                try:
+                    now = os.stat(path)
+                    if (now.st_ino, now.st_dev) != (before.st_ino, before.st_dev):
+                        continue
                     dest = quarantine(path, root)
-                    say(f"{path.relative_to(root)} {problem}; moved to {dest.relative_to(root)}, "
-                        "and what it held is computed again")
-                    moved.append(path)
+                except FileNotFoundError:
+                    continue
+                say(f"{path.relative_to(root)} {problem}; moved to {dest.relative_to(root)}, "
+                    "and what it held is computed again")
+                moved.append(path)
     return moved
 
 
