@@ -3,8 +3,8 @@
 - ``integrity``: atomic writes that record each file's SHA-256 in its folder's ``SHA256SUMS``,
   verification ("finished" means verified, not present) and the ``quarantine/`` of files that
   fail it;
-- ``lock``: one lock file per sweep process in ``locks/`` (PID, host, start time, shard), so
-  that two sweeps never compute into one folder unless they are disjoint shards;
+- ``lock``: one kernel-locked file per sweep process in ``locks/`` (PID, host, start time,
+  shard), so that two sweeps never compute into one folder unless they are disjoint shards;
 - ``stop``: SIGINT / SIGTERM request a graceful stop from the first line of a program on; a
   second signal exits at once.
 
