@@ -47,8 +47,9 @@ class UnitState:
         return [s for s in self.segments if s["to"] > s["from"]]
 
 
-def save(path: Path, uid: str, states, us: UnitState) -> None:
-    """Write unit ``uid``'s checkpoint (atomic, recorded in the folder's SHA256SUMS)."""
+def save(path: Path, uid: str, states, us: UnitState, protocol: dict | None = None) -> None:
+    """Write unit ``uid``'s checkpoint (atomic, recorded in the folder's SHA256SUMS); ``protocol``:
+    the config fields that decide its numbers (trgo_jax.study.runfolder.protocol)."""
     leaves = jax.tree_util.tree_leaves(states)
     arrays = {f"leaf_{i}": np.asarray(l) for i, l in enumerate(leaves)}
     for k in HISTORY_KEYS:
@@ -58,7 +59,8 @@ def save(path: Path, uid: str, states, us: UnitState) -> None:
     arrays["init_evals"] = np.array(us.init_evals)
     arrays["init_wall_s"] = np.array(us.init_wall_s)
     arrays["meta"] = np.array(json.dumps({"version": VERSION, "uid": uid, "gen": us.gen,
-                                          "n_leaves": len(leaves), "segments": us.computed_segments()}))
+                                          "n_leaves": len(leaves), "segments": us.computed_segments(),
+                                          "protocol": protocol}))
     integrity.savez(path, arrays)
 
 
@@ -82,10 +84,12 @@ def load(path: Path, uid: str, template, n_seeds: int):
     return jax.tree_util.tree_unflatten(treedef, leaves), us
 
 
-def segments_of(path: Path) -> list[dict]:
-    """The recorded segments of a checkpoint file ([] if it has none or cannot be read)."""
+def meta_of(path: Path) -> dict:
+    """What a checkpoint file records of itself: version, uid, generation, ``segments`` and
+    ``protocol`` ({} if it cannot be read)."""
     try:
         with np.load(path) as z:
-            return json.loads(str(z["meta"])).get("segments") or []
+            meta = json.loads(str(z["meta"]))
     except (ValueError, KeyError, AttributeError, OSError):
-        return []
+        return {}
+    return meta if isinstance(meta, dict) else {}

@@ -94,6 +94,14 @@ def check_writable(root: Path) -> None:
 
 
 GRID_FIELDS = ("targets", "algorithms", "strategies", "seeds")
+IDENTITY_FIELDS = GRID_FIELDS + ("name", "description")
+
+
+def protocol(cfg: SweepConfig) -> dict:
+    """The fields of the resolved config that decide a cell's numbers: all but its name,
+    description and grid (a folder may grow its grid). Every result and checkpoint records them,
+    so a folder whose config.yaml is lost still says what made its results."""
+    return json.loads(json.dumps({k: v for k, v in cfg.to_dict().items() if k not in IDENTITY_FIELDS}))
 
 
 def recorded_config(run: RunFolder) -> tuple[dict | None, str | None]:
@@ -110,38 +118,83 @@ def recorded_config(run: RunFolder) -> tuple[dict | None, str | None]:
     return None, problem
 
 
+def recorded_results(run: RunFolder) -> list[tuple[str, dict]]:
+    """(path in the folder, what it records) of every verified result and checkpoint: a result's
+    JSON summary, a checkpoint's meta (its ``segments`` and ``protocol``). Files that fail
+    verification are left out (the sweep quarantines them). Read only."""
+    out = []
+    for folder in (run.source, run.cells):
+        for path in sorted(folder.glob("*.json")):
+            if integrity.verify(path, record=False) is None:
+                info = json.loads(path.read_text())
+                out.append((str(path.relative_to(run.root)), info if isinstance(info, dict) else {}))
+    for path in sorted(run.checkpoints.glob("*.npz")):
+        if integrity.verify(path, record=False) is None:
+            out.append((str(path.relative_to(run.root)), checkpoint.meta_of(path)))
+    return out
+
+
+def _differ(a: dict, b: dict) -> list[str]:
+    return sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
+
+
+def check_results_match(run: RunFolder, cfg: SweepConfig, config_problem: str | None) -> int:
+    """Refuse a config other than the one every result and checkpoint of the folder records
+    (:func:`protocol`); with the folder's config.yaml missing or unreadable (``config_problem``),
+    also refuse results that record none. Returns the number of results checked. Read only."""
+    mine, unrecorded, results = protocol(cfg), [], recorded_results(run)
+    restore = (f"restore {RunFolder.CONFIG} (from a copy of the folder, or from quarantine/ if a sweep moved a "
+               "damaged one there), " if config_problem is not None else "")
+    for name, rec in results:
+        theirs = rec.get("protocol")
+        if theirs is None:
+            unrecorded.append(name)
+        elif theirs != mine:
+            raise ConfigError(
+                f"run folder {str(run.root)!r} holds results of another config ({name} records other values of "
+                f"the fields {', '.join(_differ(theirs, mine))}); {restore}pass --fresh to discard them, or "
+                "--out for another folder")
+    if config_problem is not None and unrecorded:
+        raise ConfigError(
+            f"run folder {str(run.root)!r} holds results, but its {RunFolder.CONFIG} {config_problem} and "
+            f"{len(unrecorded)} of them ({unrecorded[0]}{', ...' if len(unrecorded) > 1 else ''}) do not record "
+            f"the config that made them; {restore}pass --fresh to discard them, or --out for another folder")
+    return len(results)
+
+
 def config_must_be_written(run: RunFolder, cfg: SweepConfig) -> bool:
     """Whether the folder's config.yaml must be (re)written for `cfg`. Raises ConfigError when
-    the folder holds another config's results. Read only.
+    the folder holds another config's results (:func:`check_results_match`). Read only.
 
     A config that only adds to the grid (more targets, algorithms, strategies or seeds, every
     other field equal) may reuse the folder: finished cells keep their numbers, because keys
     depend on a cell's identity only, and the recorded config becomes the larger one.
     """
-    old, _ = recorded_config(run)
+    old, problem = recorded_config(run)
     resolved = cfg.to_dict()
     if old is not None and "robot" not in old:  # recorded before configs named their robot
         old = {**old, "robot": "hexapod"}
-    if old is None or old == resolved:
-        return old is None
-    diff = sorted(k for k in set(old) | set(resolved) if old.get(k) != resolved.get(k))
-    grows = all(k in GRID_FIELDS + ("name", "description") for k in diff) and all(
-        isinstance(old.get(k, []), list) and set(map(str, old.get(k, []))) <= set(map(str, resolved[k]))
-        for k in GRID_FIELDS)
-    if not grows:
-        raise ConfigError(
-            f"run folder {str(run.root)!r} holds results of another config (fields differ: "
-            f"{', '.join(diff)}); pass --fresh to discard them or --out for another folder")
-    return True
+    if old is not None and old != resolved:
+        diff = _differ(old, resolved)
+        grows = all(k in IDENTITY_FIELDS for k in diff) and all(
+            isinstance(old.get(k, []), list) and set(map(str, old.get(k, []))) <= set(map(str, resolved[k]))
+            for k in GRID_FIELDS)
+        if not grows:
+            raise ConfigError(
+                f"run folder {str(run.root)!r} holds results of another config (fields differ: "
+                f"{', '.join(diff)}); pass --fresh to discard them or --out for another folder")
+    check_results_match(run, cfg, problem or ("is missing" if old is None else None))
+    return old != resolved
 
 
 def prepare_run_folder(run: RunFolder, cfg: SweepConfig, fresh: bool) -> None:
     """Record the resolved config; refuse to mix two configs in one folder
     (:func:`config_must_be_written`). --fresh first deletes every earlier result.
 
-    A config.yaml that cannot be read is named, moved into quarantine/ and replaced by this
-    run's: the results kept beside it are still verified file by file, and their physics is
-    checked against this run's (check_same_simulation).
+    A config.yaml that is missing or cannot be read is named, moved into quarantine/ and
+    replaced by this run's where every result beside it records this config
+    (:func:`check_results_match`); their files are still verified one by one, and their physics
+    is checked against this run's (check_same_simulation).
     """
     check_writable(run.root)
     path = run.root / RunFolder.CONFIG
@@ -152,37 +205,30 @@ def prepare_run_folder(run: RunFolder, cfg: SweepConfig, fresh: bool) -> None:
         for f in ("summary.csv", "report.md", RunFolder.EXTERNAL, RunFolder.CONFIG, integrity.SUMS):
             (run.root / f).unlink(missing_ok=True)
     write = config_must_be_written(run, cfg)
-    _, problem = recorded_config(run)
+    old, problem = recorded_config(run)
+    results = len(recorded_results(run)) if write and old is None else 0
     if problem is not None:
         dest = integrity.quarantine(path, run.root)
+        said = f", which the {results} result(s) beside it record (each is verified)" if results else ""
         say(f"{RunFolder.CONFIG} {problem}; moved to {dest.relative_to(run.root)} and replaced by this "
-            "run's config (the results beside it are verified one by one)")
+            f"run's config{said}")
+    elif results:
+        say(f"{RunFolder.CONFIG} is missing; written again from this run's config, which the {results} "
+            "result(s) here record")
     run.create()
     if write:
         integrity.write_text(path, yaml.safe_dump(cfg.to_dict(), sort_keys=False))
 
 
-
-
 def recorded_simulations(run: RunFolder) -> dict[tuple, str]:
     """(backend, impl, solver) of the verified results and checkpoints in a run folder, each with
-    one file that has it. Cells and checkpoints from before these were recorded say nothing; files
-    that fail verification are left out (the sweep quarantines them). Read only."""
+    one file that has it. Cells and checkpoints from before these were recorded say nothing. Read
+    only."""
     seen: dict[tuple, str] = {}
-    for folder in (run.source, run.cells):
-        for path in sorted(folder.glob("*.json")):
-            if integrity.verify(path, record=False) is not None:
-                continue
-            info = json.loads(path.read_text())
-            if isinstance(info, dict) and "backend" in info and "solver" in info:
-                seen.setdefault((info["backend"], info.get("impl", "jax"), info["solver"]), path.name)
-    for path in sorted(run.checkpoints.glob("*.npz")):
-        if integrity.verify(path, record=False) is not None:
-            continue
-        segments = checkpoint.segments_of(path)
-        for seg in segments:
-            if "backend" in seg:
-                seen.setdefault((seg["backend"], seg["impl"], seg["solver"]), path.name)
+    for name, rec in recorded_results(run):
+        for part in [rec] + list(rec.get("segments") or []):
+            if isinstance(part, dict) and "backend" in part and "solver" in part:
+                seen.setdefault((part["backend"], part.get("impl", "jax"), part["solver"]), Path(name).name)
     return seen
 
 

@@ -31,7 +31,7 @@ from .checkpoint import HISTORY_KEYS, METRIC_KEYS, UnitState
 from .console import say
 from .grid import Unit, cell_id, cell_key, needs_source, stable_hash
 from .provenance import code_version, machine_name, simulation_of
-from .runfolder import RunFolder
+from .runfolder import RunFolder, protocol
 from .schema import SweepConfig, terrain_name
 
 
@@ -284,7 +284,7 @@ class Engine:
 
     # ---- checkpoints
     def _save_checkpoint(self, path: Path, unit: Unit, states, us: UnitState) -> None:
-        checkpoint.save(path, unit.uid, states, us)
+        checkpoint.save(path, unit.uid, states, us, protocol(self.cfg))
 
     def _load_checkpoint(self, path: Path, unit: Unit, alg, N: int):
         """(states, UnitState) from a checkpoint, or None if it belongs to something else (then
@@ -319,7 +319,7 @@ class Engine:
                     "init_evals": int(us.init_evals[i]), "init_wall_s": float(us.init_wall_s[i]),
                     **simulation_of(ev), "penalty": float(ev.penalty), "code": self.code_version,
                     "machine": self.machine, "segments": us.computed_segments(),
-                    "hv_ref": list(self.cfg.hv_reference(name))}
+                    "hv_ref": list(self.cfg.hv_reference(name)), "protocol": protocol(self.cfg)}
             pop_s = None
             if unit.phase == "source":
                 X, F = cX[i][cv[i]], cF[i][cv[i]]
