@@ -7,6 +7,13 @@ and the report rebuilt there (``report.md``, ``summary.csv``, ``plots/``). ``trg
 rebuilds the same report from DEST alone. Every file is verified before it is copied; a run
 folder with unfinished units is refused unless ``--partial`` is given (the report then says how
 many cells it holds).
+
+DEST is new, empty or an earlier publication, whose results are replaced. A DEST that holds a run
+folder (checkpoints, ``.npz`` results, quarantined files, lock files) is refused: publishing
+would delete its results. ``--force`` publishes there all the same and removes every result of
+DEST's, so that nothing of two runs is mixed; files outside a run folder's layout are left alone.
+DEST is locked while it is written (trgo_jax.study.lock): a sweep computing there refuses the
+publication, even with ``--force``, and no sweep starts there until the report is rebuilt.
 """
 
 from __future__ import annotations
@@ -17,19 +24,55 @@ import sys
 from pathlib import Path
 
 from . import integrity
+from .lock import FOLDER as LOCKS
+from .lock import RunFolderLocked, RunLock
 from .runfolder import RunFolder
 from .throughput import FOLDER as THROUGHPUT
 
+PUBLISHED = ("cells", "source", THROUGHPUT, "plots")  # replaced on every publication
+RUN_ONLY = ("checkpoints", integrity.QUARANTINE)  # a run folder's, never a publication's: --force removes them
+RUN_FILES = ("summary.csv", "report.md", RunFolder.EXTERNAL, integrity.SUMS)  # --force removes them too
 
-def publish(run_dir: Path, dest: Path, partial: bool = False) -> list[Path]:
-    """Copy RUN's compact results into DEST (created; its earlier results replaced). Returns the
-    files copied. Raises ValueError naming what is wrong before DEST is touched."""
+
+def run_folder_parts(dest: Path, own: Path | None = None) -> list[str]:
+    """What makes ``dest`` a run folder rather than a publication: its checkpoints/, quarantine/,
+    .npz results and lock files other than ``own`` ([]: none)."""
+    parts = []
+    for sub in ("cells", "source", "checkpoints"):
+        npz = sorted((dest / sub).glob("*.npz")) if (dest / sub).is_dir() else []
+        if npz:
+            parts.append(f"{len(npz)} {sub}/*.npz")
+    if (dest / integrity.QUARANTINE).is_dir() and any((dest / integrity.QUARANTINE).rglob("*")):
+        parts.append(f"{integrity.QUARANTINE}/")
+    locks = [f for f in (dest / LOCKS).glob("*.json") if f != own] if (dest / LOCKS).is_dir() else []
+    if locks:
+        parts.append(f"{len(locks)} lock file(s) in {LOCKS}/")
+    return parts
+
+
+def _check_dest(run: RunFolder, dest: Path) -> None:
+    """Refuse a DEST that cannot be a folder, or that overlaps RUN; ValueError naming it."""
+    for d in [dest, *dest.parents]:
+        if d.exists():
+            if not d.is_dir():
+                raise ValueError(f"DEST {str(dest)!r}: {str(d)!r} is a file, not a folder; give a folder to write "
+                                 "(it is created where missing)")
+            break
+    a, b = dest.resolve(), run.root.resolve()
+    if a == b or a in b.parents or b in a.parents:
+        raise ValueError(f"DEST {str(dest)!r} must lie outside the run folder {str(run.root)!r}, and the run "
+                         "folder outside it")
+
+
+def publish(run_dir: Path, dest: Path, partial: bool = False, force: bool = False, then=None) -> list[Path]:
+    """Copy RUN's compact results into DEST (created; an earlier publication's results replaced).
+    Returns the files copied. Raises ValueError naming what is wrong before DEST is touched.
+    ``then(copied)`` runs while DEST is still locked (main rebuilds the report there)."""
     run = RunFolder(Path(run_dir))
     if not (run.root / RunFolder.CONFIG).is_file():
         raise ValueError(f"{run.root}: no config.yaml (not a run folder written by trgo sweep)")
     dest = Path(dest)
-    if dest.resolve() == run.root.resolve():
-        raise ValueError("DEST must differ from the run folder")
+    _check_dest(run, dest)
     pending = sorted(run.checkpoints.glob("*.npz")) if run.checkpoints.is_dir() else []
     if pending and not partial:
         raise ValueError(f"{run.root}: {len(pending)} unit(s) unfinished (checkpoints/); finish the study, "
@@ -43,15 +86,36 @@ def publish(run_dir: Path, dest: Path, partial: bool = False) -> list[Path]:
             raise ValueError(f"{f} {why}; run trgo sweep on the folder to repair it first")
     if not any(f.parent == run.cells for f in files):
         raise ValueError(f"{run.root}: no finished target cells to publish")
-    for sub in ("cells", "source", THROUGHPUT, "plots"):
-        shutil.rmtree(dest / sub, ignore_errors=True)
-    copied = []
-    for f in files:
-        target = dest / f.relative_to(run.root)
-        target.parent.mkdir(parents=True, exist_ok=True)
-        integrity.write_bytes(target, f.read_bytes())
-        copied.append(target)
+    lock = RunLock(dest, command="publish")
+    try:
+        lock.check()  # a live holder: refused even with --force
+        _refuse_a_run_folder(dest, force)
+        lock.acquire(note=lambda line: print(line, file=sys.stderr))
+    except RunFolderLocked as err:
+        raise ValueError(str(err)) from None
+    with lock:
+        _refuse_a_run_folder(dest, force, own=lock.file)  # again, now that no sweep can start there
+        for sub in PUBLISHED + (RUN_ONLY if force else ()):
+            shutil.rmtree(dest / sub, ignore_errors=True)
+        for name in RUN_FILES if force else ():
+            (dest / name).unlink(missing_ok=True)
+        copied = []
+        for f in files:
+            target = dest / f.relative_to(run.root)
+            target.parent.mkdir(parents=True, exist_ok=True)
+            integrity.write_bytes(target, f.read_bytes())
+            copied.append(target)
+        if then is not None:
+            then(copied)
     return copied
+
+
+def _refuse_a_run_folder(dest: Path, force: bool, own: Path | None = None) -> None:
+    parts = run_folder_parts(dest, own)
+    if parts and not force:
+        raise ValueError(f"DEST {str(dest)!r} holds a run folder ({', '.join(parts)}): publishing would delete "
+                         "its results; choose another DEST, or pass --force to replace every result of it with "
+                         "RUN's")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -59,13 +123,26 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("run_dir", help="a run folder written by trgo sweep")
     p.add_argument("dest", help="the folder to write (e.g. docs/results/NAME)")
     p.add_argument("--partial", action="store_true", help="publish the finished cells of an unfinished study")
+    p.add_argument("--force", action="store_true",
+                   help="publish into a DEST that holds a run folder, removing every result of it (never into "
+                        "one a live sweep holds)")
     args = p.parse_args(argv)
+    from .sweep import report_main
+
+    status = {}
+
+    def report(copied: list[Path]) -> None:
+        print(f"copied {len(copied)} files into {args.dest}")
+        status["report"] = report_main([args.dest])
+
     try:
-        copied = publish(Path(args.run_dir), Path(args.dest), args.partial)
+        publish(Path(args.run_dir), Path(args.dest), args.partial, args.force, then=report)
     except ValueError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
-    from .sweep import report_main
-
-    print(f"copied {len(copied)} files into {args.dest}")
-    return report_main([args.dest])
+    except OSError as err:
+        if not integrity.out_of_space(err):
+            raise
+        print(f"error: {err}; free space there and publish again", file=sys.stderr)
+        return 2
+    return status["report"]
