@@ -5,8 +5,8 @@
   fail it;
 - ``lock``: one kernel-locked file per sweep process in ``locks/`` (PID, host, start time,
   shard), so that two sweeps never compute into one folder unless they are disjoint shards;
-- ``stop``: SIGINT / SIGTERM request a graceful stop from the first line of a program on; a
-  second signal exits at once.
+- ``stop``: SIGINT / SIGTERM / SIGHUP request a graceful stop from the first line of a program
+  on; a second signal exits at once.
 
 Nothing here imports JAX: ``stop.install()`` must run before JAX starts.
 """

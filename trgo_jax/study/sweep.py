@@ -12,12 +12,13 @@ resume and one uninterrupted run give the same numbers (trgo_jax.study.grid). A 
 its full state every `checkpoint_every` generations, atomically, its SHA-256 recorded; finished
 cells are skipped. Before it computes, a sweep verifies every file of its folder and moves one
 that fails into quarantine/, to be computed again (trgo_jax.study.integrity); it locks the folder
-against a second sweep (trgo_jax.study.lock). Interrupting (SIGINT, e.g. Ctrl-C, or SIGTERM, from
-the first line on) stops gracefully: every running unit finishes its generation, checkpoints it
-and returns, and the sweep exits with status 130 without a report; the same command resumes with
-nothing lost. A second signal exits at once (back to the last checkpoint). --time-limit SECONDS
-does the same after that long (status 3). docs/reliability.md lists the faults a run folder
-survives.
+against a second sweep (trgo_jax.study.lock). Interrupting (SIGINT, e.g. Ctrl-C, SIGTERM or SIGHUP,
+from the first line on) stops gracefully: every running unit finishes its generation, checkpoints
+it and returns, and the sweep exits with status 130 without a report; the same command resumes
+with nothing lost. A signal once every unit is finished lets the report be written, says so, and
+exits as a finished sweep does. A second signal exits at once (back to the last checkpoint).
+--time-limit SECONDS does the same after that long (status 3). docs/reliability.md lists the
+faults a run folder survives.
 """
 
 from __future__ import annotations
@@ -39,6 +40,7 @@ from .runfolder import (RunFolder, check_same_simulation, check_writable, config
                         prepare_run_folder, recorded_config)
 from .schema import BACKENDS, ConfigError, SweepConfig
 
+REPORT_MESSAGE = "writing the report, then exiting"
 STOP_MESSAGE = ("stopping after the current generation of every running unit (each checkpoints; the same "
                 "command resumes; a unit still computing its initial population, Tr-GIGP's say, finishes that "
                 "first)")
@@ -194,6 +196,7 @@ def _main(argv: list[str] | None) -> int:
         print(f"error: {err}", file=sys.stderr)
         return 2
     if args.report_only:
+        stop.install(REPORT_MESSAGE)
         prepare_run_folder(run, cfg, fresh=False)
         return _report(run, cfg, failed={})
     try:
@@ -216,6 +219,11 @@ def _main(argv: list[str] | None) -> int:
             print(f"stopped: {failed[STOPPED]}; run the same command to resume (no report written)",
                   file=sys.stderr)
             return TIME_LIMIT_STATUS if timer is not None and timer.fired else stop.EXIT_STATUS
+        if stop.requested():  # asked while the last generations ran: nothing is left to stop
+            say("every unit finished before the stop took effect, so nothing is left to resume: writing the report")
+        if timer is not None:
+            timer.cancel()  # the report is not cut short
+        stop.install(f"every unit is finished: {REPORT_MESSAGE} as a finished sweep does")
         return _report(run, cfg, failed)
     finally:
         if timer is not None:
