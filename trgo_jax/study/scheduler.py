@@ -53,7 +53,8 @@ def run_sweep(engine: Engine, k: int, n: int, rerun_mode: str = "off", progress:
               concurrent: bool = True, max_batch: int | None = None) -> dict[str, str]:
     """Run shard k of n of the engine's config into its run folder (checked and prepared:
     see main). Returns {unit id: error} of failed units (empty: all done; the key STOPPED when a
-    stop was requested, trgo_jax.study.stop).
+    stop was requested, trgo_jax.study.stop). A full disk stops every unit at its next
+    generation and raises the OSError (ENOSPC) once they have returned.
 
     concurrent (jittable backends): run the units of a phase in threads whose simulations are
     batched together, at most `max_batch` gaits per program (None: sim.pool.default_max_batch of
@@ -68,6 +69,7 @@ def run_sweep(engine: Engine, k: int, n: int, rerun_mode: str = "off", progress:
     total = sum(cfg.source.generations if u.phase == "source" else cfg.generations for u in todo)
     failed: dict[str, str] = {}
     stopped: list[str] = []
+    full: list[OSError] = []  # a full disk stops the sweep: every other unit would fail the same way
     if rerun_mode != "off" and todo and not stop.requested():
         engine.sink = open_sink(rerun_mode, engine.penalty)
     from tqdm import tqdm
@@ -88,9 +90,17 @@ def run_sweep(engine: Engine, k: int, n: int, rerun_mode: str = "off", progress:
         except Exception as err:  # noqa: BLE001 - one broken cell must not stop a long sweep
             import traceback
 
+            if integrity.out_of_space(err):
+                full.append(err)
+                stop.request()  # the other units checkpoint (if they can) and return
+                return
             failed[u.uid] = f"{type(err).__name__}: {err}"
-            integrity.write_text(err_file, traceback.format_exc(), record=False)
-            say(f"unit {u.uid} failed: {failed[u.uid]} (traceback in {err_file}; a rerun retries it)")
+            try:
+                integrity.write_text(err_file, traceback.format_exc(), record=False)
+                where = f"traceback in {err_file}"
+            except OSError as werr:
+                where = f"its traceback could not be written to {err_file}: {werr.strerror or werr}"
+            say(f"unit {u.uid} failed: {failed[u.uid]} ({where}; a rerun retries it)")
 
     t_start = time.perf_counter()
     phases: list[dict] = []
@@ -124,6 +134,8 @@ def run_sweep(engine: Engine, k: int, n: int, rerun_mode: str = "off", progress:
                 run_one(u)
     if engine.sink is not None:
         engine.sink.close()
+    if full:
+        raise full[0]
     run.compact()
     finished = sum(run.done(u) for u in todo)
     wall = time.perf_counter() - t_start

@@ -17,8 +17,8 @@ from the first line on) stops gracefully: every running unit finishes its genera
 it and returns, and the sweep exits with status 130 without a report; the same command resumes
 with nothing lost. A signal once every unit is finished lets the report be written, says so, and
 exits as a finished sweep does. A second signal exits at once (back to the last checkpoint).
---time-limit SECONDS does the same after that long (status 3). docs/reliability.md lists the
-faults a run folder survives.
+--time-limit SECONDS does the same after that long (status 3). A full disk stops the sweep with
+one line naming the folder, status 2. docs/reliability.md lists the faults a run folder survives.
 """
 
 from __future__ import annotations
@@ -196,14 +196,19 @@ def _main(argv: list[str] | None) -> int:
         print(f"error: {err}", file=sys.stderr)
         return 2
     if args.report_only:
-        stop.install(REPORT_MESSAGE)
-        prepare_run_folder(run, cfg, fresh=False)
-        return _report(run, cfg, failed={})
+        try:
+            stop.install(REPORT_MESSAGE)
+            prepare_run_folder(run, cfg, fresh=False)
+            return _report(run, cfg, failed={})
+        except OSError as err:
+            return _no_space(err, run)
     try:
         lock.acquire(note=say)
     except RunFolderLocked as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
+    except OSError as err:
+        return _no_space(err, run)
     forget = stop.on_abort(lock.release)
     timer = _time_limit(args.time_limit)
     try:
@@ -225,11 +230,25 @@ def _main(argv: list[str] | None) -> int:
             timer.cancel()  # the report is not cut short
         stop.install(f"every unit is finished: {REPORT_MESSAGE} as a finished sweep does")
         return _report(run, cfg, failed)
+    except OSError as err:
+        return _no_space(err, run)
     finally:
         if timer is not None:
             timer.cancel()
         forget()
         lock.release()
+
+
+def _no_space(err: OSError, run: RunFolder) -> int:
+    """A full disk: one line naming the folder (and the bytes a write needed), status 2. Every
+    write is atomic, so the folder holds what the last checkpoints wrote; other errors go on up."""
+    if not integrity.out_of_space(err):
+        raise err
+    what = str(err) if isinstance(err, integrity.OutOfSpace) else (
+        f"no space left on the device of {Path(err.filename).parent if err.filename else run.root}")
+    print(f"error: {what}; free space there and run the same command: it resumes from the last checkpoints",
+          file=sys.stderr)
+    return 2
 
 
 TIME_LIMIT_STATUS = 3  # stopped at --time-limit: resumable, not an error
