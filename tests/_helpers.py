@@ -1,7 +1,8 @@
-"""Checks that several test modules share: a written PNG read back as a drawn plot, and a Rerun
-recording read back as rows per entity."""
+"""Checks that several test modules share: a written PNG read back as a drawn plot, a Rerun
+recording read back as rows per entity, and two run folders holding the same numbers."""
 
 from collections import Counter
+from pathlib import Path
 
 import numpy as np
 import rerun as rr
@@ -43,3 +44,23 @@ def rrd_rows(path) -> dict[str, int]:
     for chunk in rr.chunk.RrdReader(path).stream():
         rows[chunk.entity_path + (":static" if chunk.is_static else "")] += chunk.num_rows
     return dict(rows)
+
+
+def numbers(folder) -> dict:
+    """Every array of every result file of a run folder, except wall times and the info record
+    (which holds them)."""
+    out = {}
+    for sub in ("source", "cells"):
+        for p in sorted((Path(folder) / sub).glob("*.npz")):
+            with np.load(p) as z:
+                out[f"{sub}/{p.name}"] = {k: z[k] for k in z.files if k not in ("hist_wall_s", "info")}
+    return out
+
+
+def assert_same_numbers(a, b) -> None:
+    na, nb = numbers(a), numbers(b)
+    assert sorted(na) == sorted(nb)
+    for name in na:
+        assert sorted(na[name]) == sorted(nb[name]), name
+        for k in na[name]:
+            assert np.array_equal(na[name][k], nb[name][k]), (name, k)

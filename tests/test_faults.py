@@ -8,6 +8,11 @@ streaming to a viewer on a machine without a display, must take over A's stale l
 quarantine every damaged file, recompute what they held to the undamaged run's numbers, and
 write its report. Reports, comparisons and replays of a damaged folder name what they leave out;
 signals are honoured while the sweep starts. The processes share a JAX compilation cache.
+
+Then the faults of the folder itself, each on a copy, each resumed to the undamaged numbers: a
+config.yaml garbage or gone beside another config's sweep, a sweep in another PID namespace, a
+publication over a run folder, a full disk (a small tmpfs), a repair beside a shard that finishes
+units, a closed terminal and a signal while the report is written.
 """
 
 import os
@@ -19,9 +24,9 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
 import pytest
 import yaml
+from _helpers import assert_same_numbers
 
 REPO = Path(__file__).resolve().parents[1]
 CFG = {
@@ -62,25 +67,6 @@ def _wait_for(predicate, proc, what: str) -> None:
         assert proc.poll() is None, f"the sweep ended before {what}: {proc.communicate()[1][-3000:]}"
         assert time.monotonic() < deadline, f"timed out waiting for {what}"
         time.sleep(0.01)
-
-
-def numbers(folder: Path) -> dict:
-    """Every array of every result file, except wall times and the info record (which holds them)."""
-    out = {}
-    for sub in ("source", "cells"):
-        for p in sorted((folder / sub).glob("*.npz")):
-            with np.load(p) as z:
-                out[f"{sub}/{p.name}"] = {k: z[k] for k in z.files if k not in ("hist_wall_s", "info")}
-    return out
-
-
-def assert_same_numbers(a: Path, b: Path) -> None:
-    na, nb = numbers(a), numbers(b)
-    assert sorted(na) == sorted(nb)
-    for name in na:
-        assert sorted(na[name]) == sorted(nb[name]), name
-        for k in na[name]:
-            assert np.array_equal(na[name][k], nb[name][k]), (name, k)
 
 
 def truncate(path: Path) -> None:
@@ -319,3 +305,305 @@ def test_a_garbage_config_file_is_named_in_one_line(tmp_path, capsys):
     assert sweep.main(["--config", str(cfg), "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err
     assert err.startswith(f"error: config file {str(cfg)!r}") and err.count("\n") == 1
+
+
+# --------------------------------------------------------------------------- faults of the folder itself
+
+def _unfinish(run: Path) -> Path:
+    """Remove the Random cell (the cheapest unit): work for the next sweep."""
+    for suffix in (".npz", ".json"):
+        (run / "cells" / f"{CELL.format('random')}{suffix}").unlink()
+    return run
+
+
+def _files(folder: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*"))
+            if p.is_file() and "locks" not in p.parts}
+
+
+def _in_process(cfg: Path, out: Path, *extra) -> int:
+    from trgo_jax.study import sweep
+
+    return sweep.main(["--config", str(cfg), "--out", str(out), "--no-progress", *extra])
+
+
+def test_a_lost_config_is_never_taken_for_no_config(base, tmp_path, capsys):
+    """Another config's sweep is refused whether config.yaml is intact, garbage or gone: every
+    result records the config fields that made it. Results that record none are refused while
+    config.yaml is lost; with the config that made them, the folder is adopted, nothing recomputed."""
+    other = tmp_path / "other.yaml"  # longer episodes, fewer generations
+    other.write_text(yaml.safe_dump({"extends": "demo", **CFG, "generations": 2, "simulation": {"episode_s": 1.0}}))
+    run = _copy(base, tmp_path / "run")
+    for damage in ("intact", "garbage", "removed"):
+        if damage == "garbage":
+            (run / "config.yaml").write_text("%%% garbage\n")
+        elif damage == "removed":
+            (run / "config.yaml").unlink()
+        before = _files(run)
+        assert _in_process(other, run) == 2, damage
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "holds results of another config" in err, err
+        assert re.search(r"fields differ: generations, simulation\)|\(source/nsga2__s0\.json records other values of "
+                         r"the fields generations, simulation\); restore config\.yaml", err), err
+        assert _files(run) == before, damage  # nothing written, nothing moved
+    import json
+
+    from trgo_jax.study import integrity
+
+    bare = _copy(base, tmp_path / "bare")  # results written before they recorded their config
+    (bare / "config.yaml").unlink()
+    for p in [*(bare / "cells").glob("*.json"), *(bare / "source").glob("*.json")]:
+        info = json.loads(p.read_text())
+        del info["protocol"]
+        integrity.write_text(p, json.dumps(info))
+    assert _in_process(base["cfg"], bare) == 2
+    err = capsys.readouterr().err
+    assert "its config.yaml is missing and 4 of them (source/nsga2__s0.json, ...) do not record the config" in err
+    assert "restore config.yaml" in err and "--fresh" in err
+    assert _in_process(base["cfg"], run) == 0
+    err = capsys.readouterr().err
+    assert "config.yaml is missing; written again from this run's config, which the 4 result(s) here record" in err
+    assert "0 of 0 unit(s) finished" in err and "4 done before" in err
+    assert (run / "config.yaml").read_bytes() == (base["run"] / "config.yaml").read_bytes()
+    assert_same_numbers(run, base["run"])
+
+
+def _unshare_works() -> bool:
+    try:
+        return subprocess.run(["unshare", "--pid", "--fork", "--mount-proc", "true"], capture_output=True,
+                              timeout=30).returncode == 0
+    except (OSError, subprocess.SubprocessError):
+        return False
+
+
+@pytest.mark.skipif(not _unshare_works(), reason="unshare --pid needs root or user namespaces, not permitted here")
+def test_a_sweep_in_another_pid_namespace_holds_the_folder(base, tmp_path, capsys):
+    """Sweep A runs as PID 1 of a PID namespace of its own and is frozen while it holds the folder:
+    a second sweep, a --fresh one and a publication into it are refused, naming PID 1 and the other
+    namespace, and nothing is touched. Killed, A's kernel lock goes with it: the next sweep takes
+    the folder over."""
+    import socket
+
+    from trgo_jax.study import publish
+
+    run = _copy(base, tmp_path / "run")
+    a = subprocess.Popen(["unshare", "--pid", "--fork", "--mount-proc", "--kill-child", *_cmd(base["cfg"], run)],
+                         cwd=REPO, env=base["env"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        _wait_for(lambda: any((run / "locks").glob(f"{socket.gethostname()}__1__*.json")), a, "A locked the folder")
+        (inner,) = map(int, Path(f"/proc/{a.pid}/task/{a.pid}/children").read_text().split())
+        os.kill(inner, signal.SIGSTOP)
+        before = _files(run)
+        for extra, doing in (((), "refusing to compute beside"), (("--fresh",), "--fresh would delete the files of")):
+            assert _in_process(base["cfg"], run, *extra) == 2
+            err = capsys.readouterr().err
+            assert re.search(rf"in use: {doing} the sweep that holds it, PID 1 on {socket.gethostname()}, ", err), err
+            assert "in another container or PID namespace of this host (PID 1 is its number there" in err
+            assert "kill" not in err  # PID 1 here is init
+        assert publish.main([str(base["run"]), str(run), "--force"]) == 2
+        assert "trgo publish would replace the files of the sweep that holds it, PID 1" in capsys.readouterr().err
+        assert _files(run) == before
+        os.kill(inner, signal.SIGKILL)  # as kill -9 or a power cut would
+        a.wait(TIMEOUT)  # unshare reaps it and exits
+    finally:
+        if a.poll() is None:
+            a.kill()  # --kill-child: A goes with it
+            a.wait(TIMEOUT)
+    assert _in_process(base["cfg"], run) == 0
+    assert re.search(r"taking over the stale lock of PID 1 on .*: that process is gone", capsys.readouterr().err)
+    assert not (run / "locks").exists()
+    assert_same_numbers(run, base["run"])
+
+
+def test_publish_never_deletes_a_run_folders_results(base, tmp_path, capsys):
+    """A DEST that holds a run folder is refused and left as it was; --force replaces every result
+    of it (none of DEST's own cells is left beside RUN's); a DEST that is a file is one line."""
+    from trgo_jax.study import publish
+
+    dest = _copy(base, tmp_path / "dest")
+    for suffix in (".npz", ".json"):  # a cell RUN does not have
+        shutil.copy(dest / "cells" / f"{CELL.format('random')}{suffix}", dest / "cells" / f"E1__x__random__s7{suffix}")
+    (dest / "NOTES.md").write_text("mine\n")
+    before = _files(dest)
+    assert publish.main([str(base["run"]), str(dest)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "holds a run folder (4 cells/*.npz, 1 source/*.npz)" in err and "--force" in err
+    assert _files(dest) == before
+    (tmp_path / "file").write_text("x")
+    for target in (tmp_path / "file", tmp_path / "file" / "sub"):
+        assert publish.main([str(base["run"]), str(target)]) == 2
+        assert capsys.readouterr().err == (f"error: DEST {str(target)!r}: {str(tmp_path / 'file')!r} is a file, not a "
+                                           "folder; give a folder to write (it is created where missing)\n")
+    copied = publish.publish(base["run"], dest, force=True)
+    kept = {str(p.relative_to(dest)) for p in dest.rglob("*") if p.is_file() and not p.name.startswith(".")}
+    published = {str(p.relative_to(dest)) for p in copied}
+    assert kept - published == {"NOTES.md", "SHA256SUMS", "cells/SHA256SUMS", "source/SHA256SUMS",
+                                "throughput/SHA256SUMS"}, kept
+    assert {f"cells/{CELL.format(s)}.json" for s in ("random", "platdata", "trgo")} | {"config.yaml"} <= published
+    for name in published:
+        assert (dest / name).read_bytes() == (base["run"] / name).read_bytes(), name
+    assert not (dest / "checkpoints").exists() and not (dest / "locks").exists()
+
+
+@pytest.fixture
+def small_disk(tmp_path):
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", "size=4m", "tmpfs", str(disk)],
+                                           capture_output=True).returncode != 0:
+        pytest.skip("mounting a small tmpfs needs root (mount -t tmpfs), not permitted here")
+    try:
+        yield disk
+    finally:
+        subprocess.run(["umount", "-l", str(disk)], check=False)
+
+
+def test_a_full_disk_stops_the_sweep_in_one_line_and_the_resume_is_exact(base, small_disk):
+    """The run folder lies on a filesystem with room for the lock but not for a checkpoint: one
+    line names the folder and the bytes the write needed, status 2, the lock released, no file
+    half-written and no digest line torn. With space freed, the same command finishes the run."""
+    from trgo_jax.study import integrity
+
+    run = _unfinish(_copy(base, small_disk / "run"))
+    st = os.statvfs(small_disk)
+    filler = small_disk / "filler"
+    filler.write_bytes(b"\0" * (st.f_bavail * st.f_frsize - 3 * 4096))
+    out = _run(_cmd(base["cfg"], run), base["env"])
+    errors = [l for l in out.stderr.splitlines() if l.startswith("error:")]
+    assert out.returncode == 2 and len(errors) == 1 and "Traceback" not in out.stderr, out.stderr[-3000:]
+    assert re.match(rf"error: no space left on the device of {re.escape(str(run))}(/\w+)? \(writing [\w.]+ needs "
+                    r"[\d,]+ bytes; [\d,]+ bytes free\); free space there and run the same command", errors[0]), errors
+    assert not (run / "locks").exists()
+    assert not list(run.rglob(".*.tmp"))
+    for sums in run.rglob("SHA256SUMS"):
+        assert all(re.fullmatch(r"[0-9a-f]{64}  \S+", l) for l in sums.read_text().splitlines()), sums
+    for p in [*run.glob("*/*.npz"), *run.glob("*/*.json")]:
+        assert integrity.verify(p, record=False) is None, p
+    filler.unlink()
+    out = _run(_cmd(base["cfg"], run), base["env"])
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert_same_numbers(run, base["run"])
+
+
+def test_repair_beside_a_shard_that_finishes_units(base, tmp_path):
+    """A writer thread plays a live shard: it writes checkpoints and removes them (as a unit that
+    finishes does) while repair runs again and again; only the one damaged file is moved."""
+    import threading
+
+    from trgo_jax.study import integrity
+    from trgo_jax.study.runfolder import RunFolder
+
+    run = _copy(base, tmp_path / "run")
+    data = (run / "cells" / f"{CELL.format('random')}.npz").read_bytes()
+    damaged = run / "cells" / f"{CELL.format('trgo')}.json"
+    truncate(damaged)
+    done, errors, moved = threading.Event(), [], []
+
+    def shard():
+        i = 0
+        while not done.is_set():
+            ck = run / "checkpoints" / f"E1__nsga2__random__s{i % 4}.npz"
+            integrity.write_bytes(ck, data)
+            time.sleep(0.0005 * (i % 5))  # a unit's last generation, then its cell is written
+            ck.unlink()
+            i += 1
+
+    writer = threading.Thread(target=shard)
+    writer.start()
+    try:
+        deadline = time.monotonic() + 3
+        while time.monotonic() < deadline:
+            try:
+                moved += RunFolder(run).repair()
+            except Exception as err:  # noqa: BLE001 - counted, then failed on
+                errors.append(err)
+    finally:
+        done.set()
+        writer.join()
+    assert not errors, f"{len(errors)} errors, the first: {errors[0]!r}"
+    assert moved == [damaged]
+    assert [p.name for p in (run / "quarantine").rglob("*") if p.is_file()] == [damaged.name]
+
+
+@pytest.mark.slow  # two more sweeps, each in a process of its own
+def test_closing_the_terminal_stops_the_sweep_as_sigterm_does(base, tmp_path):
+    """The sweep runs in a terminal of its own (a pty, its controlling terminal), closed once the
+    unit has its first checkpoint: the kernel's SIGHUP stops it after its generation, checkpointed
+    (status 130, the lock released; its output to the dead terminal fails no write), and the same
+    command resumes to the undisturbed numbers."""
+    import fcntl
+    import pty
+    import termios
+
+    run = _unfinish(_copy(base, tmp_path / "run"))
+    master, slave = pty.openpty()
+    a = subprocess.Popen(_cmd(base["cfg"], run), cwd=REPO, env=base["env"], stdin=slave, stdout=slave, stderr=slave,
+                         start_new_session=True, preexec_fn=lambda: fcntl.ioctl(0, termios.TIOCSCTTY, 0))
+    os.close(slave)
+    os.set_blocking(master, False)
+    shown: list[str] = []
+    ck = run / "checkpoints" / f"{CELL.format('random')}.npz"
+    try:
+        _wait_for(lambda: _drain(master, shown) or ck.exists(), a, "its first checkpoint")
+    finally:
+        os.close(master)  # the terminal goes away
+    assert a.wait(TIMEOUT) == 130, "".join(shown)[-3000:]
+    assert ck.exists() and not (run / "cells" / f"{CELL.format('random')}.npz").exists()
+    assert not (run / "locks").exists()
+    out = _run(_cmd(base["cfg"], run), base["env"])
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert re.search(rf"resumed {CELL.format('random')} at generation [0-3]\b", out.stderr)
+    assert_same_numbers(run, base["run"])
+
+
+def _drain(fd: int, into: list) -> None:
+    """Read what the terminal shows so far (a sweep never blocks on a full terminal)."""
+    try:
+        while chunk := os.read(fd, 4096):
+            into.append(chunk.decode(errors="replace"))
+    except OSError:  # nothing more to read now
+        pass
+
+
+def test_sighup_is_handled_as_sigterm_unless_ignored(capsys):
+    from trgo_jax.study import stop
+
+    with stop.handling("stopping after the current generation"):
+        os.kill(os.getpid(), signal.SIGHUP)
+        assert stop.requested()
+    assert capsys.readouterr().err == "SIGHUP: stopping after the current generation; send it again to exit at once\n"
+    old = signal.signal(signal.SIGHUP, signal.SIG_IGN)  # as under nohup
+    try:
+        with stop.handling():
+            assert signal.getsignal(signal.SIGHUP) == signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGHUP, old)
+
+
+def test_a_signal_while_the_report_is_written_lets_it_finish_and_says_so(base, tmp_path, capsys):
+    """Every unit is finished; SIGTERM comes once summary.csv is written: the line says the report
+    is being finished (not that the sweep resumes), the report is written, status 0."""
+    import threading
+
+    from trgo_jax.study import stop
+
+    run = _copy(base, tmp_path / "run")
+    for name in ("summary.csv", "report.md"):
+        (run / name).unlink()
+
+    def signal_when_reporting():
+        deadline = time.monotonic() + TIMEOUT
+        while not (run / "summary.csv").exists() and time.monotonic() < deadline:
+            time.sleep(0.002)
+        os.kill(os.getpid(), signal.SIGTERM)
+
+    watcher = threading.Thread(target=signal_when_reporting)
+    with stop.handling():  # the handler stays in place until the watcher is done
+        watcher.start()
+        status = _in_process(base["cfg"], run)
+        watcher.join()
+    err = capsys.readouterr().err
+    assert status == 0, err
+    assert "SIGTERM: every unit is finished: writing the report, then exiting as a finished sweep does" in err
+    assert "resume" not in err
+    assert (run / "report.md").read_text().startswith("# Sweep report: tiny")
