@@ -31,7 +31,7 @@ import jax
 import numpy as np
 
 from benchmarks.machine import device_name
-from trgo_jax import gait, robot
+from trgo_jax.robots import hexapod
 from trgo_jax.sim import make_evaluator, mjx_backend
 
 
@@ -41,7 +41,7 @@ def measure(name: str, X: np.ndarray, args) -> dict:
     t0 = time.perf_counter()
     sens = np.asarray(ev.sensor_rollout(ev.validate(X)))
     wall = time.perf_counter() - t0
-    touch = sens[..., robot.SENSOR_TOUCH]
+    touch = sens[..., hexapod.SENSOR_TOUCH]
     total = touch[..., 0]
     body = total - touch[..., 1:].sum(-1)
     row = {"terrain": name, "backend": ev.backend, "impl": ev.impl, "gaits": len(X), "samples": total.size,
@@ -86,7 +86,7 @@ def main(argv=None) -> dict:
     result = {"device": dev, "date": time.strftime("%Y-%m-%d %H:%M"), "gaits": args.gaits, "episode_s": args.episode,
               "command": "python -m benchmarks.contacts " + " ".join(argv if argv is not None else sys.argv[1:]),
               "mjx_cap": mjx_backend.MJX_MAX_CONTACTS, "warp_cap": mjx_backend.WARP_CONTACTS_PER_WORLD, "rows": []}
-    X = np.asarray(gait.sample(jax.random.PRNGKey(7), args.gaits, mode="tripod"))
+    X = np.asarray(hexapod.sample(jax.random.PRNGKey(7), args.gaits, mode="tripod"))
     for name in [t.strip() for t in args.terrains.split(",") if t.strip()]:
         row = measure(name, X, args)
         result["rows"].append(row)

@@ -31,7 +31,7 @@ from scipy.stats import spearmanr
 
 from benchmarks.machine import cpu_model
 from benchmarks.throughput import parse_variant
-from trgo_jax import gait
+from trgo_jax.robots import hexapod
 from trgo_jax.sim.evaluator import make_evaluator
 
 
@@ -49,7 +49,7 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--settings", default="8:16;8:16,max_contacts=12;8:16,max_contacts=8")
     p.add_argument("--repeat-check", action="store_true", help="evaluate each setting twice and compare")
     args = p.parse_args(argv)
-    X = gait.sample(jax.random.PRNGKey(1), args.n)
+    X = hexapod.sample(jax.random.PRNGKey(1), args.n)
     refs: dict[str, np.ndarray] = {}
 
     def reference(kw: dict) -> np.ndarray:

@@ -24,7 +24,7 @@ import numpy as np
 
 from benchmarks._out import Results, out_path
 from benchmarks.machine import device_name
-from trgo_jax import gait
+from trgo_jax.robots import hexapod
 from trgo_jax.sim import make_evaluator, mjx_backend
 
 PRESETS = {
@@ -38,7 +38,7 @@ def time_pool(names: list[str], rows: int, impl: str, episode_s: float, repeat: 
     at each implementation's default solver."""
     evs = [make_evaluator(n, backend="mjx", episode_s=episode_s, impl=impl) for n in names]
     fn = mjx_backend.stack_terrains([ev.rollout for ev in evs])
-    X = np.asarray(gait.sample(jax.random.PRNGKey(0), rows * len(names), mode="tripod"), np.float32)
+    X = np.asarray(hexapod.sample(jax.random.PRNGKey(0), rows * len(names), mode="tripod"), np.float32)
     X, idx = jax.numpy.asarray(X.reshape(len(names), rows, -1)), jax.numpy.arange(len(names), dtype=jax.numpy.int32)
     t0 = time.perf_counter()
     exe, compile_s = fn.compiled(X, idx)

@@ -39,7 +39,8 @@ import jax
 import numpy as np
 
 from benchmarks.machine import device_name
-from trgo_jax import gait, terrains
+from trgo_jax import terrains
+from trgo_jax.robots import hexapod
 from trgo_jax.sim import make_evaluator
 
 SHARES = ("fell", "reversed", "stuck", "success")
@@ -252,7 +253,7 @@ def main(argv=None) -> dict:
         if all(prev.get(k) == v for k, v in settings.items()):
             result["rows"] = prev["rows"]  # resume: keep the finished rows
     done = {(r["group"], r["label"]) for r in result["rows"]}
-    X = np.asarray(gait.sample(jax.random.PRNGKey(args.seed), args.gaits, mode="tripod"))
+    X = np.asarray(hexapod.sample(jax.random.PRNGKey(args.seed), args.gaits, mode="tripod"))
     todo = [pt for pt in points(args) if (pt[0], pt[1]) not in done]
     for i, (group, label, x, cfg) in enumerate(todo):
         t = terrains.load(cfg) if isinstance(cfg, str) else terrains.from_config(cfg, name=label)

@@ -36,16 +36,17 @@ import mujoco
 import numpy as np
 
 from benchmarks.machine import device_name
-from trgo_jax import gait, robot, terrains
+from trgo_jax import terrains
+from trgo_jax.robots import hexapod
 from trgo_jax.sim import make_evaluator
 
 
 def _held_tripod(terrain, contact="body"):
     """The model and a state holding the tripod's t = 0 targets, settled for 200 steps."""
-    m = robot.build_model(terrain, contact=contact)
-    d = robot.initial_data(m)
-    amp, phase, offset = gait.decode(gait.tripod())
-    d.ctrl[:] = gait.targets(amp, phase, offset, 2 * np.pi, 0.0, xp=np)
+    m = hexapod.build_model(terrain, contact=contact)
+    d = hexapod.initial_data(m)
+    amp, phase, offset = hexapod.decode(hexapod.tripod())
+    d.ctrl[:] = hexapod.targets(amp, phase, offset, 2 * np.pi, 0.0, xp=np)
     mujoco.mj_step(m, d, nstep=200)
     return m, d
 
@@ -62,7 +63,7 @@ def bare_step_rate(terrain, steps: int = 20000, contact: str = "body") -> dict:
     mujoco.mj_step(m, d, nstep=steps)
     bare = steps / (time.perf_counter() - t0)
     s0, _ = native.initial_state(m)
-    ctrl = native.controls(gait.tripod()[None], 2 * np.pi, steps, m.opt.timestep)
+    ctrl = native.controls(hexapod.tripod()[None], 2 * np.pi, steps, m.opt.timestep)
     with mj_rollout.Rollout(nthread=0) as pool:
         pool.rollout(m, mujoco.MjData(m), s0[None], ctrl[:, :200], nstep=200)
         t0 = time.perf_counter()
@@ -76,7 +77,7 @@ def _rollout_worker(name, X, episode_s, solver, contact, barrier, out):
 
     from trgo_jax.sim import native
 
-    m = robot.build_model(terrains.load(name), solver_iterations=solver[0], ls_iterations=solver[1], contact=contact)
+    m = hexapod.build_model(terrains.load(name), solver_iterations=solver[0], ls_iterations=solver[1], contact=contact)
     s0, _ = native.initial_state(m)
     steps = int(round(episode_s / m.opt.timestep))
     ctrl = native.controls(X, 2 * np.pi, steps, m.opt.timestep)
@@ -172,7 +173,7 @@ def parse_variant(text: str) -> tuple[str, dict]:
 
 def time_backend(backend, terrain, batch, episode_s, solver, repeat, key, variant=("default", {}),
                  processes: int = 0) -> dict:
-    X = gait.sample(key, batch)
+    X = hexapod.sample(key, batch)
     it, ls = solver
     t0 = time.perf_counter()
     ev = make_evaluator(terrain, backend=backend, episode_s=episode_s, solver_iterations=it,
@@ -207,7 +208,7 @@ def time_backend(backend, terrain, batch, episode_s, solver, repeat, key, varian
 def fidelity(backend, terrain, solvers, n, episode_s, key, variants=(("default", {}),)) -> list[dict]:
     from scipy.stats import spearmanr
 
-    X = gait.sample(key, n)
+    X = hexapod.sample(key, n)
     ref = make_evaluator(terrain, backend=backend, episode_s=episode_s, solver_iterations=100,
                          ls_iterations=50)(X)[0]
     rows = []

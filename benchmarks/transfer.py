@@ -124,12 +124,12 @@ def section_analytic(n_var, m, n, seeds, es_pop, es_gens, jittable) -> dict:
 
 
 def section_sim(terrain: str, n: int, m: int, episode_s: float, backend: str, es_pop: int, es_gens: int) -> dict:
-    from trgo_jax import gait
+    from trgo_jax.robots import hexapod
     from trgo_jax.sim import make_evaluator
 
     src = make_evaluator("E0", backend=backend, episode_s=episode_s)
     tgt = make_evaluator(terrain, backend=backend, episode_s=episode_s)
-    Xsrc = gait.sample(jax.random.key(100), 2 * m)
+    Xsrc = hexapod.sample(jax.random.key(100), 2 * m)
     Fsrc, _ = src(Xsrc)
     rows = []
     for strategy, solver in [("random", None), ("platdata", None), ("trgo", "nearest"), ("trgo", "surrogate"), ("trgo", "es")]:

@@ -29,7 +29,8 @@ import numpy as np
 
 from benchmarks._out import Results, out_path
 from benchmarks.machine import device_name
-from trgo_jax import gait, robot, terrains
+from trgo_jax import terrains
+from trgo_jax.robots import hexapod
 from trgo_jax.sim import mjx_backend
 from trgo_jax.study.provenance import code_version
 
@@ -59,20 +60,20 @@ def profile(name: str, contact: str, args) -> dict:
     from mujoco.mjx.third_party import mujoco_warp as mjw
     from mujoco.mjx.third_party.mujoco_warp._src.warp_util import EventTracer
 
-    m = robot.build_model(terrains.load(name), solver_iterations=args.iterations, ls_iterations=args.ls_iterations,
+    m = hexapod.build_model(terrains.load(name), solver_iterations=args.iterations, ls_iterations=args.ls_iterations,
                           contact=contact)
-    d = robot.initial_data(m)
+    d = hexapod.initial_data(m)
     n = args.worlds
     mw = mjw.put_model(m)
     dw = mjw.put_data(m, d, nworld=n, naconmax=n * mjx_backend.WARP_CONTACTS_PER_WORLD, njmax=mjx_backend.WARP_NJMAX)
     import jax
-    X = np.asarray(gait.sample(jax.random.PRNGKey(args.seed), n))
-    amp, phase, offset = (wp.array(np.asarray(a, np.float32), dtype=float) for a in gait.decode(X))
-    lo, hi = (wp.array(np.asarray(a, np.float32), dtype=float) for a in (gait.JOINT_LO, gait.JOINT_HI))
+    X = np.asarray(hexapod.sample(jax.random.PRNGKey(args.seed), n))
+    amp, phase, offset = (wp.array(np.asarray(a, np.float32), dtype=float) for a in hexapod.decode(X))
+    lo, hi = (wp.array(np.asarray(a, np.float32), dtype=float) for a in (hexapod.JOINT_LO, hexapod.JOINT_HI))
     kernel, dt, omega = _ctrl_kernel(wp), float(m.opt.timestep), 2.0 * np.pi
 
     def step(i):
-        wp.launch(kernel, dim=(n, gait.N_JOINTS), inputs=[i * dt, omega, amp, phase, offset, lo, hi], outputs=[dw.ctrl])
+        wp.launch(kernel, dim=(n, hexapod.N_JOINTS), inputs=[i * dt, omega, amp, phase, offset, lo, hi], outputs=[dw.ctrl])
         mjw.step(mw, dw)
 
     t0 = time.perf_counter()

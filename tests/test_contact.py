@@ -13,7 +13,8 @@ import pytest
 from mujoco import mjx
 from mujoco import rollout as mj_rollout
 
-from trgo_jax import gait, objectives, robot, terrains
+from trgo_jax import objectives, terrains
+from trgo_jax.robots import hexapod
 from trgo_jax.sim import make_evaluator, mjx_backend, native
 
 HALF = 1.0  # m: a 2 m field, 1.6 cm cells, so that a rock can be a narrow column
@@ -36,30 +37,30 @@ def _column(x, y, r, h):
 def _tibia_point(theta1_deg: float, frac: float) -> np.ndarray:
     """World point ``frac`` of the way down leg 1's tibia, coxa at ``theta1_deg``, tibia stretched
     (-85 deg) so that it slopes outwards and passes above ground its foot does not reach."""
-    m = robot.build_model(terrains.from_array(np.zeros((terrains.GRID,) * 2), half_size=HALF))
-    d = robot.initial_data(m)
+    m = hexapod.build_model(terrains.from_array(np.zeros((terrains.GRID,) * 2), half_size=HALF))
+    d = hexapod.initial_data(m)
     d.qpos[7], d.qpos[9] = np.deg2rad(theta1_deg), np.deg2rad(-85.0)
     mujoco.mj_kinematics(m, d)
     b = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "leg1_tibia")
-    return d.xpos[b] + d.xmat[b].reshape(3, 3) @ np.array([frac * robot.TIBIA_LEN, 0.0, 0.0])
+    return d.xpos[b] + d.xmat[b].reshape(3, 3) @ np.array([frac * hexapod.TIBIA_LEN, 0.0, 0.0])
 
 
 def _sweep_gait() -> np.ndarray:
     """Standing, except leg 1: coxa from -60 deg to +20 deg in the first half period (0.5 s),
     tibia held at -85 deg."""
-    amp, phase, offset = (np.array(v, np.float64) for v in gait.decode(gait.standing()))
-    lo, hi = np.deg2rad(gait.JOINT_RANGE_DEG[0])
+    amp, phase, offset = (np.array(v, np.float64) for v in hexapod.decode(hexapod.standing()))
+    lo, hi = np.deg2rad(hexapod.JOINT_RANGE_DEG[0])
     amp[0], offset[0], phase[0] = (hi - lo) / 2, (hi + lo) / 2, 1.5 * np.pi  # sin starts at -1
     offset[2] = np.deg2rad(-85.0)
-    return np.asarray(gait.encode(amp, phase, offset))
+    return np.asarray(hexapod.encode(amp, phase, offset))
 
 
 def _states(m):
     """Initial states: standing, dropped 2 cm above a rock under the torso, upside down."""
-    base = robot.initial_data(m)
+    base = hexapod.initial_data(m)
     stand = base.qpos.copy()
     drop = stand.copy()
-    drop[2] = ROCK_TOP + robot.TORSO_SIZE[2] / 2 + 0.02
+    drop[2] = ROCK_TOP + hexapod.TORSO_SIZE[2] / 2 + 0.02
     flip = stand.copy()
     flip[2] = 0.3
     flip[3:7] = (0.0, 1.0, 0.0, 0.0)  # rolled by 180 deg
@@ -71,10 +72,10 @@ def _scenarios():
     c = _tibia_point(-20.0, 0.4)
     flat = terrains.from_array(np.zeros((terrains.GRID,) * 2), half_size=HALF, name="flat")
     return {
-        "drop": (_column(0.0, 0.0, 0.12, ROCK_TOP), "drop", gait.standing()),
+        "drop": (_column(0.0, 0.0, 0.12, ROCK_TOP), "drop", hexapod.standing()),
         "sweep": (_column(c[0], c[1], COLUMN, ROCK_TOP), "stand", _sweep_gait()),
         "sweep_free": (flat, "stand", _sweep_gait()),
-        "flip": (flat, "flip", gait.standing()),
+        "flip": (flat, "flip", hexapod.standing()),
     }
 
 
@@ -82,7 +83,7 @@ def _run_native(contact="body"):
     """Sensor samples and final coxa angle of leg 1 per scenario, C MuJoCo."""
     out = {}
     for name, (ter, state, x) in _scenarios().items():
-        m = robot.build_model(ter, contact=contact)
+        m = hexapod.build_model(ter, contact=contact)
         d = mujoco.MjData(m)
         d.qpos[:] = _states(m)[state]
         mujoco.mj_forward(m, d)
@@ -118,8 +119,8 @@ def _run_mjx():
 
 def _metrics(sens):
     s = jnp.asarray(sens, jnp.float32)
-    return objectives.evaluate_samples(s[:, robot.SENSOR_POS], s[:, robot.SENSOR_QUAT],
-                                       s[:, robot.SENSOR_ACC], s[:, robot.SENSOR_TOUCH], s[0, robot.SENSOR_POS],
+    return objectives.evaluate_samples(s[:, hexapod.SENSOR_POS], s[:, hexapod.SENSOR_QUAT],
+                                       s[:, hexapod.SENSOR_ACC], s[:, hexapod.SENSOR_TOUCH], s[0, hexapod.SENSOR_POS],
                                        EPISODE)
 
 
@@ -130,8 +131,8 @@ def native_runs():
 
 def _check_physics(runs, backend):
     sens, _, _ = runs["drop"]
-    z = sens[-1, robot.SENSOR_POS][2]
-    top = ROCK_TOP + robot.TORSO_SIZE[2] / 2
+    z = sens[-1, hexapod.SENSOR_POS][2]
+    top = ROCK_TOP + hexapod.TORSO_SIZE[2] / 2
     assert top - 0.01 < z < top + 0.01, (backend, z)  # resting on the rock, not through it
     assert not bool(_metrics(sens).fell)
     assert float(_metrics(sens).body_contact) > 0.5
@@ -154,14 +155,14 @@ def test_native_whole_body_contact(native_runs):
     # ... and swings through where nothing collides but the feet
     assert feet["sweep"][1] > free - np.deg2rad(1.0), np.rad2deg(feet["sweep"][1])
     # feet only: the torso falls through the rock
-    assert feet["drop"][0][-1, robot.SENSOR_POS][2] < ROCK_TOP
+    assert feet["drop"][0][-1, hexapod.SENSOR_POS][2] < ROCK_TOP
 
 
 def test_native_contact_counts_stay_within_mujocos_cap(native_runs):
     body, _ = native_runs
     cap = 25 * mujoco.mjMAXCONPAIR  # robot geoms x C MuJoCo's contacts per heightfield pair
     for sens, _, _ in body.values():
-        assert np.all(sens[:, robot.SENSOR_TOUCH][:, 0] <= cap)
+        assert np.all(sens[:, hexapod.SENSOR_TOUCH][:, 0] <= cap)
 
 
 def test_mjx_whole_body_contact():
@@ -169,7 +170,7 @@ def test_mjx_whole_body_contact():
     _check_physics(runs, "mjx")
     # the stopped leg moves the torso as in C MuJoCo (short-horizon parity of the sweep)
     native_sweep = _run_native("body")["sweep"][0]
-    err = np.abs(runs["sweep"][0][:, robot.SENSOR_POS] - native_sweep[:, robot.SENSOR_POS]).max()
+    err = np.abs(runs["sweep"][0][:, hexapod.SENSOR_POS] - native_sweep[:, hexapod.SENSOR_POS]).max()
     assert err < 0.01, err
 
 
@@ -177,7 +178,7 @@ def test_mjx_contacts_never_exceed_the_cap():
     runs = _run_mjx()
     for name, (sens, _, slots) in runs.items():
         assert slots == mjx_backend.MJX_MAX_CONTACTS
-        assert np.all(sens[:, robot.SENSOR_TOUCH][:, 0] <= mjx_backend.MJX_MAX_CONTACTS), name
+        assert np.all(sens[:, hexapod.SENSOR_TOUCH][:, 0] <= mjx_backend.MJX_MAX_CONTACTS), name
 
 
 def test_warp_whole_body_contact():
@@ -197,4 +198,4 @@ def test_warp_whole_body_contact():
         out[name] = np.asarray(sens[0], np.float64), None, None
     _check_physics(out, "warp")
     for sens, _, _ in out.values():
-        assert np.all(sens[:, robot.SENSOR_TOUCH][:, 0] <= mjx_backend.WARP_CONTACTS_PER_WORLD)
+        assert np.all(sens[:, hexapod.SENSOR_TOUCH][:, 0] <= mjx_backend.WARP_CONTACTS_PER_WORLD)

@@ -180,7 +180,7 @@ SMALL = problems.zdt1(n_var=4)
 def test_registry_names_get_and_errors():
     assert {"nsga2", "rmmeda", "mopso", "test-hill"} <= set(moea.names())
     assert moea.names() == tuple(sorted(moea.names()))
-    assert moea.get("nsga2", eta_c=15.0) == nsga2(eta_c=15.0) and moea.make("nsga2") == nsga2()
+    assert moea.get("nsga2", eta_c=15.0) == nsga2(eta_c=15.0)
     assert moea.ALGORITHMS["nsga2"] is moea.nsga2 and "test-hill" in moea.ALGORITHMS
     with pytest.raises(ValueError, match=r"unknown algorithm 'nsga3'.*mopso, nsga2, rmmeda"):
         moea.get("nsga3")

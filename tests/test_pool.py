@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 from hypothesis import given, strategies as st
 
-from trgo_jax import gait, sim
+from trgo_jax import sim
+from trgo_jax.robots import hexapod
 from trgo_jax.sim import mjx_backend
 from trgo_jax.sim.pool import EvaluationPool, bucket, default_max_batch
 
@@ -41,7 +42,7 @@ def test_concurrent_calls_are_one_batch_and_match_direct_evaluation(evaluators):
     # the cap of one program follows the physics: MJX-JAX's here, a smaller one on MuJoCo Warp
     assert pool.max_batch == default_max_batch("jax") == mjx_backend.JAX_MAX_BATCH
     assert default_max_batch("warp") == mjx_backend.WARP_MAX_BATCH < pool.max_batch
-    X = np.asarray(gait.sample(jax.random.PRNGKey(3), 16, mode="tripod"))
+    X = np.asarray(hexapod.sample(jax.random.PRNGKey(3), 16, mode="tripod"))
     calls = [("E1", X[:5]), ("E2", X[5:12]), ("E1", X[12:15])]
     results = [None] * len(calls)
     start = threading.Barrier(len(calls))
@@ -70,7 +71,7 @@ def test_concurrent_calls_are_one_batch_and_match_direct_evaluation(evaluators):
 
 def test_map_from_a_worker_releases_it_and_batches_the_children(evaluators):
     pool = EvaluationPool(evaluators)  # 64-row programs, as the sweep test below compiles
-    X = np.asarray(gait.sample(jax.random.PRNGKey(5), 6, mode="tripod"))
+    X = np.asarray(hexapod.sample(jax.random.PRNGKey(5), 6, mode="tripod"))
     parts = [("E1", X[:2]), ("E2", X[2:4]), ("E1", X[4:])]
     with pool.worker():  # e.g. a sweep unit whose seeds start in parallel
         out = pool.map(lambda c: pool.evaluator(c[0])(c[1])[0], parts, ["u/0", "u/1", "u/2"])
@@ -83,7 +84,7 @@ def test_map_from_a_worker_releases_it_and_batches_the_children(evaluators):
 
 def test_lone_caller_and_bad_input(evaluators):
     pool = EvaluationPool(evaluators)  # 64-row programs, as the sweep test below compiles
-    X = np.asarray(gait.sample(jax.random.PRNGKey(4), 8, mode="tripod"))
+    X = np.asarray(hexapod.sample(jax.random.PRNGKey(4), 8, mode="tripod"))
     F, _ = pool.evaluator("E2")(X)  # not registered as a worker: a batch of its own
     np.testing.assert_allclose(F, evaluators["E2"](X)[0], atol=1e-5)
     # alone, it waited for its own share plus the (uncharged) compilation of the program: what it
@@ -126,7 +127,7 @@ class _OutOfMemoryFirst:
 
 
 def test_a_batch_out_of_memory_runs_again_smaller_and_other_errors_pass(evaluators):
-    X = np.asarray(gait.sample(jax.random.PRNGKey(4), 8, mode="tripod"))
+    X = np.asarray(hexapod.sample(jax.random.PRNGKey(4), 8, mode="tripod"))
     want, _ = EvaluationPool(evaluators, max_batch=512).evaluator("E1")(X)  # the same 64-row program
     pool = EvaluationPool(evaluators, max_batch=512)
     pool._fn = _OutOfMemoryFirst(pool._fn, 2, "FFI callback error: RuntimeError: Failed to allocate 1981808640 bytes")

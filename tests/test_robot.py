@@ -3,12 +3,13 @@ import mujoco
 import numpy as np
 import pytest
 
-from trgo_jax import gait, robot, terrains
+from trgo_jax import terrains
+from trgo_jax.robots import arena, hexapod
 
 
 @pytest.fixture(scope="module")
 def model():
-    return robot.build_model(terrains.load("E0"))
+    return hexapod.build_model(terrains.load("E0"))
 
 
 def _feet(m, d):
@@ -19,15 +20,15 @@ def _feet(m, d):
 def test_structure_matches_the_spec(model):
     m = model
     assert (m.nq, m.nv, m.nu) == (25, 24, 18)
-    assert robot.actuator_order_ok(m)
+    assert hexapod.actuator_order_ok(m)
     torso = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "torso")
     assert m.body_mass[torso] == pytest.approx(5.2)
     total = m.body_subtreemass[torso]
     assert total == pytest.approx(5.2 + 6 * 0.9)
     # Joint ranges (Table II) in radians, leg-major.
-    np.testing.assert_allclose(m.jnt_range[1:, 0], gait.JOINT_LO, atol=1e-9)
-    np.testing.assert_allclose(m.jnt_range[1:, 1], gait.JOINT_HI, atol=1e-9)
-    np.testing.assert_allclose(m.actuator_ctrlrange[:, 0], gait.JOINT_LO, atol=1e-6)
+    np.testing.assert_allclose(m.jnt_range[1:, 0], hexapod.JOINT_LO, atol=1e-9)
+    np.testing.assert_allclose(m.jnt_range[1:, 1], hexapod.JOINT_HI, atol=1e-9)
+    np.testing.assert_allclose(m.actuator_ctrlrange[:, 0], hexapod.JOINT_LO, atol=1e-6)
 
 
 def test_every_robot_geom_touches_the_terrain_and_none_another(model):
@@ -45,11 +46,11 @@ def test_every_robot_geom_touches_the_terrain_and_none_another(model):
                 assert not (m.geom_contype[g] & m.geom_conaffinity[h])
     parts = ["coxa_geom", "femur_geom", "tibia_geom", "foot"]
     assert sorted(colliding) == sorted(["torso_geom"] + [f"leg{leg}_{p}" for leg in range(1, 7) for p in parts])
-    feet = robot.build_model(terrains.load("E0"), contact="feet")
+    feet = hexapod.build_model(terrains.load("E0"), contact="feet")
     assert sorted(mujoco.mj_id2name(feet, mujoco.mjtObj.mjOBJ_GEOM, g) for g in range(feet.ngeom)
                   if feet.geom_contype[g]) == sorted(f"leg{leg}_foot" for leg in range(1, 7))
     cell = 2 * terrains.HALF_SIZE / (terrains.GRID - 1)
-    assert robot.FOOT_RADIUS <= cell
+    assert hexapod.FOOT_RADIUS <= cell
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
@@ -57,7 +58,7 @@ def test_right_side_mirrors_the_left(model, seed):
     m = model
     d = mujoco.MjData(m)
     rng = np.random.default_rng(seed)
-    q = rng.uniform(gait.JOINT_LO[:3], gait.JOINT_HI[:3], size=(3, 3))  # one posture per leg pair
+    q = rng.uniform(hexapod.JOINT_LO[:3], hexapod.JOINT_HI[:3], size=(3, 3))  # one posture per leg pair
     for pair, (left, right) in enumerate([(1, 2), (3, 4), (5, 6)]):
         d.qpos[7 + 3 * (left - 1): 10 + 3 * (left - 1)] = q[pair]
         d.qpos[7 + 3 * (right - 1): 10 + 3 * (right - 1)] = q[pair]
@@ -72,16 +73,16 @@ def test_joint_sign_conventions(model):
     """theta2 > 0 lifts the foot; negative theta1 swings a front foot forwards, a rear one back."""
     m = model
     d = mujoco.MjData(m)
-    d.qpos[:] = robot.initial_qpos(m)
+    d.qpos[:] = hexapod.initial_qpos(m)
     mujoco.mj_kinematics(m, d)
     base = _feet(m, d)
     for leg in range(1, 7):
-        d.qpos[:] = robot.initial_qpos(m)
+        d.qpos[:] = hexapod.initial_qpos(m)
         d.qpos[7 + 3 * (leg - 1) + 1] += 0.2
         mujoco.mj_kinematics(m, d)
         assert _feet(m, d)[leg - 1, 2] > base[leg - 1, 2]
     for leg, forward in [(1, True), (2, True), (3, True), (4, True), (5, False), (6, False)]:
-        d.qpos[:] = robot.initial_qpos(m)
+        d.qpos[:] = hexapod.initial_qpos(m)
         d.qpos[7 + 3 * (leg - 1)] -= 0.2
         mujoco.mj_kinematics(m, d)
         moved = _feet(m, d)[leg - 1, 0] - base[leg - 1, 0]
@@ -90,10 +91,10 @@ def test_joint_sign_conventions(model):
 
 def test_initial_posture_stands_on_flat_ground(model):
     m = model
-    d = robot.initial_data(m)
+    d = hexapod.initial_data(m)
     feet = _feet(m, d)
-    np.testing.assert_allclose(feet[:, 2] - robot.FOOT_RADIUS, 0.002, atol=1e-6)
-    d.ctrl[:] = gait.INITIAL_POSTURE
+    np.testing.assert_allclose(feet[:, 2] - hexapod.FOOT_RADIUS, 0.002, atol=1e-6)
+    d.ctrl[:] = hexapod.INITIAL_POSTURE
     for _ in range(400):  # 2 s holding the posture
         mujoco.mj_step(m, d)
     assert abs(d.qpos[0]) < 1e-3 and abs(d.qpos[1]) < 1e-3
@@ -103,13 +104,13 @@ def test_initial_posture_stands_on_flat_ground(model):
 
 def _walk(m, q0, u, steps=100):
     """C MuJoCo rollout of gait ``u`` from ``q0``: final qpos."""
-    amp, phase, offset = (np.asarray(a) for a in gait.decode(u))
+    amp, phase, offset = (np.asarray(a) for a in hexapod.decode(u))
     d = mujoco.MjData(m)
     mujoco.mj_resetDataKeyframe(m, d, 0)
     d.qpos[:] = q0
     mujoco.mj_forward(m, d)
     for i in range(steps):
-        d.ctrl[:] = np.asarray(gait.targets(amp, phase, offset, 2 * np.pi, i * m.opt.timestep))
+        d.ctrl[:] = np.asarray(hexapod.targets(amp, phase, offset, 2 * np.pi, i * m.opt.timestep))
         mujoco.mj_step(m, d)
     return d.qpos.copy()
 
@@ -123,27 +124,27 @@ def test_multi_terrain_model_walks_each_slot_like_its_own_model():
     built at compile time, so a static geom moved by editing ``geom_pos`` is seen only with that
     midphase off (here, in both models); MuJoCo Warp collides with each world's geom poses."""
     ts = [terrains.load(n) for n in ("E1", "E2", "E0")]
-    own = [robot.build_model(t) for t in ts]
-    m = robot.build_model(ts[0], terrains=3)
+    own = [hexapod.build_model(t) for t in ts]
+    m = hexapod.build_model(ts[0], terrains=3)
     for mm in own + [m]:
         mm.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_MIDPHASE
-    assert (m.nhfield, m.ngeom) == (3, own[0].ngeom + 2) and robot.build_model(ts[0]).nhfield == 1
+    assert (m.nhfield, m.ngeom) == (3, own[0].ngeom + 2) and hexapod.build_model(ts[0]).nhfield == 1
     for k, mk in enumerate(own):
-        robot.set_slot_heights(m, k, mk.hfield_data)
-    np.testing.assert_array_equal(robot.model_heights(m), robot.model_heights(own[0]))
-    slots = robot.terrain_slots(m)
+        arena.set_slot_heights(m, k, mk.hfield_data)
+    np.testing.assert_array_equal(arena.model_heights(m), arena.model_heights(own[0]))
+    slots = arena.terrain_slots(m)
     hf = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, n) for n in ("terrain", "terrain_1", "terrain_2")]
     assert slots.shape == (3, m.ngeom, 3)
     for k in range(3):
         z = slots[k, hf, 2]
-        assert z[k] == -robot.HFIELD_OFFSET and np.all(np.delete(z, k) == -robot.HFIELD_OFFSET - robot.PARK_DEPTH)
-    u = np.asarray(gait.sample(jax.random.PRNGKey(3), 1, mode="tripod"))[0]
+        assert z[k] == -arena.HFIELD_OFFSET and np.all(np.delete(z, k) == -arena.HFIELD_OFFSET - arena.PARK_DEPTH)
+    u = np.asarray(hexapod.sample(jax.random.PRNGKey(3), 1, mode="tripod"))[0]
     for k, mk in enumerate(own):
         m.geom_pos[:] = slots[k]
-        np.testing.assert_array_equal(_walk(m, robot.initial_qpos(mk), u), _walk(mk, robot.initial_qpos(mk), u))
+        np.testing.assert_array_equal(_walk(m, hexapod.initial_qpos(mk), u), _walk(mk, hexapod.initial_qpos(mk), u))
     m.geom_pos[:] = slots[0]  # E2's start on E1's slot: another walk, so the comparison can fail
-    assert not np.array_equal(_walk(m, robot.initial_qpos(own[1]), u), _walk(own[1], robot.initial_qpos(own[1]), u))
+    assert not np.array_equal(_walk(m, hexapod.initial_qpos(own[1]), u), _walk(own[1], hexapod.initial_qpos(own[1]), u))
     with pytest.raises(ValueError, match="slot must be in"):
-        robot.set_slot_heights(m, 3, own[0].hfield_data)
+        arena.set_slot_heights(m, 3, own[0].hfield_data)
     with pytest.raises(ValueError, match="terrains must be a positive integer"):
-        robot.build_model(ts[0], terrains=0)
+        hexapod.build_model(ts[0], terrains=0)

@@ -9,11 +9,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from trgo_jax import gait, robots, sim, terrains
+from trgo_jax import robots, sim, terrains
 from trgo_jax.objectives import Evaluation
 from trgo_jax.robots import SensorLayout, get_robot, hexapod, quadruped, register_robot, robot_names
 
-# 8 random tripod gaits (gait.sample(key(0), 8)) on E1, native, 5 s, default physics: F and metrics
+# 8 random tripod gaits (hexapod.sample(key(0), 8)) on E1, native, 5 s, default physics: F and metrics
 # recorded before the backends took a robot (pinned mujoco, C MuJoCo on CPU).
 HEXAPOD_E1_F = [[100.0, 0.29953432083129883], [3.6206109523773193, 0.3045250475406647],
                 [1.944885015487671, 0.34025126695632935], [4.221685409545898, 0.37999242544174194],
@@ -111,7 +111,7 @@ def test_quadruped_stands_and_its_trot_walks_forward(quad_e0):
 def test_evaluator_runs_the_quadruped_and_returns_one_result_type(quad_e0):
     assert quad_e0.n_params == quadruped.N_PARAMS == 24 and quad_e0.robot is quadruped.ROBOT
     with pytest.raises(ValueError, match=r"shape \(N, 24\)"):
-        quad_e0(gait.tripod()[None])
+        quad_e0(hexapod.tripod()[None])
     ev = sim.make_evaluator("E1", backend="native", episode_s=1.0, robot="quadruped")
     X = quadruped.sample(jax.random.key(1), 6)
     out = ev(X)
@@ -133,14 +133,14 @@ def test_evaluation_is_a_pytree_through_jit():
 
 
 def test_hexapod_numbers_are_unchanged():
-    X = gait.sample(jax.random.key(0), 8)
+    X = hexapod.sample(jax.random.key(0), 8)
     F, m = sim.make_evaluator("E1", backend="native")(X)
     np.testing.assert_allclose(F, HEXAPOD_E1_F, rtol=1e-6)
     np.testing.assert_allclose(m["dx"], HEXAPOD_E1_DX, rtol=1e-6, atol=1e-7)
     np.testing.assert_allclose(m["body_contact"], HEXAPOD_E1_BODY_CONTACT, atol=1e-6)
     for k, idx in HEXAPOD_E1_FLAGS.items():
         assert np.flatnonzero(m[k]).tolist() == idx, k
-    assert robots.get_robot().sample is gait.sample
+    assert robots.get_robot().sample is hexapod.sample
 
 
 def test_the_quadruped_evolves_through_minimize():

@@ -32,7 +32,7 @@ from trgo_jax import parallel
 SCHEDULER = "--xla_cpu_enable_concurrency_optimized_scheduler=false"
 TIMEOUT_S = 300
 
-GAITS = "X = gait.sample(jax.random.PRNGKey(4), 8)"
+GAITS = "X = hexapod.sample(jax.random.PRNGKey(4), 8)"
 
 FOUR = textwrap.dedent("""
     import sys, jax, numpy as np
@@ -68,7 +68,8 @@ FOUR = textwrap.dedent("""
 # the mjx part of the 4-device checks, in a process of its own so that it runs beside FOUR
 FOUR_MJX = textwrap.dedent("""
     import sys, jax, numpy as np
-    from trgo_jax import gait, sim
+    from trgo_jax import sim
+    from trgo_jax.robots import hexapod
     assert len(jax.devices()) == 4, jax.devices()
     ev = sim.make_evaluator("E1", backend="mjx", episode_s=0.2, physics={"contact": "feet"})
     GAITS
@@ -83,7 +84,8 @@ FOUR_MJX = textwrap.dedent("""
 
 ONE = textwrap.dedent("""
     import sys, jax, numpy as np
-    from trgo_jax import gait, sim
+    from trgo_jax import sim
+    from trgo_jax.robots import hexapod
     assert len(jax.devices()) == 1, jax.devices()
     ev = sim.make_evaluator("E1", backend="mjx", episode_s=0.2, physics={"contact": "feet"})
     GAITS

@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 from scipy.stats import spearmanr
 
-from trgo_jax import gait, objectives, robot, terrains
+from trgo_jax import objectives, terrains
+from trgo_jax.robots import hexapod
 from trgo_jax.sim import make_evaluator, mjx_backend
 
 # Documented minimum: the tripod template walks at least this far along +x in 5 s on E0.
@@ -23,10 +24,10 @@ FEET = {"contact": "feet"}
 def _bump_terrain(leg: int) -> terrains.Terrain:
     """Flat ground with one 4 cm plateau under the given foot of the initial posture."""
     flat = terrains.load("E0")
-    m = robot.build_model(flat)
+    m = hexapod.build_model(flat)
     import mujoco
 
-    d = robot.initial_data(m)
+    d = hexapod.initial_data(m)
     fx, fy = d.geom_xpos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"leg{leg}_foot")][:2]
     g = flat.heights.shape[0]
     xs = np.linspace(-flat.half_size, flat.half_size, g)
@@ -37,7 +38,7 @@ def _bump_terrain(leg: int) -> terrains.Terrain:
 
 @pytest.fixture(scope="module")
 def random_gaits():
-    return np.concatenate([gait.tripod()[None], gait.sample(jax.random.PRNGKey(42), N_RANK - 1)])
+    return np.concatenate([hexapod.tripod()[None], hexapod.sample(jax.random.PRNGKey(42), N_RANK - 1)])
 
 
 @pytest.fixture(scope="module")
@@ -45,7 +46,7 @@ def trajectories(random_gaits):
     """5 s trajectories of (tripod, standing, two random gaits) on E0, E1 and the two bump
     terrains with both backends (one MJX compilation), their metrics, and the MJX compile
     counts while switching terrain."""
-    X = np.stack([gait.tripod(), gait.standing(), random_gaits[1], random_gaits[2]])
+    X = np.stack([hexapod.tripod(), hexapod.standing(), random_gaits[1], random_gaits[2]])
     out, sizes = {}, []
     for name in ("E0", "E1", "bump1", "bump2"):
         ter = _bump_terrain(int(name[-1])) if name.startswith("bump") else terrains.load(name)
@@ -163,7 +164,7 @@ def test_non_finite_physics_marks_only_that_individual_fallen():
     """A blown-up simulation (non-finite state) is a fall with penalty objectives; the rest of the
     batch is untouched. Real rollout samples with one individual's samples corrupted."""
     ev = make_evaluator("E0", backend="native", episode_s=0.5)
-    X = np.stack([gait.tripod(), gait.tripod(), gait.standing()])
+    X = np.stack([hexapod.tripod(), hexapod.tripod(), hexapod.standing()])
     s = ev.sensor_rollout(X).astype(np.float32)
     F_ok, _ = ev(X)
     s[1, 20:, 0] = np.nan
@@ -182,7 +183,7 @@ def ev_metrics(ev):
     from trgo_jax.sim.evaluator import samples_to_metrics
     import jax.numpy as jnp
 
-    p0 = jnp.asarray(robot.initial_qpos(ev.model)[:3], jnp.float32)
+    p0 = jnp.asarray(hexapod.initial_qpos(ev.model)[:3], jnp.float32)
     f = samples_to_metrics(ev.episode)
     return lambda sens: f(jnp.asarray(sens, jnp.float32), p0)
 
@@ -190,7 +191,7 @@ def ev_metrics(ev):
 def test_tripod_walks_with_the_whole_body_in_contact():
     """The default physics (every robot geom collides): the tripod walks on E0 and E2 in C MuJoCo."""
     for name in ("E0", "E2"):
-        F, m = make_evaluator(name, backend="native", episode_s=5.0)(gait.tripod()[None])
+        F, m = make_evaluator(name, backend="native", episode_s=5.0)(hexapod.tripod()[None])
         assert m["dx"][0] >= TRIPOD_MIN_DISPLACEMENT * (1.0 if name == "E0" else 0.5), (name, m["dx"])
         assert not m["fell"][0] and m["success"][0] and not m["stuck"][0]
 
@@ -203,7 +204,7 @@ def test_unstable_simulations_are_falls_and_do_not_crash_the_batch():
 
     from trgo_jax.sim import native
 
-    X = gait.sample(jax.random.PRNGKey(1), 16)
+    X = hexapod.sample(jax.random.PRNGKey(1), 16)
     ev = make_evaluator("E1", backend="native", episode_s=5.0, solver_iterations=1, ls_iterations=4)
     F, m = ev(X)
     # Ground truth, one individual at a time with the warning counter.
@@ -228,19 +229,19 @@ def test_speed_study_options_cap_the_contacts_and_are_validated():
     (unroll only passes lax's unroll to the loops; comparing its numbers costs a 30 s compile.)"""
     from mujoco import mjx
 
-    m = robot.build_model(terrains.load("E1"), 8, 16)
+    m = hexapod.build_model(terrains.load("E1"), 8, 16)
     assert mjx.make_data(m, impl="jax")._impl.ncon == 25 * 4
-    feet = robot.build_model(terrains.load("E1"), 8, 16, contact="feet")
+    feet = hexapod.build_model(terrains.load("E1"), 8, 16, contact="feet")
     assert mjx.make_data(feet, impl="jax")._impl.ncon == 6 * 4
-    capped = robot.build_model(terrains.load("E1"), 8, 16, max_contacts=12)
+    capped = hexapod.build_model(terrains.load("E1"), 8, 16, max_contacts=12)
     assert mjx.make_data(capped, impl="jax")._impl.ncon == 12
     ev = make_evaluator("E1", backend="mjx", episode_s=0.02)
     assert mjx.make_data(ev.model, impl="jax")._impl.ncon == mjx_backend.MJX_MAX_CONTACTS
     with pytest.raises(ValueError, match="contact must be one of"):
-        robot.build_model(terrains.load("E1"), contact="torso")
+        hexapod.build_model(terrains.load("E1"), contact="torso")
     for bad in (0, 2.5, "12"):
         with pytest.raises(ValueError, match="max_contacts"):
-            robot.build_model(terrains.load("E1"), max_contacts=bad)
+            hexapod.build_model(terrains.load("E1"), max_contacts=bad)
     with pytest.raises(ValueError, match="allowed: .*max_contacts"):
         make_evaluator("E1", backend="mjx", physics={"contacts": 12})
     with pytest.raises(ValueError, match="unroll"):
@@ -283,7 +284,7 @@ def test_warp_impl_ranks_like_c_mujoco_and_pools():
     pytest.importorskip("warp")
     from trgo_jax.sim.pool import EvaluationPool
 
-    X = np.asarray(gait.sample(jax.random.PRNGKey(1), 8, mode="tripod"))
+    X = np.asarray(hexapod.sample(jax.random.PRNGKey(1), 8, mode="tripod"))
     ev = make_evaluator("E1", backend="mjx", episode_s=0.5, impl="warp")
     assert ev.impl == "warp" and ev.solver == (100, 50)
     F, m = ev(X)

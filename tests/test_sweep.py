@@ -66,6 +66,20 @@ def test_bad_config_fails_before_compute(tmp_path, capsys, changes, needle):
     assert not out.exists()  # refused before the run folder, so before any simulation
 
 
+def test_an_algorithm_registered_by_the_user_runs_in_a_sweep_by_name(tmp_path, capsys):
+    from trgo_jax import moea
+
+    moea.register("test-nsga2-copy", lambda **cfg: moea.nsga2(**cfg), override=True)
+    path = tmp_path / "mine.yaml"
+    path.write_text(yaml.safe_dump(_with(algorithms=["test-nsga2-copy"], strategies=["random"],
+                                         algorithm_params={"test-nsga2-copy": {"eta_c": 15.0}})))
+    out = tmp_path / "run"
+    rc = sweep.main(["--config", str(path), "--out", str(out), "--no-progress"])
+    assert rc == 0, capsys.readouterr().err
+    assert (out / "cells" / "E1__test-nsga2-copy__random__s0.npz").is_file()
+    assert "test-nsga2-copy" in (out / "report.md").read_text()
+
+
 def test_unwritable_output_and_bad_cli(tmp_path, capsys):
     path = tmp_path / "ok.yaml"
     path.write_text(yaml.safe_dump(BASE))

@@ -108,14 +108,14 @@ def test_pop_s_is_the_best_by_non_dominated_sorting(source):
 
 
 def test_default_sampler_is_the_gait_sampler():
-    from trgo_jax import gait
+    from trgo_jax.robots import hexapod
 
-    ev = ShiftedZDT1(0.5, n_var=gait.N_PARAMS)
+    ev = ShiftedZDT1(0.5, n_var=hexapod.N_PARAMS)
     P = initial_population("random", jax.random.key(0), ev, 8)
     # tripod-template sampling, not uniform: amplitudes and offsets stay near the template
-    dev = np.abs(P.X - gait.tripod())[:, np.r_[0:18, 36:54]]
+    dev = np.abs(P.X - hexapod.tripod())[:, np.r_[0:18, 36:54]]
     assert dev.mean() < 0.2
-    assert P.X.shape == (8, gait.N_PARAMS) and ev.n_evals == P.n_evals == 8
+    assert P.X.shape == (8, hexapod.N_PARAMS) and ev.n_evals == P.n_evals == 8
 
 
 def test_bad_input_errors(source):

@@ -13,7 +13,8 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from trgo_jax import gait, terrains
+from trgo_jax import terrains
+from trgo_jax.robots import hexapod
 from trgo_jax.moea import indicators
 from trgo_jax.study import replay
 from trgo_jax.viz.rerun_sink import RerunSink, cell_path, parse_mode
@@ -289,8 +290,8 @@ def write_run(root, episode_s=0.3):
     (root / "source").mkdir()
     (root / "config.yaml").write_text(yaml.safe_dump({"simulation": {"episode_s": episode_s}}))
     G, N = 3, 12
-    X = np.clip(gait.sample(__import__("jax").random.PRNGKey(0), N), 0, 1).astype(np.float32)
-    X[0] = np.asarray(gait.tripod())
+    X = np.clip(hexapod.sample(__import__("jax").random.PRNGKey(0), N), 0, 1).astype(np.float32)
+    X[0] = np.asarray(hexapod.tripod())
     F = np.column_stack([rng.uniform(2, 20, N), rng.uniform(0.2, 2, N)])
     F[0] = (1.5, 0.3)  # the tripod: fastest and successful
     F[1] = (1.0, PENALTY)  # faster on paper but failed

@@ -13,7 +13,7 @@ row-major, ``data[r * ncol + c]``, and its collider and renderer place vertex ``
 are flipped by MuJoCo when loaded, so that the image's top row lies at +y; we never use PNG.)
 
 Heights and placement: ``heights`` is >= 0 with its minimum at 0 and is the world z of the
-surface when the hfield's zero level sits at world z = 0 (``trgo_jax.robot.build_model`` places
+surface when the hfield's zero level sits at world z = 0 (``trgo_jax.robots.hexapod.build_model`` places
 it so, with a fixed elevation range); ``height_at`` returns that z, bilinear. The robot starts at
 the centre, on ``start_height`` (the surface height there; 0 for flat ground and rocks, whose
 start zone is clear). ``max_height`` (at least 1 mm) is the z-size an hfield with its base at
@@ -61,7 +61,7 @@ ground clearance, within the legs' ~0.2 m reach below the hips: hard but passabl
 to 0.25 m, beyond the reach. A starting value, to be tuned against the robot."""
 MAX_HEIGHT = 1.0
 """The most relief (m above the terrain's lowest point) a terrain may have: the elevation range
-above z = 0 of the model's fixed heightfield (``trgo_jax.robot.HFIELD_Z - HFIELD_OFFSET``)."""
+above z = 0 of the model's fixed heightfield (``trgo_jax.robots.arena.HFIELD_Z - HFIELD_OFFSET``)."""
 MIN_HFIELD_HEIGHT = 1e-3
 """Floor for ``Terrain.max_height`` (m): MuJoCo needs a positive hfield z-size even when flat."""
 def _terrain_dir() -> Path:

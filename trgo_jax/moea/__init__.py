@@ -8,7 +8,7 @@
 
     res = minimize(problem, "nsga2", key=key, generations=G)   # a whole run: res.X, res.F, res.history
 
-Algorithms by name: `get(name, **cfg)` (or `make`), `names()`, `register(name, factory)`.
+Algorithms by name: `get(name, **cfg)`, `names()`, `register(name, factory)`.
 `driver.run` scans a whole run for a jittable objective; `driver.generation` gives one jittable
 step. Shared operators live in `operators`, indicators in `indicators`.
 """
@@ -20,12 +20,12 @@ from trgo_jax.moea.optimize import GenerationInfo, MinimizeResult, minimize
 from trgo_jax.moea.mopso import mopso
 from trgo_jax.moea.nsga2 import nsga2
 from trgo_jax.moea.operators import crowding_distance, non_dominated_mask, non_dominated_rank
-from trgo_jax.moea.registry import get, make, names, register
+from trgo_jax.moea.registry import get, names, register
 from trgo_jax.moea.rmmeda import rmmeda
 
 # name -> factory, a read-only view of the registry (registered algorithms appear in it)
 ALGORITHMS = registry.FACTORIES
 
-__all__ = ["nsga2", "rmmeda", "mopso", "ALGORITHMS", "register", "get", "make", "names", "minimize",
+__all__ = ["nsga2", "rmmeda", "mopso", "ALGORITHMS", "register", "get", "names", "minimize",
            "MinimizeResult", "GenerationInfo", "non_dominated_rank", "crowding_distance",
            "non_dominated_mask", "hypervolume", "igd", "driver", "run", "generation"]

@@ -1,7 +1,7 @@
 """Shared operators over population arrays: dominance, ranking, crowding, selection, variation.
 
 Every function is pure, fixed-shape and jittable. Objectives are minimised. Decision vectors live
-in the unit box [0, 1]^D (trgo_jax.gait decodes it); the variation operators keep them there.
+in the unit box [0, 1]^D (trgo_jax.robots.hexapod decodes it); the variation operators keep them there.
 
 Non-finite objective values are read as the worst (largest) finite float, so that a NaN or an
 infinity from a failed evaluation can never win a comparison nor break a sort (a failed gait's objectives are a finite penalty: trgo_jax.objectives).

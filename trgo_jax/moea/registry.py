@@ -20,7 +20,7 @@ from trgo_jax.moea.mopso import mopso
 from trgo_jax.moea.nsga2 import nsga2
 from trgo_jax.moea.rmmeda import rmmeda
 
-__all__ = ["register", "get", "make", "names", "FACTORIES"]
+__all__ = ["register", "get", "names", "FACTORIES"]
 
 _FACTORIES: dict[str, Callable[..., Any]] = {}
 FACTORIES = MappingProxyType(_FACTORIES)  # name -> factory, read-only and always current
@@ -55,8 +55,6 @@ def get(name: str, **config):
         raise ValueError(f"unknown algorithm {name!r}; registered: {', '.join(names())}") from None
     return check_algorithm(factory(**config), f"the factory registered as {name!r} returned")
 
-
-make = get
 
 
 def names() -> tuple[str, ...]:

@@ -35,13 +35,14 @@ import numpy as np
 from trgo_jax.study.budget import cost_offset, floor
 from trgo_jax.study.comparison import compare, holm_within, pairs, ratio, roles
 from trgo_jax.study.results import groups
+from trgo_jax.study.speedup import OBJECTIVES as SPEEDUP_OBJECTIVES
 from trgo_jax.study.stats import ecdf
 
 __all__ = ["OBJECTIVES", "TARGETS", "DIRECTIONS", "paired_table3", "median_final", "fixed_target_runtimes",
            "grid_of"]
 
-# (name, history key of the population mean), both minimised
-OBJECTIVES = (("stability", "f2_mean"), ("velocity", "f1_mean"))
+# (name, history key of the population mean), both minimised: speedup.OBJECTIVES without the symbols
+OBJECTIVES = tuple((name, key) for name, key, _ in SPEEDUP_OBJECTIVES)
 # fixed targets: (name, history key, "min" or "max"); hv is the fixed per-terrain reference point's
 TARGETS = OBJECTIVES[0] + ("min",), OBJECTIVES[1] + ("min",), ("hypervolume", "hv", "max")
 DIRECTIONS = ("paper", "reversed")

@@ -12,11 +12,11 @@ from __future__ import annotations
 import math
 
 from .results import final_stats
+from .schema import PAPER_STRATEGIES  # the paper's, in its tables' order
 from .speedup import OBJECTIVES, summarise
 from .tables import ALGORITHM_LABEL, STRATEGY_LABEL, fmt_mid, fmt_num, md_table, order
 
 INF = math.inf
-STRATEGIES = ("random", "platdata", "trgo")  # the paper's, in its tables' order
 
 # (objective, algorithm) -> hours per strategy
 TABLE_III = {
@@ -29,7 +29,7 @@ TABLE_III = {
 }
 TABLE_III_TERRAIN = "E1"
 
-# family -> (our terrains, St per strategy, 1/Wv per strategy), strategies in STRATEGIES order
+# family -> (our terrains, St per strategy, 1/Wv per strategy), strategies in PAPER_STRATEGIES order
 TABLES_IV_V = {
     "hills, 6 octaves": (("E1_oct6", "E3_oct6"), (15.57, 15.21, 16.32), (2.23, 2.12, 2.17)),
     "hills, 8 octaves": (("E1_oct8", "E3_oct8"), (19.98, 20.34, 26.33), (2.38, 2.45, 3.63)),
@@ -91,7 +91,7 @@ def beside_the_paper(cells: list[dict], rows: list[dict], penalty: float) -> lis
         family = family_of(t)
         _, p_st, p_wv = TABLES_IV_V[family]
         ours = {}
-        for s in STRATEGIES:
+        for s in PAPER_STRATEGIES:
             st = [final_stats(c, penalty) for c in cells if (c["terrain"], c["algorithm"], c["strategy"]) == (t, a, s)]
             if not st:
                 ours[s] = ("n/a", "n/a")
@@ -100,8 +100,8 @@ def beside_the_paper(cells: list[dict], rows: list[dict], penalty: float) -> lis
             ours[s] = tuple(fmt_num(summarise([x[k] for x in walk])[0], "g") if walk else "-1"
                             for k in ("f2_mean_walking", "f1_mean_walking"))
         fmt = lambda vals: " / ".join("-1" if v == -1 else f"{v:g}" for v in vals)
-        body.append([family, t, fmt(p_st), " / ".join(ours[s][0] for s in STRATEGIES),
-                     fmt(p_wv), " / ".join(ours[s][1] for s in STRATEGIES)])
+        body.append([family, t, fmt(p_st), " / ".join(ours[s][0] for s in PAPER_STRATEGIES),
+                     fmt(p_wv), " / ".join(ours[s][1] for s in PAPER_STRATEGIES)])
     if body:
         lines += [f"### Tables IV-V: {ALGORITHM_LABEL[a]}'s final populations on the failure terrains", "",
                   md_table(["paper's terrain", "ours", "paper St: Random / PlatData / Tr-GO", "ours St",

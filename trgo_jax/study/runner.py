@@ -102,11 +102,11 @@ class Engine:
         from trgo_jax import moea
 
         params = dict(self.cfg.algorithm_params.get(name, {}))
-        alg = getattr(moea, name)(**params)
+        alg = moea.get(name, **params)
         fields = {f.name for f in dataclasses.fields(alg.config)} if dataclasses.is_dataclass(
             getattr(alg, "config", None)) else set()
         if "generations" in fields and "generations" not in params:
-            alg = getattr(moea, name)(**params, generations=generations)
+            alg = moea.get(name, **params, generations=generations)
         return alg
 
     def jittable(self) -> bool:

@@ -11,7 +11,7 @@
       pop_size: 200
       generations: 100
       pop_s: 100                     # POP_S = the best pop_s by non-dominated sorting
-    sampling: tripod                 # trgo_jax.gait.sample mode of every random gait sample
+    sampling: tripod                 # trgo_jax.robots.hexapod.sample mode of every random gait sample
     targets: [E1, E2, E3]
     algorithms: [nsga2, rmmeda, mopso]
     strategies: [random, platdata, trgo]

@@ -24,6 +24,14 @@ _SOURCE_KEYS = {"terrain", "algorithm", "pop_size", "generations", "pop_s"}
 _TRANSFER_RESERVED = {"strategy", "key", "evaluate", "n", "X_source", "F_source", "n_source", "sample_fn"}
 
 
+def _algorithm_names() -> tuple[str, ...]:
+    """The algorithms a config may name: every one in trgo_jax.moea's registry (``register``
+    adds to it), the paper's three first."""
+    from trgo_jax import moea
+
+    return ALGORITHMS + tuple(n for n in moea.names() if n not in ALGORITHMS)
+
+
 def _strategy_names() -> tuple[str, ...]:
     from trgo_jax.transfer import STRATEGIES
 
@@ -181,8 +189,8 @@ def validate(raw: dict, *, check_modules: bool = True) -> SweepConfig:
     if not isinstance(src_terrain, str):
         _fail("source.terrain", src_terrain, "a terrain name or path")
     src_alg = rs.get("algorithm", "same")
-    if src_alg not in ("same",) + ALGORITHMS:
-        _fail("source.algorithm", src_alg, "same, " + ", ".join(ALGORITHMS))
+    if src_alg not in ("same",) + _algorithm_names():
+        _fail("source.algorithm", src_alg, "same, " + ", ".join(_algorithm_names()))
     from trgo_jax import robots
 
     robot = raw.get("robot", "hexapod")
@@ -209,7 +217,7 @@ def validate(raw: dict, *, check_modules: bool = True) -> SweepConfig:
     stems = [terrain_name(t) for t in targets]
     if len(set(stems)) != len(stems):  # results are filed under the terrain's name
         _fail("targets", targets, "terrains with distinct names (file stems)")
-    algorithms = _choice_list(raw, "algorithms", ALGORITHMS, ALGORITHMS)
+    algorithms = _choice_list(raw, "algorithms", ALGORITHMS, _algorithm_names())
     strategies = _choice_list(raw, "strategies", PAPER_STRATEGIES, _strategy_names())
 
     pop_size = _int(raw, "pop_size", 200, 2)
@@ -242,8 +250,8 @@ def validate(raw: dict, *, check_modules: bool = True) -> SweepConfig:
     if not isinstance(alg_params, dict):
         _fail("algorithm_params", alg_params, "a mapping algorithm -> keyword arguments")
     for key in alg_params:
-        if key not in ALGORITHMS:
-            _fail(f"algorithm_params.{key}", key, ", ".join(ALGORITHMS))
+        if key not in _algorithm_names():
+            _fail(f"algorithm_params.{key}", key, ", ".join(_algorithm_names()))
     transfer = raw.get("transfer", {}) or {}
     if not isinstance(transfer, dict):
         _fail("transfer", transfer, "a mapping of initial_population keyword arguments")
@@ -304,18 +312,14 @@ def _check_modules(cfg: SweepConfig) -> None:
         params = cfg.algorithm_params.get(alg, {})
         if not isinstance(params, dict):
             _fail(f"algorithm_params.{alg}", params, "a mapping of keyword arguments")
-        if not hasattr(moea, alg):
-            have = ", ".join(a for a in ALGORITHMS if hasattr(moea, a)) or "none"
-            raise ConfigError(f"config field 'algorithms': {alg!r} is not available in this build of "
-                              f"trgo_jax.moea (available: {have})")
-        defaults = getattr(getattr(moea, alg)(), "config", None)
+        defaults = getattr(moea.get(alg), "config", None)
         if dataclasses.is_dataclass(defaults):
             types = {f.name: f.type for f in dataclasses.fields(defaults)}
             for key, value in params.items():
                 if key in types:
                     _check_type(f"algorithm_params.{alg}.{key}", value, types[key])
         try:
-            getattr(moea, alg)(**params)
+            moea.get(alg, **params)
         except (TypeError, ValueError) as err:
             raise ConfigError(f"config field 'algorithm_params.{alg}': {err}") from None
 

@@ -17,7 +17,7 @@ Entity layout, for a cell path ``TERRAIN/ALGORITHM/STRATEGY/sSEED`` (see ``cell_
   ``f2_mean``, ``hv``, ``success_rate``) on the ``generation`` timeline; metric first, so that
   one time-series view per metric holds every cell (``/curves/<metric>/**``).
 - ``world/<TERRAIN>/terrain`` the terrain as a static Mesh3D (world frame, z up, metres,
-  z = ``Terrain.heights`` as in ``robot.build_model``); ``world/<cell>/trajectory`` the best
+  z = ``Terrain.heights`` as in ``trgo_jax.robots.hexapod.build_model``); ``world/<cell>/trajectory`` the best
   gait's torso path as a LineStrips3D; ``world/<cell>/torso`` its pose (Transform3D + a torso-sized box) on the
   ``sim_time`` timeline (seconds of simulated time: pick that timeline to play the gait).
 
