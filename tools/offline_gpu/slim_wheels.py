@@ -10,7 +10,7 @@ part of warp-lang (``warp_pack.sh``).
 
 Each wheel is rewritten in place (its RECORD without the dropped files; a wheel already slim is
 left as it is). The cp311 wheels of the same release, slimmed so and installed alone on the
-path, pass ``tests/test_robot.py`` and ``tests/test_sim.py`` (C MuJoCo and MJX on the CPU).
+path, pass ``tests/test_hexapod.py`` and ``tests/test_sim.py`` (C MuJoCo and MJX on the CPU).
 
 Usage, from the repository root: python tools/offline_gpu/slim_wheels.py [.whl]
 """

@@ -1,3 +1,5 @@
+"""trgo_jax.robots.hexapod: the model built in code, its posture, sensors and multi-terrain slots."""
+
 import jax
 import mujoco
 import numpy as np
