@@ -568,12 +568,14 @@ def _drain(fd: int, into: list) -> None:
 def test_sighup_is_handled_as_sigterm_unless_ignored(capsys):
     from trgo_jax.study import stop
 
-    with stop.handling("stopping after the current generation"):
-        os.kill(os.getpid(), signal.SIGHUP)
-        assert stop.requested()
-    assert capsys.readouterr().err == "SIGHUP: stopping after the current generation; send it again to exit at once\n"
-    old = signal.signal(signal.SIGHUP, signal.SIG_IGN)  # as under nohup
+    old = signal.signal(signal.SIGHUP, signal.SIG_DFL)  # the test may itself run under nohup
     try:
+        with stop.handling("stopping after the current generation"):
+            os.kill(os.getpid(), signal.SIGHUP)
+            assert stop.requested()
+        assert capsys.readouterr().err == ("SIGHUP: stopping after the current generation; send it again to "
+                                           "exit at once\n")
+        signal.signal(signal.SIGHUP, signal.SIG_IGN)  # as under nohup
         with stop.handling():
             assert signal.getsignal(signal.SIGHUP) == signal.SIG_IGN
     finally:

@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 
 from trgo_jax.study import paper as pt
 from trgo_jax.study import provenance, report, results, speedup, tables
+from trgo_jax.study.schema import PAPER_STRATEGIES
 
 
 def _hist(f1, f2, evals0=10, per_gen=5, wall_per_gen=0.5):
@@ -207,7 +208,7 @@ def test_beside_the_paper_tables():
     for seed in (0, 1, 2):
         cells.append(_cell("trgo", seed, [10, 8, 6, 5, 4, 4, 4], [2, 1.5, 1.0, 1, 1, 1, 1], evals0=30))
         cells.append(_cell("random", seed, [20, 15, 12, 10, 8, 7, 6], [3, 3, 2, 2, 1.2, 0.9, 0.8]))
-        for s in pt.STRATEGIES:
+        for s in PAPER_STRATEGIES:
             c = _cell(s, seed, [5] * 4, [1] * 4, terrain="E2_h0.8")
             if s != "random":  # PlatData's and Tr-GO's final populations all fall here
                 c["pop"] = dict(c["pop"], fell=np.ones(3, bool))
