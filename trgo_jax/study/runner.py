@@ -31,12 +31,18 @@ from .checkpoint import HISTORY_KEYS, METRIC_KEYS, UnitState
 from .console import say
 from .grid import Unit, cell_id, cell_key, needs_source, stable_hash
 from .provenance import code_version, machine_name, simulation_of
-from .runfolder import RunFolder
+from .runfolder import RunFolder, protocol
 from .schema import SweepConfig, terrain_name
 
 
 class Stopped(Exception):
     """Raised by a unit that checkpointed and returned early because a stop was requested."""
+
+
+@jax.jit
+def _generation_keys(keys: jax.Array, g) -> jax.Array:
+    """(S,) seed keys -> generation g's keys, ``fold_in(key, g)`` each (g traced: one program)."""
+    return jax.vmap(lambda k: jax.random.fold_in(k, g))(keys)
 
 
 class Engine:
@@ -96,11 +102,11 @@ class Engine:
         from trgo_jax import moea
 
         params = dict(self.cfg.algorithm_params.get(name, {}))
-        alg = getattr(moea, name)(**params)
+        alg = moea.get(name, **params)
         fields = {f.name for f in dataclasses.fields(alg.config)} if dataclasses.is_dataclass(
             getattr(alg, "config", None)) else set()
         if "generations" in fields and "generations" not in params:
-            alg = getattr(moea, name)(**params, generations=generations)
+            alg = moea.get(name, **params, generations=generations)
         return alg
 
     def jittable(self) -> bool:
@@ -157,6 +163,15 @@ class Engine:
                 self._compiled[sig] = self._compile_step(unit, alg, states, keys, jit_eval)
             return self._compiled[sig]
 
+    def _init_fn(self, alg):
+        """The jitted, seed-vmapped ``alg.init``, one per algorithm config (a fresh ``jax.jit``
+        per unit would trace and compile it again for every unit)."""
+        with self._lock:
+            key = ("init", alg)
+            if key not in self._compiled:
+                self._compiled[key] = jax.jit(jax.vmap(alg.init))
+            return self._compiled[key]
+
     def _compile_step(self, unit: Unit, alg, states, keys, jit_eval: bool):
         """trgo_jax.minimize's generation (moea.optimize.compile_generation), compiled ahead of time."""
         from trgo_jax.moea.optimize import compile_generation
@@ -192,7 +207,7 @@ class Engine:
             Xi = jnp.asarray(np.stack([x[0] for x in inits]), jnp.float32)
             Fi = jnp.asarray(np.stack([x[1] for x in inits]), jnp.float32)
             self.count(sum(x[3] for x in inits))
-            states = jax.jit(jax.vmap(alg.init))(keys, Xi, Fi)
+            states = self._init_fn(alg)(keys, Xi, Fi)
             us = UnitState(0, [{k: [] for k in HISTORY_KEYS} for _ in unit.seeds], [],
                            [x[3] for x in inits], [x[4] for x in inits], [self._segment(-1, 0)])
             popX, popF, valid = (np.asarray(a) for a in jax.vmap(records.population_view(alg))(states))
@@ -219,7 +234,7 @@ class Engine:
             self.progress.update(us.gen)
         ev = self.evaluator(unit.terrain)
         for g in range(us.gen + 1, G + 1):
-            gkeys = jax.vmap(lambda k: jax.random.fold_in(k, g))(keys)
+            gkeys = _generation_keys(keys, g)
             prevX = popX  # the population the offspring join: the last generation's, read once
             t0, e0 = time.perf_counter(), self._excess()
             if kind == "jit":
@@ -284,7 +299,7 @@ class Engine:
 
     # ---- checkpoints
     def _save_checkpoint(self, path: Path, unit: Unit, states, us: UnitState) -> None:
-        checkpoint.save(path, unit.uid, states, us)
+        checkpoint.save(path, unit.uid, states, us, protocol(self.cfg))
 
     def _load_checkpoint(self, path: Path, unit: Unit, alg, N: int):
         """(states, UnitState) from a checkpoint, or None if it belongs to something else (then
@@ -319,7 +334,7 @@ class Engine:
                     "init_evals": int(us.init_evals[i]), "init_wall_s": float(us.init_wall_s[i]),
                     **simulation_of(ev), "penalty": float(ev.penalty), "code": self.code_version,
                     "machine": self.machine, "segments": us.computed_segments(),
-                    "hv_ref": list(self.cfg.hv_reference(name))}
+                    "hv_ref": list(self.cfg.hv_reference(name)), "protocol": protocol(self.cfg)}
             pop_s = None
             if unit.phase == "source":
                 X, F = cX[i][cv[i]], cF[i][cv[i]]
