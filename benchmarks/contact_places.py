@@ -26,7 +26,8 @@ import mujoco
 import numpy as np
 
 from benchmarks.machine import device_name
-from trgo_jax import gait, robot, terrains
+from trgo_jax import terrains
+from trgo_jax.robots import hexapod
 from trgo_jax.sim import native
 
 FACES = ("bottom", "top", "front", "back", "left", "right")
@@ -42,19 +43,19 @@ def _face(p: np.ndarray, half: np.ndarray) -> tuple[str, str]:
 
 
 def places(name: str, X: np.ndarray, every: int) -> dict:
-    m = robot.build_model(terrains.load(name))
+    m = hexapod.build_model(terrains.load(name))
     d = mujoco.MjData(m)
     steps = int(round(5.0 / m.opt.timestep))
     ctrl = native.controls(X, 2 * np.pi, steps, m.opt.timestep)
     G = mujoco.mjtObj.mjOBJ_GEOM
     kind = {g: next((p for p in PARTS if p in (mujoco.mj_id2name(m, G, g) or "")), None) for g in range(m.ngeom)}
-    half = np.asarray(robot.TORSO_SIZE) / 2
+    half = np.asarray(hexapod.TORSO_SIZE) / 2
     counts = {"torso": {}, **{p: np.zeros(5, int) for p in PARTS[1:]}}
     touching = dict.fromkeys(PARTS, 0)
     side_top = 0.0  # m: the highest contact on a side face of the torso, above its bottom
     for i in range(len(X)):
         mujoco.mj_resetDataKeyframe(m, d, 0)
-        d.qpos[:] = robot.initial_qpos(m)
+        d.qpos[:] = hexapod.initial_qpos(m)
         mujoco.mj_forward(m, d)
         for k in range(steps):
             d.ctrl[:] = ctrl[i, k]
@@ -110,7 +111,7 @@ def main(argv=None) -> dict:
     p.add_argument("--every", type=int, default=5, help="look at every k-th physics step")
     p.add_argument("--out", default=None)
     args = p.parse_args(argv)
-    X = np.asarray(gait.sample(jax.random.PRNGKey(1), args.gaits))
+    X = np.asarray(hexapod.sample(jax.random.PRNGKey(1), args.gaits))
     result = {"device": device_name(), "date": time.strftime("%Y-%m-%d %H:%M"), "gaits": args.gaits,
               "every": args.every, "command": "python -m benchmarks.contact_places " + " ".join(
                   argv if argv is not None else sys.argv[1:]), "rows": []}

@@ -8,7 +8,7 @@ growing height and hills of growing amplitude and octaves.
         --boulder-heights 2,3,4 --hill-amplitudes 0.8,1.0 --octaves 3 --steep-half-sizes 2,1.5,1.2,1 \
         --out benchmarks/results/terrain_difficulty-falls   # the falling regime
 
-For every point: ``--gaits`` gaits drawn by ``trgo_jax.gait.sample(mode="tripod")`` (seeded,
+For every point: ``--gaits`` gaits drawn by ``trgo_jax.robots.hexapod.sample(mode="tripod")`` (seeded,
 the same gaits at every point), one episode each, and the share that fall (roll over or blow
 up), reverse, get stuck (no progress over the last 40 % of the episode), reach the target point
 ahead (0.1 m/s x T, upright: the paper's success) and the mean fraction of the episode a

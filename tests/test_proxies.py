@@ -8,14 +8,14 @@ import mujoco
 import numpy as np
 import pytest
 
-from trgo_jax import robot, terrains
+from trgo_jax import terrains
 from trgo_jax.robots import hexapod, proxies
 from trgo_jax.sim import make_evaluator, mjx_backend, pick_collider
 
 
 def _models(name="E2", **kw):
     ter = terrains.load(name)
-    return robot.build_model(ter, **kw), robot.build_model(ter, collider="proxies", **kw)
+    return hexapod.build_model(ter, **kw), hexapod.build_model(ter, collider="proxies", **kw)
 
 
 def _named(m, kind, i):
@@ -43,7 +43,7 @@ def test_proxies_replace_the_torso_and_leg_segments_and_keep_the_masses():
 
 
 def test_each_proxy_lies_inside_its_geom_and_touches_its_surface():
-    exact = robot.build_model(terrains.load("E0"))
+    exact = hexapod.build_model(terrains.load("E0"))
     spheres, replaced = proxies.proxy_spheres(exact, hexapod.PROXIES)
     box, capsule = int(mujoco.mjtGeom.mjGEOM_BOX), int(mujoco.mjtGeom.mjGEOM_CAPSULE)
     assert {int(exact.geom_type[g]) for g in replaced} == {box, capsule} and len(replaced) == 1 + 18
@@ -67,7 +67,7 @@ def test_layout_fields_are_checked_by_name():
         with pytest.raises(ValueError, match="ProxyLayout.capsule_pitch"):
             proxies.ProxyLayout(capsule_pitch=bad)
     with pytest.raises(ValueError, match="collider must be one of"):
-        robot.build_model(terrains.load("E0"), collider="spheres")
+        hexapod.build_model(terrains.load("E0"), collider="spheres")
 
 
 def test_auto_collider_is_proxies_on_mjx_jax_only():
@@ -91,9 +91,7 @@ def test_auto_collider_is_proxies_on_mjx_jax_only():
 def test_c_mujoco_walks_the_proxy_model_like_the_exact_one():
     """The tripod on the flat ground and on the rocks: the same walk to within a few centimetres
     (the feet carry it; the proxies touch where the torso and shins would)."""
-    from trgo_jax import gait
-
-    X = np.asarray(gait.tripod())[None]
+    X = np.asarray(hexapod.tripod())[None]
     for name in ("E0", "E2"):
         F, m = make_evaluator(name, backend="native", episode_s=5.0)(X)
         Fp, mp = make_evaluator(name, backend="native", episode_s=5.0, physics={"collider": "proxies"})(X)
