@@ -39,7 +39,7 @@ def test_proxies_replace_the_torso_and_leg_segments_and_keep_the_masses():
     sphere = prox.geom_type == int(mujoco.mjtGeom.mjGEOM_SPHERE)
     cell = 2 * terrains.load("E2").half_size / (terrains.GRID - 1)
     radii = prox.geom_size[sphere & (prox.geom_contype > 0), 0]
-    assert len(radii) == 61 and radii.max() <= cell / 2  # one 2 x 2 subgrid each in MJX-JAX
+    assert len(radii) == 67 and radii.max() <= cell / 2  # one 2 x 2 subgrid each in MJX-JAX
 
 
 def test_each_proxy_lies_inside_its_geom_and_touches_its_surface():
@@ -82,7 +82,7 @@ def test_auto_collider_is_proxies_on_mjx_jax_only():
     ev = make_evaluator("E0", backend="native", episode_s=0.02)
     assert ev.collider == "exact" and ev.model.ngeom == 26
     ev = make_evaluator("E0", backend="mjx", episode_s=0.02)
-    assert ev.collider == "proxies" and ev.model.ngeom == 26 + 55
+    assert ev.collider == "proxies" and ev.model.ngeom == 26 + 61
     from mujoco import mjx
 
     assert mjx.make_data(ev.model, impl="jax")._impl.ncon == mjx_backend.MJX_MAX_CONTACTS

@@ -67,12 +67,14 @@ HIP_X = (0.30, 0.0, -0.30)  # front, middle, rear
 SERVOS = arena.Servos(kp=60.0, force_limit=15.0, damping=1.5, armature=0.02)
 KP, FORCE_LIMIT, DAMPING, ARMATURE = SERVOS.kp, SERVOS.force_limit, SERVOS.damping, SERVOS.armature
 
-# Contact proxies (collider="proxies"): 5 spheres a leg (hip, coxa-femur joint, femur middle, knee,
-# tibia middle; the foot covers the tibia's end) and 25 under the torso's bottom face (22 on its
-# border, 3 inside), 61 spheres with the feet, each within one 2 x 2 cell subgrid of MJX-JAX's
-# heightfield collider on 4.7 cm cells. Denser layouts rank gaits no better in C MuJoCo and cost
-# MJX-JAX in proportion to the spheres (docs/simulation.md).
-PROXIES = proxies.ProxyLayout(capsule_pitch=0.08, box_radius=0.02, box_edge_pitch=0.1, box_interior_pitch=0.2)
+# Contact proxies (collider="proxies"): 6 spheres a leg (hip, coxa-femur joint, femur middle, knee,
+# a third and two thirds down the tibia; the foot covers the tibia's end) and 25 under the torso's
+# bottom face (22 on its border, 3 inside), 67 spheres with the feet, each within one 2 x 2 cell
+# subgrid of MJX-JAX's heightfield collider on 4.7 cm cells. A tibia swept into a rock stops
+# within 4 mm of where its capsule does in C MuJoCo (one sphere mid-tibia: 8 mm); denser layouts
+# rank gaits no better in C MuJoCo and cost MJX-JAX in proportion to the spheres
+# (docs/simulation.md).
+PROXIES = proxies.ProxyLayout(capsule_pitch=0.07, box_radius=0.02, box_edge_pitch=0.1, box_interior_pitch=0.2)
 
 TIMESTEP = 0.005  # s
 FRICTION = 1.0
