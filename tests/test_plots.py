@@ -58,3 +58,28 @@ def test_plot_fronts_leaves_out_the_failed_gaits(tmp_path, monkeypatch):
     assert shows_colour(img, plots.COLORS["random"]) and shows_colour(img, plots.COLORS["trgo"])
     with pytest.raises(TypeError, match="penalty"):
         plots.plot_fronts(tmp_path / "g.png", {"random": [F]})  # the evaluator's penalty is not guessed
+
+
+def test_figures_are_written_with_the_plots_palette(tmp_path):
+    """Palette PNGs: every colour a plot draws with keeps its exact colour at full and half
+    opacity, and the file is smaller than the full-colour PNG of the same figure."""
+    from PIL import Image
+
+    def figure():
+        fig, ax = plots.plt.subplots(figsize=(4, 3))
+        for i, colour in enumerate(plots.INKS):
+            for alpha in (1.0, 0.5):
+                ax.plot([0, 1], [i + alpha / 3] * 2, color=colour, lw=4, alpha=alpha)
+        ax.plot(np.linspace(0, 1, 200), np.sin(np.linspace(0, 20, 200)), color="tab:green", lw=0.6)
+        ax.grid(alpha=0.3)
+        return fig
+
+    fig = figure()
+    fig.savefig(tmp_path / "full.png", dpi=110)
+    plots.plt.close(fig)
+    path = plots.save_figure(figure(), tmp_path / "palette.png")
+    assert Image.open(path).mode == "P" and len(Image.open(path).getpalette()) // 3 <= 256
+    img = plot_pixels(path, size=(330, 440))
+    assert all(shows_colour(img, c, min_pixels=50) for c in plots.INKS)
+    assert path.stat().st_size < (tmp_path / "full.png").stat().st_size
+    assert len(plots._palette()) == 1 + len(plots.INKS) * plots.TINTS <= 256

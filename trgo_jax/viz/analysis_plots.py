@@ -18,7 +18,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from trgo_jax.study.tables import ALGORITHM_LABEL, STRATEGY_LABEL
-from trgo_jax.viz.plots import COLORS
+from trgo_jax.viz.plots import COLORS, save_figure
 
 __all__ = ["ecdf_figure", "anytime_figure", "write_analysis_plots"]
 
@@ -83,6 +83,6 @@ def write_analysis_plots(folder: Path, runtimes: Sequence[dict] = (), curves: Se
     for kind, rows, make in (("ecdf", runtimes, ecdf_figure), ("anytime", curves, anytime_figure)):
         for terrain, alg in dict.fromkeys((r["terrain"], r["algorithm"]) for r in rows):
             path = folder / f"{terrain}__{alg}__{kind}.png"
-            make(rows, terrain, alg).savefig(path, dpi=dpi)
+            save_figure(make(rows, terrain, alg), path, dpi=dpi)
             out[(terrain, alg, kind)] = path
     return out

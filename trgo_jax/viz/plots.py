@@ -21,6 +21,44 @@ COLORS = {"random": "tab:red", "platdata": "black", "trgo": "tab:green", "mutati
           "trgo_nearest": "tab:brown", "trgo_identity": "tab:pink"}  # tab:blue: the benchmark line
 LABELS = {"random": "Random", "platdata": "PlatData", "trgo": "Tr-GO"}
 
+# A figure is written as a palette PNG: white and TINTS tints of each colour the plots draw with
+# (the strategies', the benchmark's blue, black text, the grey grid), each pixel the nearest
+# entry. A third of a full-colour PNG's size, and a line or marker of any of those colours keeps
+# its exact colour at every opacity on white.
+INKS = tuple(dict.fromkeys((*COLORS.values(), "tab:blue", "black", "tab:gray")))
+TINTS = 22
+
+
+def _palette() -> np.ndarray:
+    from matplotlib.colors import to_rgb
+
+    levels = np.arange(1, TINTS + 1) / TINTS
+    ink = 1.0 - np.array([to_rgb(c) for c in INKS])
+    return np.concatenate([np.ones((1, 3)), (1.0 - levels[None, :, None] * ink[:, None, :]).reshape(-1, 3)])
+
+
+def save_figure(fig, path, dpi: int = 110) -> Path:
+    """Write ``fig`` to the PNG ``path`` at ``dpi`` with the plots' palette (above), and close it."""
+    import io
+
+    from PIL import Image
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    plt.close(fig)
+    rgb = np.asarray(Image.open(buf).convert("RGB"), np.float32).reshape(-1, 3) / 255.0
+    palette = _palette().astype(np.float32)
+    index = np.empty(len(rgb), np.uint8)
+    for i in range(0, len(rgb), 1 << 16):  # nearest entry, a block of pixels at a time
+        block = rgb[i:i + (1 << 16)]
+        index[i:i + len(block)] = ((block[:, None, :] - palette[None]) ** 2).sum(-1).argmin(1)
+    h, w = Image.open(buf).size[::-1]
+    img = Image.fromarray(index.reshape(h, w), "P")
+    img.putpalette(np.round(palette * 255).astype(np.uint8).ravel().tolist())
+    path = Path(path)
+    img.save(path, optimize=True)
+    return path
+
 
 def best_by_sorting(F: np.ndarray, k: int) -> np.ndarray:
     """The best k rows of F (N, 2) by non-dominated rank, then crowding distance."""
@@ -56,10 +94,7 @@ def plot_fronts(path: Path, fronts: dict[str, list[np.ndarray]], title: str = ""
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 # St adds acceleration standard deviations (m/s^2, divided by 50) to roll and pitch RMS (rad);
@@ -108,7 +143,4 @@ def plot_curves(path: Path, curves: dict[str, list[dict]], title: str = "",
     axes[0].legend(fontsize=8)
     fig.suptitle(title)
     fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
