@@ -15,7 +15,10 @@ aggregate rate of ``--processes`` (default: as many as cores) independent bare `
 processes started together, the limit for ``native``: its target is 0.9 x that aggregate. Each
 ``native`` row also times its own gaits split over as many one-thread ``mujoco.rollout``
 processes (the same work with nothing shared between threads) and gives the ratio to that.
-Measure on an idle machine: other load lowers both sides differently.
+Measure on an idle machine: other load lowers both sides differently. Each row also gives steps
+per CPU-second of this process (all its threads, the best call): on a CPU backend, a cost that
+other load on the machine barely moves, so two variants' ratio of it holds where their wall-clock
+rates were measured under different load (on a GPU it counts only the host's share).
 
 ``--fidelity N``: for each reduced solver setting, Spearman rank correlation of f1 and f2 over
 N random gaits against MuJoCo's default solver (100 iterations, 50 line-search), same backend.
@@ -184,11 +187,12 @@ def time_backend(backend, terrain, batch, episode_s, solver, repeat, key, varian
     t0 = time.perf_counter()
     ev(X)
     first = time.perf_counter() - t0
-    times = []
+    times, cpu = [], []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         ev(X)
         times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
     best = min(times)
     steps = batch * ev.steps_per_episode
     same = {}
@@ -202,7 +206,7 @@ def time_backend(backend, terrain, batch, episode_s, solver, repeat, key, varian
     return {**same,
         "backend": backend, "terrain": terrain.name, "batch": batch, "solver": f"{it}:{ls}",
         "variant": variant[0], "impl": getattr(ev, "impl", "jax"), "episode_s": episode_s, "sim_s_per_s": batch * episode_s / best, "steps_per_s": steps / best, "median_steps_per_s": steps / float(np.median(times)),
-        "call_s": best, "compile_s": max(first - best, 0.0) if backend == "mjx" else 0.0,
+        "steps_per_cpu_s": steps / min(cpu), "call_s": best, "compile_s": max(first - best, 0.0) if backend == "mjx" else 0.0,
         "build_s": build,
     }
 
@@ -254,8 +258,8 @@ def markdown(result: dict) -> str:
                              f"{r.get('bare_processes' + sfx, float('nan')):,.0f} |")
     lines += ["", "## Backends", "",
               "| backend | terrain | batch | solver | variant | steps/s | simulated s per s | compile (s) | "
-              "vs bare processes | same gaits, processes (steps/s) | vs same gaits |",
-              "| --- | --- | ---: | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |"]
+              "vs bare processes | same gaits, processes (steps/s) | vs same gaits | steps per CPU-s |",
+              "| --- | --- | ---: | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
     for r in result["rows"]:
         feet = "contact=feet" in str(r.get("variant", ""))
         ref = result["reference"].get(r["terrain"], {}).get("bare_processes_feet" if feet else "bare_processes")
@@ -263,7 +267,8 @@ def markdown(result: dict) -> str:
         sg = r.get("same_gaits_processes")
         same = (f"{sg:,.0f} | {r['steps_per_s'] / sg:.2f}") if sg and sg == sg else " | "
         lines.append(f"| {r['backend']} | {r['terrain']} | {r['batch']} | {r['solver']} | {r.get('variant', 'default')} | "
-                     f"{r['steps_per_s']:,.0f} | {r.get('sim_s_per_s', 0):,.0f} | {r['compile_s']:.1f} | {ratio} | {same} |")
+                     f"{r['steps_per_s']:,.0f} | {r.get('sim_s_per_s', 0):,.0f} | {r['compile_s']:.1f} | {ratio} | {same} | "
+                     f"{r.get('steps_per_cpu_s', float('nan')):,.0f} |")
     if result.get("fidelity"):
         lines += ["", "## Solver fidelity (Spearman vs 100:50 over random gaits)", "",
                   "| backend | terrain | solver | variant | n | episode (s) | rho f1 | rho f2 |",

@@ -31,3 +31,18 @@ def test_a_missing_extra_is_named_in_one_line(monkeypatch):
     for main in (moea.main, quality.main):
         with pytest.raises(SystemExit, match=r'pip install -e "\.\[bench\]"'):
             main(["--out", "never-written"])
+
+
+def test_throughput_rows_give_the_cpu_cost_beside_the_wall_clock_rate():
+    """A real native row gives steps per CPU-second of the process beside the wall-clock rate,
+    and the table prints both."""
+    import jax
+
+    from benchmarks import throughput
+    from trgo_jax import terrains
+
+    row = throughput.time_backend("native", terrains.load("E0"), 4, 0.2, (100, 50), 1, jax.random.PRNGKey(0))
+    assert row["steps_per_cpu_s"] > 0 and row["steps_per_s"] > 0
+    text = throughput.markdown({"device": "d", "command": "c", "date": "t", "cores": 2, "reference": {},
+                                "rows": [row]})
+    assert "steps per CPU-s" in text and f"{row['steps_per_cpu_s']:,.0f} |" in text
