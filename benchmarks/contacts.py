@@ -32,7 +32,7 @@ import numpy as np
 
 from benchmarks.machine import device_name
 from trgo_jax.robots import hexapod
-from trgo_jax.sim import make_evaluator, mjx_backend
+from trgo_jax.sim import make_evaluator, mjx_jax, warp
 
 
 def measure(name: str, X: np.ndarray, args) -> dict:
@@ -40,7 +40,7 @@ def measure(name: str, X: np.ndarray, args) -> dict:
         {} if args.collider == "auto" else {"collider": args.collider})
     ev = make_evaluator(name, backend=args.backend, impl=args.impl, episode_s=args.episode, physics=physics)
     t0 = time.perf_counter()
-    sens = np.asarray(ev.sensor_rollout(ev.validate(X)))
+    sens = np.asarray(ev.simulator.sensors(ev.validate(X)))
     wall = time.perf_counter() - t0
     touch = sens[..., hexapod.SENSOR_TOUCH]
     total = touch[..., 0]
@@ -49,7 +49,7 @@ def measure(name: str, X: np.ndarray, args) -> dict:
            "samples": total.size,
            "mean": float(total.mean()), "p99": float(np.percentile(total, 99)), "max": int(total.max()),
            "body_mean": float(body.mean()), "body_max": int(body.max()), "wall_s": wall}
-    for cap_name, cap in (("mjx_cap", mjx_backend.MJX_MAX_CONTACTS), ("warp_cap", mjx_backend.WARP_CONTACTS_PER_WORLD)):
+    for cap_name, cap in (("mjx_cap", mjx_jax.MJX_MAX_CONTACTS), ("warp_cap", warp.WARP_CONTACTS_PER_WORLD)):
         row[f"over_{cap_name}"] = float(np.mean(total > cap))
         row[f"at_{cap_name}"] = float(np.mean(total >= cap))
     return row
@@ -89,7 +89,7 @@ def main(argv=None) -> dict:
     out.parent.mkdir(parents=True, exist_ok=True)
     result = {"device": dev, "date": time.strftime("%Y-%m-%d %H:%M"), "gaits": args.gaits, "episode_s": args.episode,
               "command": "python -m benchmarks.contacts " + " ".join(argv if argv is not None else sys.argv[1:]),
-              "mjx_cap": mjx_backend.MJX_MAX_CONTACTS, "warp_cap": mjx_backend.WARP_CONTACTS_PER_WORLD, "rows": []}
+              "mjx_cap": mjx_jax.MJX_MAX_CONTACTS, "warp_cap": warp.WARP_CONTACTS_PER_WORLD, "rows": []}
     X = np.asarray(hexapod.sample(jax.random.PRNGKey(7), args.gaits, mode="tripod"))
     for name in [t.strip() for t in args.terrains.split(",") if t.strip()]:
         row = measure(name, X, args)

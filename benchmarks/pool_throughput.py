@@ -25,7 +25,8 @@ import numpy as np
 from benchmarks._out import Results, out_path
 from benchmarks.machine import device_name
 from trgo_jax.robots import hexapod
-from trgo_jax.sim import make_evaluator, mjx_backend
+from trgo_jax.sim import make_evaluator
+from trgo_jax.sim.stacked import stack_terrains
 
 PRESETS = {
     "paper": ["E1", "E2", "E3"],
@@ -37,17 +38,17 @@ def time_pool(names: list[str], rows: int, impl: str, episode_s: float, repeat: 
     """Steps/s of one pooled program over ``names`` x ``rows`` gaits (one ``EvaluationPool`` batch),
     at each implementation's default solver."""
     evs = [make_evaluator(n, backend="mjx", episode_s=episode_s, impl=impl) for n in names]
-    fn = mjx_backend.stack_terrains([ev.rollout for ev in evs])
+    fn = stack_terrains([ev.simulator for ev in evs])
     X = np.asarray(hexapod.sample(jax.random.PRNGKey(0), rows * len(names), mode="tripod"), np.float32)
     X, idx = jax.numpy.asarray(X.reshape(len(names), rows, -1)), jax.numpy.arange(len(names), dtype=jax.numpy.int32)
     t0 = time.perf_counter()
-    exe, compile_s = fn.compiled(X, idx)
-    first = jax.tree.map(np.asarray, exe(*fn.args, X, idx))
+    exe, compile_s = fn.compile(X, idx)
+    first = jax.tree.map(np.asarray, exe(X, idx))
     first_s = time.perf_counter() - t0
     times = []
     for _ in range(repeat):
         t0 = time.perf_counter()
-        out = jax.tree.map(np.asarray, exe(*fn.args, X, idx))
+        out = jax.tree.map(np.asarray, exe(X, idx))
         times.append(time.perf_counter() - t0)
     steps = len(names) * rows * evs[0].steps_per_episode
     assert all(np.all(np.isfinite(a)) for a in jax.tree.leaves(out))

@@ -85,7 +85,7 @@ def mjx_cost(name: str, layouts: dict, samples: int, rounds: int) -> list[dict]:
     """MJX-JAX steps/s of 32 gaits over ``samples`` samples per layout and feet only, interleaved."""
     from mujoco import mjx
 
-    from trgo_jax.sim import mjx_backend
+    from trgo_jax.sim import mjx_rollout
 
     ter = terrains.load(name)
     X = jnp.asarray(hexapod.sample(jax.random.PRNGKey(0), 32), jnp.float32)
@@ -94,7 +94,7 @@ def mjx_cost(name: str, layouts: dict, samples: int, rounds: int) -> list[dict]:
         m = _model(ter, layout, solver=(8, 8))
         mx = jax.device_put(mjx.put_model(m, impl="jax"))
         d0 = jax.device_put(mjx.put_data(m, hexapod.ROBOT.initial_data(m), impl="jax"))
-        fn = lambda mx=mx, d0=d0: mjx_backend.rollout_sensors_jit(mx, d0, X, samples=samples, sub=2,
+        fn = lambda mx=mx, d0=d0: mjx_rollout.rollout_sensors_jit(mx, d0, X, samples=samples, sub=2,
                                                                    omega=2 * np.pi).block_until_ready()
         t0 = time.perf_counter()
         fn()

@@ -31,7 +31,7 @@ from benchmarks._out import Results, out_path
 from benchmarks.machine import device_name
 from trgo_jax import terrains
 from trgo_jax.robots import hexapod
-from trgo_jax.sim import mjx_backend
+from trgo_jax.sim import warp as sim_warp
 from trgo_jax.study.provenance import code_version
 
 
@@ -65,7 +65,7 @@ def profile(name: str, contact: str, args) -> dict:
     d = hexapod.initial_data(m)
     n = args.worlds
     mw = mjw.put_model(m)
-    dw = mjw.put_data(m, d, nworld=n, naconmax=n * mjx_backend.WARP_CONTACTS_PER_WORLD, njmax=mjx_backend.WARP_NJMAX)
+    dw = mjw.put_data(m, d, nworld=n, naconmax=n * sim_warp.WARP_CONTACTS_PER_WORLD, njmax=sim_warp.WARP_NJMAX)
     import jax
     X = np.asarray(hexapod.sample(jax.random.PRNGKey(args.seed), n))
     amp, phase, offset = (wp.array(np.asarray(a, np.float32), dtype=float) for a in hexapod.decode(X))
@@ -97,8 +97,8 @@ def profile(name: str, contact: str, args) -> dict:
     top = sum(ms for depth, _, ms, _ in rows if depth == 0)
     return {"terrain": name, "contact": contact, "worlds": n, "warmup_steps": args.warmup, "steps": args.steps,
             "warmup_s": warm_s, "step_ms": untraced * 1e3, "steps_per_s": n / untraced,
-            "traced_step_ms": top, "contacts_per_world": nacon / n, "contact_cap_per_world": mjx_backend.WARP_CONTACTS_PER_WORLD,
-            "efc_rows_mean": float(nefc.mean()), "efc_rows_max": int(nefc.max()), "njmax": mjx_backend.WARP_NJMAX,
+            "traced_step_ms": top, "contacts_per_world": nacon / n, "contact_cap_per_world": sim_warp.WARP_CONTACTS_PER_WORLD,
+            "efc_rows_mean": float(nefc.mean()), "efc_rows_max": int(nefc.max()), "njmax": sim_warp.WARP_NJMAX,
             "tree": [{"depth": dep, "name": nm, "ms": ms, "calls": c, "share": ms / top if top else 0.0}
                      for dep, nm, ms, c in rows]}
 

@@ -15,7 +15,7 @@ from mujoco import rollout as mj_rollout
 
 from trgo_jax import objectives, terrains
 from trgo_jax.robots import hexapod
-from trgo_jax.sim import make_evaluator, mjx_backend, native
+from trgo_jax.sim import make_evaluator, mjx_jax, mjx_rollout, native, warp
 
 HALF = 1.0  # m: a 2 m field, 1.6 cm cells, so that a rock can be a narrow column
 EPISODE = 0.6  # s
@@ -114,8 +114,8 @@ def _run_mjx(collider="proxies"):
         d.qpos[:] = _states(ev.model)[state]
         mujoco.mj_forward(ev.model, d)
         d0 = jax.device_put(mjx.put_data(ev.model, d, impl="jax"))
-        sens = mjx_backend.rollout_sensors_jit(
-            ev.rollout.scene.mx, d0, jnp.asarray(x[None], jnp.float32),
+        sens = mjx_rollout.rollout_sensors_jit(
+            ev.simulator.scene.mx, d0, jnp.asarray(x[None], jnp.float32),
             samples=ev.episode.samples, sub=ev.episode.sub, omega=ev.omega)
         out[name] = np.asarray(sens[0], np.float64), None, int(d0._impl.ncon)
     return out
@@ -183,8 +183,8 @@ def test_mjx_whole_body_contact(collider):
 def test_mjx_contacts_never_exceed_the_cap(collider):
     runs = _run_mjx(collider)
     for name, (sens, _, slots) in runs.items():
-        assert slots == mjx_backend.MJX_MAX_CONTACTS
-        assert np.all(sens[:, hexapod.SENSOR_TOUCH][:, 0] <= mjx_backend.MJX_MAX_CONTACTS), name
+        assert slots == mjx_jax.MJX_MAX_CONTACTS
+        assert np.all(sens[:, hexapod.SENSOR_TOUCH][:, 0] <= mjx_jax.MJX_MAX_CONTACTS), name
 
 
 def test_warp_whole_body_contact():
@@ -197,11 +197,11 @@ def test_warp_whole_body_contact():
         d = mujoco.MjData(ev.model)
         d.qpos[:] = _states(ev.model)[state]
         mujoco.mj_forward(ev.model, d)
-        d0 = mjx_backend.warp_data(ev.model, d, 1)
-        sens = mjx_backend.rollout_sensors_jit(
-            ev.rollout.scene_for(1).mx, d0, jnp.asarray(x[None], jnp.float32),
+        d0 = warp.warp_data(ev.model, d, 1)
+        sens = mjx_rollout.rollout_sensors_jit(
+            ev.simulator.scene.mx, d0, jnp.asarray(x[None], jnp.float32),
             samples=ev.episode.samples, sub=ev.episode.sub, omega=ev.omega)
         out[name] = np.asarray(sens[0], np.float64), None, None
     _check_physics(out, "warp")
     for sens, _, _ in out.values():
-        assert np.all(sens[:, hexapod.SENSOR_TOUCH][:, 0] <= mjx_backend.WARP_CONTACTS_PER_WORLD)
+        assert np.all(sens[:, hexapod.SENSOR_TOUCH][:, 0] <= warp.WARP_CONTACTS_PER_WORLD)

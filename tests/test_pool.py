@@ -1,6 +1,7 @@
 """EvaluationPool: concurrent callers' simulations batched across terrains (trgo_jax.sim.pool),
 and the sweep's concurrent mjx path built on it. Real MJX physics on CPU, short episodes."""
 
+import dataclasses
 import threading
 
 import jax
@@ -10,7 +11,7 @@ from hypothesis import given, strategies as st
 
 from trgo_jax import sim
 from trgo_jax.robots import hexapod
-from trgo_jax.sim import mjx_backend
+from trgo_jax.sim import mjx_jax, warp
 from trgo_jax.sim.pool import EvaluationPool, bucket, default_max_batch
 
 EPISODE = 0.05
@@ -40,8 +41,8 @@ def evaluators():
 def test_concurrent_calls_are_one_batch_and_match_direct_evaluation(evaluators):
     pool = EvaluationPool(evaluators)  # 64-row programs, as the sweep test below compiles
     # the cap of one program follows the physics: MJX-JAX's here, a smaller one on MuJoCo Warp
-    assert pool.max_batch == default_max_batch("jax") == mjx_backend.JAX_MAX_BATCH
-    assert default_max_batch("warp") == mjx_backend.WARP_MAX_BATCH < pool.max_batch
+    assert pool.max_batch == default_max_batch("jax") == mjx_jax.JAX_MAX_BATCH
+    assert default_max_batch("warp") == warp.WARP_MAX_BATCH < pool.max_batch
     X = np.asarray(hexapod.sample(jax.random.PRNGKey(3), 16, mode="tripod"))
     calls = [("E1", X[:5]), ("E2", X[5:12]), ("E1", X[12:15])]
     results = [None] * len(calls)
@@ -104,33 +105,30 @@ def test_lone_caller_and_bad_input(evaluators):
         EvaluationPool({"E0": sim.make_evaluator("E0", backend="native", episode_s=EPISODE)})
 
 
-class _OutOfMemoryFirst:
+def _out_of_memory_first(stacked, fails: int, message: str):
     """The pool's program, failing its first ``fails`` runs with ``message`` (an injected fault:
     a real device that runs out of memory cannot be had on the CPU); the rest runs as it is."""
+    left = [fails]
 
-    def __init__(self, fn, fails: int, message: str):
-        self.fn, self.fails, self.message = fn, fails, message
+    def compile(X, idx):
+        exe, spent = stacked.compile(X, idx)
 
-    def compiled(self, X, idx):
-        exe, spent = self.fn.compiled(X, idx)
-
-        def run(*args):
-            if self.fails > 0:
-                self.fails -= 1
-                raise RuntimeError(self.message)
-            return exe(*args)
+        def run(X, idx):
+            if left[0] > 0:
+                left[0] -= 1
+                raise RuntimeError(message)
+            return exe(X, idx)
 
         return run, spent
 
-    def __getattr__(self, attr):  # n_devices, args
-        return getattr(self.fn, attr)
+    return dataclasses.replace(stacked, compile=compile)
 
 
 def test_a_batch_out_of_memory_runs_again_smaller_and_other_errors_pass(evaluators):
     X = np.asarray(hexapod.sample(jax.random.PRNGKey(4), 8, mode="tripod"))
     want, _ = EvaluationPool(evaluators, max_batch=512).evaluator("E1")(X)  # the same 64-row program
     pool = EvaluationPool(evaluators, max_batch=512)
-    pool._fn = _OutOfMemoryFirst(pool._fn, 2, "FFI callback error: RuntimeError: Failed to allocate 1981808640 bytes")
+    pool._fn = _out_of_memory_first(pool._fn, 2, "FFI callback error: RuntimeError: Failed to allocate 1981808640 bytes")
     with pytest.warns(RuntimeWarning, match="ran out of device memory"):
         F, _ = pool.evaluator("E1")(X)
     np.testing.assert_array_equal(F, want)  # the same rows once it fits
@@ -138,11 +136,11 @@ def test_a_batch_out_of_memory_runs_again_smaller_and_other_errors_pass(evaluato
     assert pool.batches == 1 and pool.padded_rows == 64  # the failed attempts are not counted
     # at the floor (min_rows a terrain) an out-of-memory is raised, as is any other error at once
     pool = EvaluationPool(evaluators, max_batch=64)
-    pool._fn = _OutOfMemoryFirst(pool._fn, 1, "RESOURCE_EXHAUSTED: Out of memory while trying to allocate")
+    pool._fn = _out_of_memory_first(pool._fn, 1, "RESOURCE_EXHAUSTED: Out of memory while trying to allocate")
     with pytest.raises(RuntimeError, match="RESOURCE_EXHAUSTED"):
         pool.evaluator("E1")(X)
     pool = EvaluationPool(evaluators, max_batch=512)
-    pool._fn = _OutOfMemoryFirst(pool._fn, 1, "unit box violated")
+    pool._fn = _out_of_memory_first(pool._fn, 1, "unit box violated")
     with pytest.raises(RuntimeError, match="unit box violated"):
         pool.evaluator("E1")(X)
     assert pool.shrunk == [] and pool.max_batch == 512

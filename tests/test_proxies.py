@@ -10,7 +10,7 @@ import pytest
 
 from trgo_jax import terrains
 from trgo_jax.robots import hexapod, proxies
-from trgo_jax.sim import make_evaluator, mjx_backend, pick_collider
+from trgo_jax.sim import make_evaluator, mjx_jax, pick_collider
 
 
 def _models(name="E2", **kw):
@@ -85,7 +85,7 @@ def test_auto_collider_is_proxies_on_mjx_jax_only():
     assert ev.collider == "proxies" and ev.model.ngeom == 26 + 61
     from mujoco import mjx
 
-    assert mjx.make_data(ev.model, impl="jax")._impl.ncon == mjx_backend.MJX_MAX_CONTACTS
+    assert mjx.make_data(ev.model, impl="jax")._impl.ncon == mjx_jax.MJX_MAX_CONTACTS
 
 
 def test_c_mujoco_walks_the_proxy_model_like_the_exact_one():

@@ -13,7 +13,7 @@ evaluates the mjx reference.
   rollout's arithmetic rounds a few ulps apart (measured: 2.4e-6 on f1 ~ 2.4 for 0.2 s episodes;
   most likely fusion choices, as CPU XLA turns some a * b + c into fused multiply-adds). A
   shard_map of the unchanged per-device program, 2 gaits a device against 2 on one device, also
-  differed by a few ulps. Expected to fail until sim/mjx_backend.py replicates its model over
+  differed by a few ulps. Expected to fail until sim/mjx_jax.py replicates its model over
   the devices (it is on device 0 only, and a sharded batch cannot meet it).
 """
 

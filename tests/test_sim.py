@@ -13,7 +13,7 @@ from scipy.stats import spearmanr
 
 from trgo_jax import objectives, terrains
 from trgo_jax.robots import hexapod
-from trgo_jax.sim import make_evaluator, mjx_backend
+from trgo_jax.sim import make_evaluator, mjx_jax, mjx_rollout
 
 # Documented minimum: the tripod template walks at least this far along +x in 5 s on E0.
 TRIPOD_MIN_DISPLACEMENT = 0.8  # m (measured: about 1.16 m in both backends)
@@ -52,12 +52,12 @@ def trajectories(random_gaits):
         ter = _bump_terrain(int(name[-1])) if name.startswith("bump") else terrains.load(name)
         for b in ("native", "mjx"):
             ev = make_evaluator(ter, backend=b, episode_s=5.0, physics=FEET)
-            m = ev_metrics(ev)(ev.sensor_rollout(X).astype(np.float32))
+            m = ev_metrics(ev)(ev.simulator.sensors(X).astype(np.float32))
             tr = ev.trajectory(X)
             out[name, b] = tr, {"f1": np.asarray(m.f1), "f2": np.asarray(m.f2),
                                 **{k: np.asarray(v) for k, v in m.metrics.items()}}
             if b == "mjx":
-                sizes.append(mjx_backend.rollout_sensors_jit._cache_size())
+                sizes.append(mjx_rollout.rollout_sensors_jit._cache_size())
     return out, sizes
 
 
@@ -165,7 +165,7 @@ def test_non_finite_physics_marks_only_that_individual_fallen():
     batch is untouched. Real rollout samples with one individual's samples corrupted."""
     ev = make_evaluator("E0", backend="native", episode_s=0.5)
     X = np.stack([hexapod.tripod(), hexapod.tripod(), hexapod.standing()])
-    s = ev.sensor_rollout(X).astype(np.float32)
+    s = ev.simulator.sensors(X).astype(np.float32)
     F_ok, _ = ev(X)
     s[1, 20:, 0] = np.nan
     s[1, 30:, 5] = np.inf
@@ -180,7 +180,7 @@ def test_non_finite_physics_marks_only_that_individual_fallen():
 
 def ev_metrics(ev):
     """Sensor samples ``(N, S, n_sensor)`` -> Evaluation, as the evaluator computes them."""
-    from trgo_jax.sim.evaluator import samples_to_metrics
+    from trgo_jax.sim.episode import samples_to_metrics
     import jax.numpy as jnp
 
     p0 = jnp.asarray(hexapod.initial_qpos(ev.model)[:3], jnp.float32)
@@ -236,7 +236,7 @@ def test_speed_study_options_cap_the_contacts_and_are_validated():
     capped = hexapod.build_model(terrains.load("E1"), 8, 16, max_contacts=12)
     assert mjx.make_data(capped, impl="jax")._impl.ncon == 12
     ev = make_evaluator("E1", backend="mjx", episode_s=0.02)
-    assert mjx.make_data(ev.model, impl="jax")._impl.ncon == mjx_backend.MJX_MAX_CONTACTS
+    assert mjx.make_data(ev.model, impl="jax")._impl.ncon == mjx_jax.MJX_MAX_CONTACTS
     with pytest.raises(ValueError, match="contact must be one of"):
         hexapod.build_model(terrains.load("E1"), contact="torso")
     for bad in (0, 2.5, "12"):

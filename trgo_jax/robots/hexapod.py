@@ -24,8 +24,8 @@ keeps only the feet, a lighter model for speed studies and plumbing tests. ``col
 lets spheres (:data:`PROXIES`, :mod:`trgo_jax.robots.proxies`) carry the torso's and the leg
 segments' contact in place of the box and capsules, which MJX-JAX's heightfield collider makes
 expensive; ``trgo_jax.sim.pick_collider`` chooses it for MJX-JAX. The contact counts are
-bounded per backend (``trgo_jax.sim.mjx_backend``: MJX-JAX keeps the deepest
-``MJX_MAX_CONTACTS``, MuJoCo Warp's buffer holds ``WARP_CONTACTS_PER_WORLD`` a world; C MuJoCo caps
+bounded per backend (MJX-JAX keeps the deepest ``trgo_jax.sim.mjx_jax.MJX_MAX_CONTACTS``, MuJoCo
+Warp's buffer holds ``trgo_jax.sim.warp.WARP_CONTACTS_PER_WORLD`` a world; C MuJoCo caps
 a heightfield pair at ``mjMAXCONPAIR``). Contact sensors count the robot's contacts and each
 foot's (``SENSOR_TOUCH``), from which ``trgo_jax.objectives`` derives how long a non-foot part
 touched the terrain.

@@ -3,23 +3,22 @@
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 import time
 from typing import Any, Callable
 
 import jax
-import jax.numpy as jnp
 import numpy as np
 
 from trgo_jax import objectives
 from trgo_jax.objectives import Evaluation
 from trgo_jax.robots import DEFAULT_ROBOT, Robot, get_robot
+from trgo_jax.sim.backend import Backend
+from trgo_jax.sim.episode import SAMPLE_HZ, Episode
 
 BACKENDS = ("auto", "mjx", "native")
 IMPLS = ("auto", "jax", "warp")  # MJX's implementations (backend mjx); see pick_impl
 COLLIDERS = ("auto", "exact", "proxies")  # physics option collider; see pick_collider
-SAMPLE_HZ = 100.0  # IMU sampling rate of the objectives (paper: 100 Hz)
 # the shortest episode, two IMU samples: the objectives take standard deviations and the stuck
 # test compares the last 40 % of the samples with the rest
 MIN_EPISODE_S = 0.02
@@ -106,6 +105,8 @@ class Evaluator:
     ``metrics``: dict of ``(N,)`` arrays ``wv, fs, dtheta, dx, dy, displacement, st, fell,
     reversed, reached, success, stuck, body_contact`` (see :mod:`trgo_jax.objectives`).
 
+    ``simulator``: the backend's :class:`~trgo_jax.sim.backend.Backend` (its batch, sensor rollout
+    and pure function; calls through it are not counted).
     ``jittable``: when true, ``fn`` is a pure JAX function ``X -> Evaluation`` (jax arrays) of the
     same physics that can be used inside ``jit``/``scan`` (a whole generation as one program).
     ``n_evals`` counts the simulations run through ``__call__``; ``sim_seconds`` their wall time.
@@ -117,17 +118,30 @@ class Evaluator:
     omega: float
     penalty: float
     solver: tuple[int, int]
-    rollout: Callable[[np.ndarray], Evaluation]  # the backend's batch: X -> Evaluation, uncounted
-    fn: Callable[[jax.Array], Evaluation] | None = None
-    sensor_rollout: Callable[[np.ndarray], np.ndarray] | None = None  # X -> (N, S, sensors) at 100 Hz
-    model: Any = None  # the compiled mujoco.MjModel
+    simulator: Backend
     robot: Robot = dataclasses.field(default_factory=get_robot)
     n_evals: int = 0
     sim_seconds: float = 0.0
-    steps_per_episode: int = 0
     impl: str = "jax"  # mjx: MJX's implementation ("jax" or "warp")
     collider: str = "exact"  # which geoms carry the terrain contact: "exact" or "proxies" (pick_collider)
-    episode: Any = None  # the static episode settings (trgo_jax.sim.mjx_backend.Episode)
+
+    @property
+    def fn(self) -> Callable[[jax.Array], Evaluation] | None:
+        return self.simulator.fn
+
+    @property
+    def model(self):
+        """The compiled ``mujoco.MjModel``."""
+        return self.simulator.model
+
+    @property
+    def episode(self) -> Episode:
+        """The static episode settings."""
+        return self.simulator.episode
+
+    @property
+    def steps_per_episode(self) -> int:
+        return self.simulator.episode.steps
 
     @property
     def jittable(self) -> bool:
@@ -159,7 +173,7 @@ class Evaluator:
         ``quat (N, S, 4)`` (w, x, y, z), ``acc (N, S, 3)`` m/s^2. Not counted in ``n_evals``
         (used for replay, plots and backend parity)."""
         X = self.validate(X)
-        s = self.sensor_rollout(X)
+        s = self.simulator.sensors(X)
         t = (np.arange(s.shape[1]) + 1) / SAMPLE_HZ
         layout = self.robot.sensors
         return {"t": t, "pos": s[..., layout.pos], "quat": s[..., layout.quat], "acc": s[..., layout.acc]}
@@ -167,7 +181,7 @@ class Evaluator:
     def __call__(self, X) -> Evaluation:
         X = self.validate(X)
         t0 = time.perf_counter()
-        out = self.rollout(X).to_numpy()
+        out = self.simulator.run(X).to_numpy()
         self.sim_seconds += time.perf_counter() - t0
         self.n_evals += X.shape[0]
         return out
@@ -267,8 +281,6 @@ def make_evaluator(
     if "collider" in robot.physics_options:
         collider = pick_collider(physics.get("collider", "auto"), backend, impl, physics.get("contact", "body"))
         physics["collider"] = collider
-    from trgo_jax.sim.mjx_backend import Episode
-
     episode = Episode(samples=int(round(episode_s * SAMPLE_HZ)), sub=int(round(1.0 / (SAMPLE_HZ * timestep))),
                       omega=omega, episode_s=episode_s, penalty=penalty, target_distance=target_distance,
                       robot=robot, fall_tilt_deg=fall_tilt_deg, unroll=int(unroll))
@@ -277,19 +289,14 @@ def make_evaluator(
     if backend == "native":
         from trgo_jax.sim import native
 
-        run, traj, steps = native.make_run(nthread=nthread, **common)
-        fn = None
+        simulator = native.make_backend(nthread=nthread, **common)
+    elif impl == "warp":
+        from trgo_jax.sim import warp
+
+        simulator = warp.make_backend(**common)
     else:
-        from trgo_jax.sim import mjx_backend
+        from trgo_jax.sim import mjx_jax
 
-        run, fn, traj, steps = mjx_backend.make_run(impl=impl, **common)
+        simulator = mjx_jax.make_backend(**common)
     return Evaluator(terrain=terrain, backend=backend, episode_s=episode_s, omega=omega, penalty=penalty,
-                     solver=solver, rollout=run, fn=fn, sensor_rollout=traj, steps_per_episode=steps,
-                     model=run.model, robot=robot, impl=impl, collider=collider, episode=episode)
-
-
-def samples_to_metrics(episode):
-    """A jitted ``sens (N, S, n_sensor), p0 (3,) -> Evaluation`` for host-simulated samples."""
-    from trgo_jax.sim import mjx_backend
-
-    return jax.jit(functools.partial(mjx_backend.metrics_of, episode=episode))
+                     solver=solver, simulator=simulator, robot=robot, impl=impl, collider=collider)

@@ -15,14 +15,8 @@ import numpy as np
 from mujoco import rollout as mj_rollout
 
 from trgo_jax.robots import DEFAULT_ROBOT, Robot, get_robot
-from trgo_jax.sim.evaluator import SAMPLE_HZ, samples_to_metrics
-
-
-def episode_steps(m: mujoco.MjModel, episode_s: float) -> tuple[int, int]:
-    """``(samples, steps per sample)`` of an episode at ``SAMPLE_HZ``."""
-    sub = int(round(1.0 / (SAMPLE_HZ * m.opt.timestep)))
-    samples = int(round(episode_s * SAMPLE_HZ))
-    return samples, sub
+from trgo_jax.sim.backend import Backend
+from trgo_jax.sim.episode import Episode, samples_to_metrics
 
 
 def initial_state(m: mujoco.MjModel, robot: str | Robot = DEFAULT_ROBOT) -> tuple[np.ndarray, np.ndarray]:
@@ -41,7 +35,12 @@ def controls(X: np.ndarray, omega: float, steps: int, dt: float, robot: str | Ro
     return get_robot(robot).targets(np.asarray(X)[:, None, :], np.arange(steps) * dt, omega, xp=np)
 
 
-def make_run(terrain, episode, solver, timestep, physics, nthread=None, chunk=None):
+def make_backend(terrain, *, episode: Episode, solver: tuple[int, int], timestep: float, physics: dict,
+                 nthread: int | None = None, chunk: int | None = None) -> Backend:
+    """C MuJoCo's :class:`~trgo_jax.sim.backend.Backend` of ``episode.robot`` on ``terrain``:
+    ``solver`` (iterations, line-search iterations), ``timestep`` (s), ``physics`` (the robot's
+    ``build_model`` options), ``nthread`` (threads of ``mujoco.rollout``, default all cores),
+    ``chunk`` (gaits per rollout call, default 256)."""
     robot = episode.robot
     m = robot.build_model(terrain, solver_iterations=solver[0], ls_iterations=solver[1], timestep=timestep,
                           **physics)
@@ -80,5 +79,4 @@ def make_run(terrain, episode, solver, timestep, physics, nthread=None, chunk=No
     def run(X: np.ndarray):
         return to_metrics(sensors(X).astype(np.float32), p0j)
 
-    run.model = m
-    return run, sensors, steps
+    return Backend(model=m, episode=episode, run=run, sensors=sensors)

@@ -5,7 +5,7 @@ fraction of a GPU, so an :class:`EvaluationPool` lets every run proceed in its o
 an ordinary evaluator (``pool.evaluator(terrain)``) and gathers their calls: when every
 registered thread is waiting for a simulation, the rows of all pending calls, whatever their
 terrain, are simulated together in one program of the ``mjx`` backend
-(:func:`trgo_jax.sim.mjx_backend.stack_terrains`: the model is vmapped over the terrain axis),
+(:func:`trgo_jax.sim.stacked.stack_terrains`: the model is vmapped over the terrain axis),
 and each caller gets its own rows back. Nothing in the algorithms or the transfer strategies
 changes. A run's numbers depend on which runs it was batched with only through float32
 rounding inside XLA (rows are independent, padding rows are dropped, and each batch is laid out
@@ -35,6 +35,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from trgo_jax.sim.mjx_jax import JAX_MAX_BATCH
+from trgo_jax.sim.stacked import stack_terrains
+from trgo_jax.sim.warp import WARP_MAX_BATCH
+
 
 def bucket(n: int, minimum: int = 64, multiple: int = 1) -> int:
     """The padded size for ``n`` rows: ``minimum`` or more, then quarter-octave steps (at most
@@ -48,9 +52,7 @@ def bucket(n: int, minimum: int = 64, multiple: int = 1) -> int:
 def default_max_batch(impl: str) -> int:
     """The most gaits of one pooled program for MJX's implementation ``impl`` (``"jax"`` or
     ``"warp"``): Warp's buffers live outside JAX's preallocated memory, so it gets fewer."""
-    from trgo_jax.sim import mjx_backend
-
-    return mjx_backend.WARP_MAX_BATCH if impl == "warp" else mjx_backend.JAX_MAX_BATCH
+    return WARP_MAX_BATCH if impl == "warp" else JAX_MAX_BATCH
 
 
 # what XLA and MuJoCo Warp say when a program does not fit the device's memory
@@ -79,8 +81,6 @@ class EvaluationPool:
     ``with pool.worker(): ... pool.evaluator(name)(X) ...``."""
 
     def __init__(self, evaluators: dict, max_batch: int | None = None, min_rows: int = 64):
-        from trgo_jax.sim import mjx_backend
-
         if not evaluators:
             raise ValueError("EvaluationPool needs at least one evaluator")
         bad = [n for n, ev in evaluators.items() if getattr(ev, "backend", None) != "mjx"]
@@ -89,7 +89,7 @@ class EvaluationPool:
         self.names = list(evaluators)
         self._evs = dict(evaluators)
         self._index = {n: i for i, n in enumerate(self.names)}
-        self._fn = mjx_backend.stack_terrains([ev.rollout for ev in evaluators.values()])
+        self._fn = stack_terrains([ev.simulator for ev in evaluators.values()])
         if max_batch is None:
             # stack_terrains has checked that every evaluator has the same implementation
             max_batch = default_max_batch(str(getattr(next(iter(evaluators.values())), "impl", "jax")))
@@ -258,13 +258,13 @@ class EvaluationPool:
                     x = X_t[t][:1]
                 blocks.append(np.concatenate([x, np.repeat(x[-1:], chunk - x.shape[0], axis=0)]))
             Xb, idx = jnp.asarray(np.stack(blocks), jnp.float32), jnp.asarray(terrains, jnp.int32)
-            exe, tc = self._fn.compiled(Xb, idx)  # compile time is kept out of every caller's share
+            exe, tc = self._fn.compile(Xb, idx)  # compile time is kept out of every caller's share
             self.compile_seconds += tc
             t0 += tc
             shape = (len(terrains), chunk)
             first, t1 = shape not in self.programs, time.perf_counter()
             self.programs.add(shape)
-            m = exe(*self._fn.args, Xb, idx)
+            m = exe(Xb, idx)
             m = jax.tree.map(np.asarray, m)
             if first:
                 self.first_run_seconds += time.perf_counter() - t1
