@@ -46,7 +46,7 @@ def places(name: str, X: np.ndarray, every: int) -> dict:
     m = hexapod.build_model(terrains.load(name))
     d = mujoco.MjData(m)
     steps = int(round(5.0 / m.opt.timestep))
-    ctrl = native.controls(X, 2 * np.pi, steps, m.opt.timestep)
+    ctrl = native.controls(X, omega=2 * np.pi, steps=steps, dt=m.opt.timestep)
     G = mujoco.mjtObj.mjOBJ_GEOM
     kind = {g: next((p for p in PARTS if p in (mujoco.mj_id2name(m, G, g) or "")), None) for g in range(m.ngeom)}
     half = np.asarray(hexapod.TORSO_SIZE) / 2

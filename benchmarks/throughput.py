@@ -65,7 +65,7 @@ def bare_step_rate(terrain, steps: int = 20000, contact: str = "body") -> dict:
     mujoco.mj_step(m, d, nstep=steps)
     bare = steps / (time.perf_counter() - t0)
     s0, _ = native.initial_state(m)
-    ctrl = native.controls(hexapod.tripod()[None], 2 * np.pi, steps, m.opt.timestep)
+    ctrl = native.controls(hexapod.tripod()[None], omega=2 * np.pi, steps=steps, dt=m.opt.timestep)
     with mj_rollout.Rollout(nthread=0) as pool:
         pool.rollout(m, mujoco.MjData(m), s0[None], ctrl[:, :200], nstep=200)
         t0 = time.perf_counter()
@@ -82,7 +82,7 @@ def _rollout_worker(name, X, episode_s, solver, contact, barrier, out):
     m = hexapod.build_model(terrains.load(name), solver_iterations=solver[0], ls_iterations=solver[1], contact=contact)
     s0, _ = native.initial_state(m)
     steps = int(round(episode_s / m.opt.timestep))
-    ctrl = native.controls(X, 2 * np.pi, steps, m.opt.timestep)
+    ctrl = native.controls(X, omega=2 * np.pi, steps=steps, dt=m.opt.timestep)
     with mj_rollout.Rollout(nthread=0) as pool:
         pool.rollout(m, mujoco.MjData(m), s0[None], ctrl[:1, :50], nstep=50)  # warm up
         barrier.wait()

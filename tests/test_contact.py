@@ -91,7 +91,7 @@ def _run_native(contact="body"):
         s0 = np.empty(mujoco.mj_stateSize(m, spec))
         mujoco.mj_getState(m, d, s0, spec)
         steps = int(round(EPISODE / m.opt.timestep))
-        ctrl = native.controls(x[None], 2 * np.pi, steps, m.opt.timestep)
+        ctrl = native.controls(x[None], omega=2 * np.pi, steps=steps, dt=m.opt.timestep)
         with mj_rollout.Rollout(nthread=1) as pool:
             st, sd = pool.rollout(m, mujoco.MjData(m), s0[None], ctrl, nstep=steps)
         coxa = st[0, :, 1 + 7]  # state = (time, qpos, ...); qpos[7] is leg 1's coxa

@@ -71,12 +71,12 @@ def test_layout_fields_are_checked_by_name():
 
 
 def test_auto_collider_is_proxies_on_mjx_jax_only():
-    assert pick_collider("auto", "mjx", "jax", "body") == "proxies"
-    assert pick_collider("auto", "mjx", "warp", "body") == "exact"
-    assert pick_collider("auto", "native", "jax", "body") == "exact"
-    assert pick_collider("auto", "mjx", "jax", "feet") == "exact"
-    assert pick_collider("exact", "mjx", "jax", "body") == "exact"
-    assert pick_collider("proxies", "native", "jax", "body") == "proxies"
+    assert pick_collider("auto", backend="mjx", impl="jax", contact="body") == "proxies"
+    assert pick_collider("auto", backend="mjx", impl="warp", contact="body") == "exact"
+    assert pick_collider("auto", backend="native", impl="jax", contact="body") == "exact"
+    assert pick_collider("auto", backend="mjx", impl="jax", contact="feet") == "exact"
+    assert pick_collider("exact", backend="mjx", impl="jax", contact="body") == "exact"
+    assert pick_collider("proxies", backend="native", impl="jax", contact="body") == "proxies"
     with pytest.raises(ValueError, match="collider must be one of auto, exact, proxies"):
         pick_collider("spheres")
     ev = make_evaluator("E0", backend="native", episode_s=0.02)

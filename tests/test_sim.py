@@ -209,7 +209,7 @@ def test_unstable_simulations_are_falls_and_do_not_crash_the_batch():
     F, m = ev(X)
     # Ground truth, one individual at a time with the warning counter.
     s0, _ = native.initial_state(ev.model)
-    ctrl = native.controls(X, ev.omega, ev.steps_per_episode, ev.model.opt.timestep)
+    ctrl = native.controls(X, omega=ev.omega, steps=ev.steps_per_episode, dt=ev.model.opt.timestep)
     blew = []
     with mj_rollout.Rollout(nthread=0) as pool:
         for i in range(len(X)):
@@ -268,13 +268,13 @@ def test_auto_impl_is_warp_only_on_an_nvidia_gpu_with_warp_installed():
     from trgo_jax.sim import pick_impl
 
     h100 = "NVIDIA H100 80GB HBM3"
-    assert pick_impl("auto", "mjx", h100, warp_installed=True) == "warp"
-    assert pick_impl("auto", "mjx", h100, warp_installed=False) == "jax"
+    assert pick_impl("auto", "mjx", device_kind=h100, warp_installed=True) == "warp"
+    assert pick_impl("auto", "mjx", device_kind=h100, warp_installed=False) == "jax"
     for kind in ("cpu", "AMD Instinct MI250X", "TPU v5 lite"):
-        assert pick_impl("auto", "mjx", kind, warp_installed=True) == "jax"
+        assert pick_impl("auto", "mjx", device_kind=kind, warp_installed=True) == "jax"
     for impl in ("jax", "warp"):  # an explicit choice is kept
-        assert pick_impl(impl, "mjx", "cpu", warp_installed=False) == impl
-    assert pick_impl("auto", "native", h100, warp_installed=True) == "jax"
+        assert pick_impl(impl, "mjx", device_kind="cpu", warp_installed=False) == impl
+    assert pick_impl("auto", "native", device_kind=h100, warp_installed=True) == "jax"
     assert pick_impl("jax", "native") == "jax"
 
 

@@ -49,7 +49,7 @@ def pick_backend(backend: str = "auto") -> str:
     return "mjx" if jax.default_backend() in ("gpu", "cuda", "rocm", "tpu") else "native"
 
 
-def pick_impl(impl: str = "auto", backend: str = "mjx", device_kind: str | None = None,
+def pick_impl(impl: str = "auto", backend: str = "mjx", *, device_kind: str | None = None,
               warp_installed: bool | None = None) -> str:
     """MJX's implementation for ``backend``: ``"jax"`` or ``"warp"``.
 
@@ -79,7 +79,7 @@ def pick_impl(impl: str = "auto", backend: str = "mjx", device_kind: str | None 
     return "warp" if warp_installed and "nvidia" in device_kind.lower() else "jax"
 
 
-def pick_collider(collider: str = "auto", backend: str = "native", impl: str = "jax",
+def pick_collider(collider: str = "auto", *, backend: str = "native", impl: str = "jax",
                   contact: str = "body") -> str:
     """Which geoms carry the robot's terrain contact (the physics option ``collider``): ``"exact"``,
     the robot's own, or ``"proxies"``, spheres in place of its capsules and boxes
@@ -197,6 +197,7 @@ def _positive(name: str, value, unit: str) -> float:
 
 def make_evaluator(
     terrain,
+    *,
     backend: str = "auto",
     episode_s: float = 5.0,
     omega: float = 2.0 * math.pi,
@@ -279,7 +280,8 @@ def make_evaluator(
                          f"allowed: {', '.join(robot.physics_options)}")
     collider = "exact"
     if "collider" in robot.physics_options:
-        collider = pick_collider(physics.get("collider", "auto"), backend, impl, physics.get("contact", "body"))
+        collider = pick_collider(physics.get("collider", "auto"), backend=backend, impl=impl,
+                                 contact=physics.get("contact", "body"))
         physics["collider"] = collider
     episode = Episode(samples=int(round(episode_s * SAMPLE_HZ)), sub=int(round(1.0 / (SAMPLE_HZ * timestep))),
                       omega=omega, episode_s=episode_s, penalty=penalty, target_distance=target_distance,

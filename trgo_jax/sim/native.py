@@ -29,9 +29,9 @@ def initial_state(m: mujoco.MjModel, robot: str | Robot = DEFAULT_ROBOT) -> tupl
     return s, np.array(d.sensordata[robot.sensors.pos])
 
 
-def controls(X: np.ndarray, omega: float, steps: int, dt: float, robot: str | Robot = DEFAULT_ROBOT) -> np.ndarray:
-    """Servo targets ``(N, steps, nu)`` for ``robot``'s unit-box gaits ``X (N, D)``; control ``k``
-    is the target at ``t_k = k * dt``."""
+def controls(X: np.ndarray, *, omega: float, steps: int, dt: float, robot: str | Robot = DEFAULT_ROBOT) -> np.ndarray:
+    """Servo targets ``(N, steps, nu)`` for ``robot``'s unit-box gaits ``X (N, D)`` at gait
+    frequency ``omega`` (rad/s); control ``k`` is the target at ``t_k = k * dt`` (s)."""
     return get_robot(robot).targets(np.asarray(X)[:, None, :], np.arange(steps) * dt, omega, xp=np)
 
 
@@ -69,7 +69,7 @@ def make_backend(terrain, *, episode: Episode, solver: tuple[int, int], timestep
         for i in range(0, X.shape[0], chunk):
             xb = X[i:i + chunk]
             n = xb.shape[0]
-            ctrl = controls(xb, episode.omega, steps, m.opt.timestep, robot)
+            ctrl = controls(xb, omega=episode.omega, steps=steps, dt=m.opt.timestep, robot=robot)
             _, sd = pool.rollout(m, datas, np.tile(s0, (n, 1)), ctrl, nstep=steps,
                                  state=out("state", n, nstate), sensordata=out("sens", n, robot.sensors.n_sensor))
             # sensordata[k] is read after step k, i.e. at t = (k + 1) dt.

@@ -80,7 +80,7 @@ class EvaluationPool:
     """``pool = EvaluationPool({name: mjx Evaluator})``; in each worker thread
     ``with pool.worker(): ... pool.evaluator(name)(X) ...``."""
 
-    def __init__(self, evaluators: dict, max_batch: int | None = None, min_rows: int = 64):
+    def __init__(self, evaluators: dict, *, max_batch: int | None = None, min_rows: int = 64):
         if not evaluators:
             raise ValueError("EvaluationPool needs at least one evaluator")
         bad = [n for n, ev in evaluators.items() if getattr(ev, "backend", None) != "mjx"]
