@@ -1,7 +1,7 @@
 """Whole-body contact on the real model, per backend: a torso dropped onto a rock rests on it, a
 leg swept into a rock is stopped, a robot upside down has fallen, and contact counts stay within
-their caps. (The Warp backend's counterpart runs where MuJoCo Warp and a GPU are:
-``test_warp_whole_body_contact``.)"""
+their caps (MJX-JAX's on a scene with more active contacts than its cap). (The Warp backend's
+counterpart runs where MuJoCo Warp and a GPU are: ``test_warp_whole_body_contact``.)"""
 
 import functools
 
@@ -117,7 +117,7 @@ def _run_mjx(collider="proxies"):
         sens = mjx_rollout.rollout_sensors_jit(
             ev.simulator.scene.mx, d0, jnp.asarray(x[None], jnp.float32),
             samples=ev.episode.samples, sub=ev.episode.sub, omega=ev.omega)
-        out[name] = np.asarray(sens[0], np.float64), None, int(d0._impl.ncon)
+        out[name] = np.asarray(sens[0], np.float64), None, None
     return out
 
 
@@ -179,12 +179,56 @@ def test_mjx_whole_body_contact(collider):
     assert err < 0.01, err
 
 
-@pytest.mark.parametrize("collider", MJX_COLLIDERS)
-def test_mjx_contacts_never_exceed_the_cap(collider):
-    runs = _run_mjx(collider)
-    for name, (sens, _, slots) in runs.items():
-        assert slots == mjx_jax.MJX_MAX_CONTACTS
-        assert np.all(sens[:, hexapod.SENSOR_TOUCH][:, 0] <= mjx_jax.MJX_MAX_CONTACTS), name
+def _fallen_qpos(m, pitch_deg: float = 1.0, depth: float = 0.02) -> np.ndarray:
+    """The robot fallen flat onto the ground at its start: legs raised (femur 40 deg, tibia -85
+    deg), nose down by ``pitch_deg``, lowered until C MuJoCo's deepest contact is ``depth`` (m)
+    deep, so that the torso's contacts lie at different depths."""
+    q = hexapod.initial_qpos(m)
+    q[8::3], q[9::3] = np.deg2rad(40.0), np.deg2rad(-85.0)
+    half = np.deg2rad(pitch_deg) / 2
+    q[3:7] = (np.cos(half), 0.0, np.sin(half), 0.0)
+    d = mujoco.MjData(m)
+    lo, hi = q[2] - 0.5, q[2]
+    for _ in range(40):
+        q[2] = (lo + hi) / 2
+        d.qpos[:] = q
+        mujoco.mj_forward(m, d)
+        lo, hi = (q[2], hi) if d.ncon and d.contact.dist[:d.ncon].min() < -depth else (lo, q[2])
+    q[2] = hi
+    return q
+
+
+@functools.lru_cache(maxsize=1)
+def _collide():
+    """One MJX-JAX collision pass (kinematics, then the collision driver), compiled per model."""
+    return jax.jit(lambda mx, d: mjx.collision(mx, mjx.kinematics(mx, d)))
+
+
+def _contacts(m, qpos):
+    """``(dist (C,), geom (C, 2), pos (C, 3))`` of MJX-JAX's contact slots of ``m`` at ``qpos``."""
+    d = mjx.make_data(m, impl="jax").replace(qpos=jnp.asarray(qpos, jnp.float32))
+    c = _collide()(mjx.put_model(m, impl="jax"), d)._impl.contact
+    return np.asarray(c.dist), np.asarray(c.geom), np.asarray(c.pos)
+
+
+def test_mjx_contacts_never_exceed_the_cap():
+    """On the rock field's start, a fallen robot has more active contacts (dist < 0) than
+    MJX_MAX_CONTACTS; the mjx evaluator's model (the collider a study runs on MJX-JAX, the cap
+    the backend sets) keeps the cap's count of them, and they are the deepest."""
+    ev = make_evaluator("E2", backend="mjx", episode_s=EPISODE)
+    assert ev.impl == "jax" and ev.collider == "proxies"
+    cap = mjx_jax.MJX_MAX_CONTACTS
+    uncapped = hexapod.build_model(terrains.load("E2"), collider=ev.collider)  # 4 slots a sphere
+    q = _fallen_qpos(uncapped)
+    full_dist, full_geom, full_pos = _contacts(uncapped, q)
+    assert int((full_dist < 0).sum()) > cap + 8, int((full_dist < 0).sum())
+    dist, geom, pos = _contacts(ev.model, q)
+    assert dist.shape == (cap,) and int((dist < 0).sum()) == cap
+    np.testing.assert_allclose(np.sort(dist), np.sort(full_dist)[:cap], atol=1e-6)
+    assert len(np.unique(np.round(dist, 4))) > 4  # depths differ: "the deepest" is a real choice
+    for g, p, z in zip(geom, pos, dist):  # each kept contact is one of the uncapped ones
+        same = np.all(full_geom == g, axis=1) & np.all(np.abs(full_pos - p) < 1e-6, axis=1)
+        assert np.any(same & (np.abs(full_dist - z) < 1e-6)), (g, p, z)
 
 
 def test_warp_whole_body_contact():
