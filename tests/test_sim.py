@@ -5,6 +5,7 @@ compiles and steps the whole-body model several times slower on a CPU, and its w
 physics is checked against C MuJoCo in ``tests/test_contact.py``."""
 
 import dataclasses
+from pathlib import Path
 
 import jax
 import numpy as np
@@ -130,6 +131,22 @@ def test_backends_rank_objectives_alike(ranked, terrain):
         assert rho >= 0.9, (terrain, k, rho)
     for F in (Fa, Fb):
         assert F.shape == (N_RANK, 2) and np.all(np.isfinite(F))
+
+
+def test_the_native_backend_loads_neither_mjx_nor_warp():
+    """C MuJoCo's backend, imported and run in a fresh interpreter, leaves MJX and MuJoCo Warp
+    unloaded (importing them takes most of a minute where warp-lang is installed)."""
+    import subprocess
+    import sys
+
+    code = ("import sys, numpy as np; import trgo_jax.sim.native; "
+            "loaded = lambda: sorted(m for m in ('mujoco.mjx', 'warp') if m in sys.modules); "
+            "print(loaded()); from trgo_jax.sim import make_evaluator; "
+            "make_evaluator('E0', backend='native', episode_s=0.02)(np.full((1, 54), 0.5)); print(loaded())")
+    root = Path(__file__).resolve().parents[1]  # `python -c` imports this checkout's trgo_jax
+    out = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True, text=True, timeout=300,
+                         check=True)
+    assert out.stdout.split() == ["[]", "[]"], out.stdout + out.stderr
 
 
 def test_bad_decision_vectors_get_clear_errors():
