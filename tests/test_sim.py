@@ -5,6 +5,7 @@ compiles and steps the whole-body model several times slower on a CPU, and its w
 physics is checked against C MuJoCo in ``tests/test_contact.py``."""
 
 import dataclasses
+from pathlib import Path
 
 import jax
 import numpy as np
@@ -13,7 +14,7 @@ from scipy.stats import spearmanr
 
 from trgo_jax import objectives, terrains
 from trgo_jax.robots import hexapod
-from trgo_jax.sim import make_evaluator, mjx_backend
+from trgo_jax.sim import make_evaluator, mjx_jax, mjx_rollout
 
 # Documented minimum: the tripod template walks at least this far along +x in 5 s on E0.
 TRIPOD_MIN_DISPLACEMENT = 0.8  # m (measured: about 1.16 m in both backends)
@@ -52,12 +53,12 @@ def trajectories(random_gaits):
         ter = _bump_terrain(int(name[-1])) if name.startswith("bump") else terrains.load(name)
         for b in ("native", "mjx"):
             ev = make_evaluator(ter, backend=b, episode_s=5.0, physics=FEET)
-            m = ev_metrics(ev)(ev.sensor_rollout(X).astype(np.float32))
+            m = ev_metrics(ev)(ev.simulator.sensors(X).astype(np.float32))
             tr = ev.trajectory(X)
             out[name, b] = tr, {"f1": np.asarray(m.f1), "f2": np.asarray(m.f2),
                                 **{k: np.asarray(v) for k, v in m.metrics.items()}}
             if b == "mjx":
-                sizes.append(mjx_backend.rollout_sensors_jit._cache_size())
+                sizes.append(mjx_rollout.rollout_sensors_jit._cache_size())
     return out, sizes
 
 
@@ -132,6 +133,22 @@ def test_backends_rank_objectives_alike(ranked, terrain):
         assert F.shape == (N_RANK, 2) and np.all(np.isfinite(F))
 
 
+def test_the_native_backend_loads_neither_mjx_nor_warp():
+    """C MuJoCo's backend, imported and run in a fresh interpreter, leaves MJX and MuJoCo Warp
+    unloaded (importing them takes most of a minute where warp-lang is installed)."""
+    import subprocess
+    import sys
+
+    code = ("import sys, numpy as np; import trgo_jax.sim.native; "
+            "loaded = lambda: sorted(m for m in ('mujoco.mjx', 'warp') if m in sys.modules); "
+            "print(loaded()); from trgo_jax.sim import make_evaluator; "
+            "make_evaluator('E0', backend='native', episode_s=0.02)(np.full((1, 54), 0.5)); print(loaded())")
+    root = Path(__file__).resolve().parents[1]  # `python -c` imports this checkout's trgo_jax
+    out = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True, text=True, timeout=300,
+                         check=True)
+    assert out.stdout.split() == ["[]", "[]"], out.stdout + out.stderr
+
+
 def test_bad_decision_vectors_get_clear_errors():
     ev = make_evaluator("E0", backend="native", episode_s=0.1)
     with pytest.raises(ValueError, match=r"shape \(N, 54\)"):
@@ -165,7 +182,7 @@ def test_non_finite_physics_marks_only_that_individual_fallen():
     batch is untouched. Real rollout samples with one individual's samples corrupted."""
     ev = make_evaluator("E0", backend="native", episode_s=0.5)
     X = np.stack([hexapod.tripod(), hexapod.tripod(), hexapod.standing()])
-    s = ev.sensor_rollout(X).astype(np.float32)
+    s = ev.simulator.sensors(X).astype(np.float32)
     F_ok, _ = ev(X)
     s[1, 20:, 0] = np.nan
     s[1, 30:, 5] = np.inf
@@ -180,7 +197,7 @@ def test_non_finite_physics_marks_only_that_individual_fallen():
 
 def ev_metrics(ev):
     """Sensor samples ``(N, S, n_sensor)`` -> Evaluation, as the evaluator computes them."""
-    from trgo_jax.sim.evaluator import samples_to_metrics
+    from trgo_jax.sim.episode import samples_to_metrics
     import jax.numpy as jnp
 
     p0 = jnp.asarray(hexapod.initial_qpos(ev.model)[:3], jnp.float32)
@@ -209,7 +226,7 @@ def test_unstable_simulations_are_falls_and_do_not_crash_the_batch():
     F, m = ev(X)
     # Ground truth, one individual at a time with the warning counter.
     s0, _ = native.initial_state(ev.model)
-    ctrl = native.controls(X, ev.omega, ev.steps_per_episode, ev.model.opt.timestep)
+    ctrl = native.controls(X, omega=ev.omega, steps=ev.steps_per_episode, dt=ev.model.opt.timestep)
     blew = []
     with mj_rollout.Rollout(nthread=0) as pool:
         for i in range(len(X)):
@@ -236,7 +253,7 @@ def test_speed_study_options_cap_the_contacts_and_are_validated():
     capped = hexapod.build_model(terrains.load("E1"), 8, 16, max_contacts=12)
     assert mjx.make_data(capped, impl="jax")._impl.ncon == 12
     ev = make_evaluator("E1", backend="mjx", episode_s=0.02)
-    assert mjx.make_data(ev.model, impl="jax")._impl.ncon == mjx_backend.MJX_MAX_CONTACTS
+    assert mjx.make_data(ev.model, impl="jax")._impl.ncon == mjx_jax.MJX_MAX_CONTACTS
     with pytest.raises(ValueError, match="contact must be one of"):
         hexapod.build_model(terrains.load("E1"), contact="torso")
     for bad in (0, 2.5, "12"):
@@ -268,13 +285,13 @@ def test_auto_impl_is_warp_only_on_an_nvidia_gpu_with_warp_installed():
     from trgo_jax.sim import pick_impl
 
     h100 = "NVIDIA H100 80GB HBM3"
-    assert pick_impl("auto", "mjx", h100, warp_installed=True) == "warp"
-    assert pick_impl("auto", "mjx", h100, warp_installed=False) == "jax"
+    assert pick_impl("auto", "mjx", device_kind=h100, warp_installed=True) == "warp"
+    assert pick_impl("auto", "mjx", device_kind=h100, warp_installed=False) == "jax"
     for kind in ("cpu", "AMD Instinct MI250X", "TPU v5 lite"):
-        assert pick_impl("auto", "mjx", kind, warp_installed=True) == "jax"
+        assert pick_impl("auto", "mjx", device_kind=kind, warp_installed=True) == "jax"
     for impl in ("jax", "warp"):  # an explicit choice is kept
-        assert pick_impl(impl, "mjx", "cpu", warp_installed=False) == impl
-    assert pick_impl("auto", "native", h100, warp_installed=True) == "jax"
+        assert pick_impl(impl, "mjx", device_kind="cpu", warp_installed=False) == impl
+    assert pick_impl("auto", "native", device_kind=h100, warp_installed=True) == "jax"
     assert pick_impl("jax", "native") == "jax"
 
 

@@ -15,14 +15,8 @@ import numpy as np
 from mujoco import rollout as mj_rollout
 
 from trgo_jax.robots import DEFAULT_ROBOT, Robot, get_robot
-from trgo_jax.sim.evaluator import SAMPLE_HZ, samples_to_metrics
-
-
-def episode_steps(m: mujoco.MjModel, episode_s: float) -> tuple[int, int]:
-    """``(samples, steps per sample)`` of an episode at ``SAMPLE_HZ``."""
-    sub = int(round(1.0 / (SAMPLE_HZ * m.opt.timestep)))
-    samples = int(round(episode_s * SAMPLE_HZ))
-    return samples, sub
+from trgo_jax.sim.backend import Backend
+from trgo_jax.sim.episode import Episode, samples_to_metrics
 
 
 def initial_state(m: mujoco.MjModel, robot: str | Robot = DEFAULT_ROBOT) -> tuple[np.ndarray, np.ndarray]:
@@ -35,13 +29,18 @@ def initial_state(m: mujoco.MjModel, robot: str | Robot = DEFAULT_ROBOT) -> tupl
     return s, np.array(d.sensordata[robot.sensors.pos])
 
 
-def controls(X: np.ndarray, omega: float, steps: int, dt: float, robot: str | Robot = DEFAULT_ROBOT) -> np.ndarray:
-    """Servo targets ``(N, steps, nu)`` for ``robot``'s unit-box gaits ``X (N, D)``; control ``k``
-    is the target at ``t_k = k * dt``."""
+def controls(X: np.ndarray, *, omega: float, steps: int, dt: float, robot: str | Robot = DEFAULT_ROBOT) -> np.ndarray:
+    """Servo targets ``(N, steps, nu)`` for ``robot``'s unit-box gaits ``X (N, D)`` at gait
+    frequency ``omega`` (rad/s); control ``k`` is the target at ``t_k = k * dt`` (s)."""
     return get_robot(robot).targets(np.asarray(X)[:, None, :], np.arange(steps) * dt, omega, xp=np)
 
 
-def make_run(terrain, episode, solver, timestep, physics, nthread=None, chunk=None):
+def make_backend(terrain, *, episode: Episode, solver: tuple[int, int], timestep: float, physics: dict,
+                 nthread: int | None = None, chunk: int | None = None) -> Backend:
+    """C MuJoCo's :class:`~trgo_jax.sim.backend.Backend` of ``episode.robot`` on ``terrain``:
+    ``solver`` (iterations, line-search iterations), ``timestep`` (s), ``physics`` (the robot's
+    ``build_model`` options), ``nthread`` (threads of ``mujoco.rollout``, default all cores),
+    ``chunk`` (gaits per rollout call, default 256)."""
     robot = episode.robot
     m = robot.build_model(terrain, solver_iterations=solver[0], ls_iterations=solver[1], timestep=timestep,
                           **physics)
@@ -70,7 +69,7 @@ def make_run(terrain, episode, solver, timestep, physics, nthread=None, chunk=No
         for i in range(0, X.shape[0], chunk):
             xb = X[i:i + chunk]
             n = xb.shape[0]
-            ctrl = controls(xb, episode.omega, steps, m.opt.timestep, robot)
+            ctrl = controls(xb, omega=episode.omega, steps=steps, dt=m.opt.timestep, robot=robot)
             _, sd = pool.rollout(m, datas, np.tile(s0, (n, 1)), ctrl, nstep=steps,
                                  state=out("state", n, nstate), sensordata=out("sens", n, robot.sensors.n_sensor))
             # sensordata[k] is read after step k, i.e. at t = (k + 1) dt.
@@ -80,5 +79,4 @@ def make_run(terrain, episode, solver, timestep, physics, nthread=None, chunk=No
     def run(X: np.ndarray):
         return to_metrics(sensors(X).astype(np.float32), p0j)
 
-    run.model = m
-    return run, sensors, steps
+    return Backend(model=m, episode=episode, run=run, sensors=sensors)
