@@ -18,7 +18,7 @@ import json
 import sys
 from pathlib import Path
 
-from trgo_jax.study.integrity import write_text
+from trgo_jax.study.core.integrity import write_text
 
 DEFAULT_DIR = Path("runs") / "benchmarks"
 

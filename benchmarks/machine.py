@@ -6,7 +6,7 @@ import os
 
 import jax
 
-from trgo_jax.study.provenance import cpu_model  # noqa: F401 - benchmarks name it from here
+from trgo_jax.study.core.provenance import cpu_model  # noqa: F401 - benchmarks name it from here
 
 
 def device_name() -> str:

@@ -32,7 +32,7 @@ from benchmarks.machine import device_name
 from trgo_jax import terrains
 from trgo_jax.robots import hexapod
 from trgo_jax.sim import mjx_backend
-from trgo_jax.study.provenance import code_version
+from trgo_jax.study.core.provenance import code_version
 
 
 def _ctrl_kernel(wp):

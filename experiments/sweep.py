@@ -1,12 +1,12 @@
-"""``python -m experiments.sweep``: ``trgo sweep`` from a checkout (trgo_jax.study.sweep; ``--help`` lists the options)."""
+"""``python -m experiments.sweep``: ``trgo sweep`` from a checkout (trgo_jax.study.run.sweep; ``--help`` lists the options)."""
 
-from trgo_jax.study import stop
+from trgo_jax.study.run import stop
 
 if __name__ == "__main__":
     import sys
 
     stop.install()  # before JAX starts: a signal while it starts would be lost
 
-    from trgo_jax.study.sweep import main
+    from trgo_jax.study.run.sweep import main
 
     sys.exit(main())

@@ -1,4 +1,4 @@
-"""Study cost analysis (trgo_jax.study.analysis): Table III both ways and fixed targets on synthetic
+"""Study cost analysis (trgo_jax.study.analyse.analysis): Table III both ways and fixed targets on synthetic
 cells with known answers, and the committed demo and quick run folders checked against the
 report's own Table III."""
 
@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from trgo_jax.study.results import final_stats, load_cells
-from trgo_jax.study.speedup import table3
-from trgo_jax.study import analysis, budget, comparison, stats
+from trgo_jax.study.analyse.results import final_stats, load_cells
+from trgo_jax.study.analyse.speedup import table3
+from trgo_jax.study.analyse import analysis, budget, comparison, stats
 
 RESULTS = Path(__file__).resolve().parents[1] / "experiments" / "results"
 BG = 3  # benchmark generation of the synthetic tables
@@ -374,7 +374,7 @@ def test_fixed_target_custom_target_and_default_grid():
 def test_a_grid_without_random_still_gets_a_common_target():
     """The default target falls back to the median over every strategy when Random is absent, so
     a report of a PlatData/Tr-GO-only grid is written."""
-    from trgo_jax.study import analysis
+    from trgo_jax.study.analyse import analysis
 
     h = lambda v: {"f1_mean": np.array([v + 1.0, v]), "f2_mean": np.array([v + 1.0, v])}
     by = {"platdata": {0: {"history": h(1.0)}}, "trgo": {0: {"history": h(3.0)}}}

@@ -7,9 +7,9 @@ import numpy as np
 from matplotlib.colors import to_rgb
 from matplotlib.image import imread
 
-from trgo_jax.study.results import load_cells
+from trgo_jax.study.analyse.results import load_cells
 from test_analysis import cell, fixed_target_cells
-from trgo_jax.study import analysis, quality
+from trgo_jax.study.analyse import analysis, quality
 from trgo_jax.viz import analysis_plots
 from trgo_jax.viz.plots import COLORS
 

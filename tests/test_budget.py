@@ -1,11 +1,11 @@
-"""Accountings of a run's cost and the comparisons the budgets decide (trgo_jax.study.budget)."""
+"""Accountings of a run's cost and the comparisons the budgets decide (trgo_jax.study.analyse.budget)."""
 
 import math
 
 import numpy as np
 import pytest
 
-from trgo_jax.study import budget
+from trgo_jax.study.analyse import budget
 
 
 def _cell(strategy, seed, algorithm="nsga2", init=525):

@@ -1,4 +1,4 @@
-"""trgo compare (trgo_jax.study.compare): two run folders compared cell by cell over seeds (real files)."""
+"""trgo compare (trgo_jax.study.analyse.compare): two run folders compared cell by cell over seeds (real files)."""
 
 import csv
 import json
@@ -6,8 +6,8 @@ import math
 
 import pytest
 
-from trgo_jax.study import compare
-from trgo_jax.study.report import SUMMARY_FIELDS
+from trgo_jax.study.analyse import compare
+from trgo_jax.study.analyse.report import SUMMARY_FIELDS
 
 
 def write_folder(root, hv_shift=0.0, seeds=(0, 1, 2, 3, 4), impl="jax", terrains=("E1", "E2")):

@@ -1,4 +1,4 @@
-"""A paired comparison and its wording (trgo_jax.study.comparison): known cases and properties."""
+"""A paired comparison and its wording (trgo_jax.study.analyse.comparison): known cases and properties."""
 
 import math
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from trgo_jax.study import comparison, stats
+from trgo_jax.study.analyse import comparison, stats
 
 FAST = settings(max_examples=60, deadline=None)
 

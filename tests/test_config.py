@@ -2,7 +2,7 @@
 
 import pytest
 
-from trgo_jax.study import config
+from trgo_jax.study.core import config
 
 
 def test_warp_configs_are_their_base_plus_the_implementation():

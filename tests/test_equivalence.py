@@ -1,4 +1,4 @@
-"""Equivalence over paired seeds (trgo_jax.study.equivalence): TOST on constructed equal and unequal
+"""Equivalence over paired seeds (trgo_jax.study.analyse.equivalence): TOST on constructed equal and unequal
 samples, its one-sided tests against scipy, the bootstrap interval, and properties."""
 
 import math
@@ -8,7 +8,7 @@ import pytest
 import scipy.stats
 from hypothesis import given, settings, strategies as st
 
-from trgo_jax.study import equivalence as eqv
+from trgo_jax.study.analyse import equivalence as eqv
 
 FAST = settings(max_examples=40, deadline=None)
 seeds = st.integers(0, 2**31 - 1)

@@ -199,7 +199,7 @@ def test_the_repaired_folder_holds_the_numbers_of_an_undamaged_run(scenario, bas
 
 
 def _handles_sigterm(pid: int) -> bool:
-    """Whether the process has installed its own SIGTERM handler (trgo_jax.study.stop.install)."""
+    """Whether the process has installed its own SIGTERM handler (trgo_jax.study.run.stop.install)."""
     status = Path(f"/proc/{pid}/status").read_text()
     caught = int(re.search(r"^SigCgt:\s*([0-9a-f]+)", status, re.M).group(1), 16)
     return bool(caught & (1 << (signal.SIGTERM - 1)))
@@ -233,7 +233,8 @@ def test_sigint_while_the_sweep_starts(base, tmp_path, signals):
 
 
 def test_the_report_leaves_out_and_names_what_it_cannot_read(base, tmp_path, capsys):
-    from trgo_jax.study import config, report
+    from trgo_jax.study.core import config
+    from trgo_jax.study.analyse import report
 
     run = _copy(base, tmp_path / "run")
     truncate(run / "cells" / f"{CELL.format('random')}.npz")
@@ -246,7 +247,7 @@ def test_the_report_leaves_out_and_names_what_it_cannot_read(base, tmp_path, cap
 
 
 def test_compare_names_a_truncated_json(base, tmp_path, capsys):
-    from trgo_jax.study import compare
+    from trgo_jax.study.analyse import compare
 
     run = _copy(base, tmp_path / "run")
     truncate(run / "source" / "nsga2__s0.json")
@@ -255,7 +256,7 @@ def test_compare_names_a_truncated_json(base, tmp_path, capsys):
 
 
 def test_replay_without_a_display_says_so_and_skips_a_damaged_cell(base, tmp_path, capsys, monkeypatch):
-    from trgo_jax.study import replay
+    from trgo_jax.viz import replay
 
     for var in ("DISPLAY", "WAYLAND_DISPLAY", "WAYLAND_SOCKET"):
         monkeypatch.delenv(var, raising=False)
@@ -287,7 +288,7 @@ def test_replay_without_a_display_says_so_and_skips_a_damaged_cell(base, tmp_pat
     ({"episode_s": 0.5, "timestep": 0.0031}, "config field 'simulation': timestep"),
 ])
 def test_a_config_that_fails_validation_writes_nothing(tmp_path, capsys, simulation, needle):
-    from trgo_jax.study import sweep
+    from trgo_jax.study.run import sweep
 
     cfg = tmp_path / "bad.yaml"
     cfg.write_text(yaml.safe_dump(dict(CFG, simulation=simulation)))
@@ -298,7 +299,7 @@ def test_a_config_that_fails_validation_writes_nothing(tmp_path, capsys, simulat
 
 
 def test_a_garbage_config_file_is_named_in_one_line(tmp_path, capsys):
-    from trgo_jax.study import sweep
+    from trgo_jax.study.run import sweep
 
     cfg = tmp_path / "garbage.yaml"
     cfg.write_bytes(b"name: x\n  - [: {\x00\xff")
@@ -322,7 +323,7 @@ def _files(folder: Path) -> dict[str, bytes]:
 
 
 def _in_process(cfg: Path, out: Path, *extra) -> int:
-    from trgo_jax.study import sweep
+    from trgo_jax.study.run import sweep
 
     return sweep.main(["--config", str(cfg), "--out", str(out), "--no-progress", *extra])
 
@@ -348,7 +349,7 @@ def test_a_lost_config_is_never_taken_for_no_config(base, tmp_path, capsys):
         assert _files(run) == before, damage  # nothing written, nothing moved
     import json
 
-    from trgo_jax.study import integrity
+    from trgo_jax.study.core import integrity
 
     bare = _copy(base, tmp_path / "bare")  # results written before they recorded their config
     (bare / "config.yaml").unlink()
@@ -384,7 +385,7 @@ def test_a_sweep_in_another_pid_namespace_holds_the_folder(base, tmp_path, capsy
     the folder over."""
     import socket
 
-    from trgo_jax.study import publish
+    from trgo_jax.study.analyse import publish
 
     run = _copy(base, tmp_path / "run")
     a = subprocess.Popen(["unshare", "--pid", "--fork", "--mount-proc", "--kill-child", *_cmd(base["cfg"], run)],
@@ -418,7 +419,7 @@ def test_a_sweep_in_another_pid_namespace_holds_the_folder(base, tmp_path, capsy
 def test_publish_never_deletes_a_run_folders_results(base, tmp_path, capsys):
     """A DEST that holds a run folder is refused and left as it was; --force replaces every result
     of it (none of DEST's own cells is left beside RUN's); a DEST that is a file is one line."""
-    from trgo_jax.study import publish
+    from trgo_jax.study.analyse import publish
 
     dest = _copy(base, tmp_path / "dest")
     for suffix in (".npz", ".json"):  # a cell RUN does not have
@@ -462,7 +463,7 @@ def test_a_full_disk_stops_the_sweep_in_one_line_and_the_resume_is_exact(base, s
     """The run folder lies on a filesystem with room for the lock but not for a checkpoint: one
     line names the folder and the bytes the write needed, status 2, the lock released, no file
     half-written and no digest line torn. With space freed, the same command finishes the run."""
-    from trgo_jax.study import integrity
+    from trgo_jax.study.core import integrity
 
     run = _unfinish(_copy(base, small_disk / "run"))
     st = os.statvfs(small_disk)
@@ -490,8 +491,8 @@ def test_repair_beside_a_shard_that_finishes_units(base, tmp_path):
     finishes does) while repair runs again and again; only the one damaged file is moved."""
     import threading
 
-    from trgo_jax.study import integrity
-    from trgo_jax.study.runfolder import RunFolder
+    from trgo_jax.study.core import integrity
+    from trgo_jax.study.core.runfolder import RunFolder
 
     run = _copy(base, tmp_path / "run")
     data = (run / "cells" / f"{CELL.format('random')}.npz").read_bytes()
@@ -566,7 +567,7 @@ def _drain(fd: int, into: list) -> None:
 
 
 def test_sighup_is_handled_as_sigterm_unless_ignored(capsys):
-    from trgo_jax.study import stop
+    from trgo_jax.study.run import stop
 
     old = signal.signal(signal.SIGHUP, signal.SIG_DFL)  # the test may itself run under nohup
     try:
@@ -587,7 +588,7 @@ def test_a_signal_while_the_report_is_written_lets_it_finish_and_says_so(base, t
     is being finished (not that the sweep resumes), the report is written, status 0."""
     import threading
 
-    from trgo_jax.study import stop
+    from trgo_jax.study.run import stop
 
     run = _copy(base, tmp_path / "run")
     for name in ("summary.csv", "report.md"):

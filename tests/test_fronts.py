@@ -1,4 +1,4 @@
-"""Final fronts in a normalised space (trgo_jax.study.fronts): hand-computed values and properties."""
+"""Final fronts in a normalised space (trgo_jax.study.analyse.fronts): hand-computed values and properties."""
 
 import math
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from trgo_jax.study import fronts
+from trgo_jax.study.analyse import fronts
 
 FAST = settings(max_examples=40, deadline=None)
 seeds = st.integers(0, 2**31 - 1)

@@ -1,4 +1,4 @@
-"""trgo_jax.study.integrity: atomic writes with recorded digests, verification, quarantine."""
+"""trgo_jax.study.core.integrity: atomic writes with recorded digests, verification, quarantine."""
 
 import json
 import os
@@ -7,7 +7,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from trgo_jax.study import integrity
+from trgo_jax.study.core import integrity
 
 
 def test_writes_are_atomic_recorded_and_verified(tmp_path):

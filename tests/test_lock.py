@@ -1,4 +1,4 @@
-"""trgo_jax.study.lock: run-folder locks the kernel holds (flock) for a sweep's life."""
+"""trgo_jax.study.core.lock: run-folder locks the kernel holds (flock) for a sweep's life."""
 
 import json
 import os
@@ -7,7 +7,7 @@ import threading
 
 import pytest
 
-from trgo_jax.study.lock import RunFolderLocked, RunLock, holders
+from trgo_jax.study.core.lock import RunFolderLocked, RunLock, holders
 
 
 

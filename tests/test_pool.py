@@ -173,7 +173,7 @@ hv_ref: {{default: [25.0, 10.0]}}
 def test_sweep_concurrent_mjx_path(tmp_path, evaluators):
     """The sweep on mjx runs units concurrently through the pool; the final populations'
     objectives are those of their gaits simulated directly, and every simulation is counted."""
-    from trgo_jax.study import sweep
+    from trgo_jax.study.run import sweep
 
     cfg_path = tiny_config(tmp_path, "tiny", seeds=[0], strategies=["random", "platdata"])
     out = tmp_path / "run"
@@ -191,7 +191,7 @@ def test_sweep_grows_by_seeds_with_the_same_numbers(tmp_path):
     alone, then seed 0 beside it, gives the cells of both seeds run as one batched unit (the
     keys depend on a cell's identity, not on the seeds batched beside it); bad --seeds are refused
     before anything runs."""
-    from trgo_jax.study import sweep
+    from trgo_jax.study.run import sweep
 
     cfg_path = tiny_config(tmp_path, "two", seeds=[0, 1], strategies=["platdata"])
     apart, together = tmp_path / "apart", tmp_path / "together"

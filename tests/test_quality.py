@@ -1,4 +1,4 @@
-"""Study quality analysis (trgo_jax.study.quality): hypervolume at equal budgets, anytime curves
+"""Study quality analysis (trgo_jax.study.analyse.quality): hypervolume at equal budgets, anytime curves
 and final-front quality on synthetic cells with known answers, and on a committed run folder."""
 
 import math
@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from test_analysis import RESULTS, by, cell
-from trgo_jax.study import comparison, fronts, quality, results
-from trgo_jax.study.results import final_stats, load_cells
+from trgo_jax.study.analyse import comparison, fronts, quality, results
+from trgo_jax.study.analyse.results import final_stats, load_cells
 
 
 # --------------------------------------------------------------------------- equal budgets

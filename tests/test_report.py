@@ -8,9 +8,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from trgo_jax.study import paper as pt
-from trgo_jax.study import provenance, report, results, speedup, tables
-from trgo_jax.study.schema import PAPER_STRATEGIES
+from trgo_jax.study.analyse import paper as pt
+from trgo_jax.study.core import provenance
+from trgo_jax.study.analyse import report, results, speedup, tables
+from trgo_jax.study.core.schema import PAPER_STRATEGIES
 
 
 def _hist(f1, f2, evals0=10, per_gen=5, wall_per_gen=0.5):
@@ -118,7 +119,7 @@ def test_computed_on_and_code_count_every_segment():
 
 
 def test_summary_csv_and_report(tmp_path):
-    from trgo_jax.study.config import validate
+    from trgo_jax.study.core.config import validate
 
     cfg = validate({"name": "t", "targets": ["E1"], "algorithms": ["nsga2"], "seeds": 2, "pop_size": 4,
                     "generations": 6, "benchmark_generation": 2, "source": {"pop_size": 4, "pop_s": 2}},
@@ -156,8 +157,8 @@ def test_report_with_the_paired_analysis(tmp_path, walking):
     """Per terrain: the fixed targets first, Table III both ways in three accountings, hypervolume at
     equal budgets, the final populations, then the per-strategy tables; the source run's cost is
     stated. Cells that predate the walking-only means report without them."""
-    from trgo_jax.study import sections
-    from trgo_jax.study.config import validate
+    from trgo_jax.study.analyse import sections
+    from trgo_jax.study.core.config import validate
 
     cfg = validate({"name": "t", "targets": ["E1"], "algorithms": ["nsga2"], "seeds": 3, "pop_size": 4,
                     "generations": 6, "benchmark_generation": 2, "source": {"pop_size": 4, "pop_s": 2}},

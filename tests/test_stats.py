@@ -9,7 +9,7 @@ import scipy.stats
 from hypothesis import given, settings, strategies as st
 
 from trgo_jax.moea.indicators import igd, igd_plus
-from trgo_jax.study import stats
+from trgo_jax.study.analyse import stats
 
 FAST = settings(max_examples=40, deadline=None)
 seeds = st.integers(0, 2**31 - 1)

@@ -10,7 +10,8 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from trgo_jax.study import config, grid, records, runfolder, schema, sweep
+from trgo_jax.study.core import config, grid, runfolder, schema
+from trgo_jax.study.run import records, sweep
 
 REPO = Path(__file__).resolve().parents[1]
 

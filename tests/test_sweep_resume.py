@@ -216,8 +216,8 @@ def test_external_cells_are_skipped(runs, tmp_path):
 def test_a_folder_is_not_resumed_with_other_physics(runs):
     """impl 'auto' and the solver default depend on the machine: a folder moved to another one must
     not mix, say, MJX-JAX's and Warp's objectives, or two solvers, in one study."""
-    from trgo_jax.study import runfolder
-    from trgo_jax.study.config import ConfigError
+    from trgo_jax.study.core import runfolder
+    from trgo_jax.study.core.config import ConfigError
 
     run = runfolder.RunFolder(runs["A"])
     assert set(runfolder.recorded_simulations(run)) == {("native", "jax", "100:50")}
@@ -342,7 +342,7 @@ def test_publish_refuses_an_unfinished_study_before_writing(runs, tmp_path):
     run = tmp_path / "unfinished"
     shutil.copytree(runs["A"], run)
     shutil.copy(run / "source" / "nsga2__s0.npz", run / "checkpoints" / "E1__nsga2__trgo__s0.npz")
-    from trgo_jax.study.publish import main
+    from trgo_jax.study.analyse.publish import main
 
     dest = tmp_path / "dest"
     assert main([str(run), str(dest)]) == 2 and not dest.exists()
@@ -373,7 +373,7 @@ def test_time_limit_stops_gracefully_and_resumes_to_the_same_numbers(runs, tmp_p
 def test_throughput_records_count_every_simulation_once(runs):
     """C stopped gracefully and resumed: its two processes' records together simulated exactly
     the episodes its results charge (no resumed generation was lost, none counted twice)."""
-    from trgo_jax.study import throughput
+    from trgo_jax.study.core import throughput
 
     c = runs["C"]
     recs = throughput.load(c)
@@ -397,8 +397,9 @@ def test_report_against_another_reference(runs, tmp_path):
     PlatData tested against it; an absent strategy is named, exit 2."""
     f = tmp_path / "ref"
     shutil.copytree(runs["A"], f, ignore=shutil.ignore_patterns("locks", "*.npz", "plots"))
-    from trgo_jax.study import config, report
-    from trgo_jax.study.sweep import report_main
+    from trgo_jax.study.core import config
+    from trgo_jax.study.analyse import report
+    from trgo_jax.study.run.sweep import report_main
 
     text = report.write_against(f, config.load(str(f / "config.yaml")), "random").read_text()
     assert text.startswith("# tiny: every strategy against Random")

@@ -1,4 +1,4 @@
-"""Markdown tables of the study analysis (trgo_jax.study.tables, quality_tables, sections): quantiles
+"""Markdown tables of the study analysis (trgo_jax.study.analyse.tables, quality_tables, sections): quantiles
 with infinities, and the tables' cells read back for synthetic studies with known answers."""
 
 import math
@@ -9,7 +9,7 @@ from hypothesis import given, settings, strategies as st
 
 from test_analysis import BG, cell, fixed_target_cells, k_slower_cells
 from test_quality import quality_cells
-from trgo_jax.study import analysis, quality, quality_tables, sections, tables
+from trgo_jax.study.analyse import analysis, quality, quality_tables, sections, tables
 
 
 def parse(md: str) -> tuple[list[str], list[list[str]]]:
@@ -144,7 +144,7 @@ def test_front_quality_markdown_cells():
 def test_terrain_section_of_a_committed_run(tmp_path):
     from pathlib import Path
 
-    from trgo_jax.study.results import load_cells
+    from trgo_jax.study.analyse.results import load_cells
     from trgo_jax.viz.analysis_plots import write_analysis_plots
 
     root = Path(__file__).resolve().parents[1] / "experiments" / "results" / "quick"

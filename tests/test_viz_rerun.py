@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 from trgo_jax import terrains
 from trgo_jax.robots import hexapod
 from trgo_jax.moea import indicators
-from trgo_jax.study import replay
+from trgo_jax.viz import replay
 from trgo_jax.viz.rerun_sink import RerunSink, cell_path, parse_mode
 
 PENALTY = 100.0
@@ -373,7 +373,7 @@ TINY_SWEEP = {
 
 
 def test_sweep_streams_to_a_recording_that_matches_its_result_files(tmp_path):
-    from trgo_jax.study import sweep
+    from trgo_jax.study.run import sweep
 
     cfg = tmp_path / "tiny.yaml"
     cfg.write_text(yaml.safe_dump(TINY_SWEEP))

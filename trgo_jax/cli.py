@@ -8,7 +8,7 @@
     trgo publish runs/demo docs/results/demo   # the compact results a repository keeps
 
 ``trgo COMMAND --help`` lists each command's options. Signal handlers are installed before JAX is
-imported (trgo_jax.study.stop), so Ctrl-C stops gracefully from the first line on.
+imported (trgo_jax.study.run.stop), so Ctrl-C stops gracefully from the first line on.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ def _usage() -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from trgo_jax.study import stop
+    from trgo_jax.study.run import stop
 
     argv = sys.argv[1:] if argv is None else list(argv)
     if not argv or argv[0] in ("-h", "--help"):
@@ -44,15 +44,15 @@ def main(argv: list[str] | None = None) -> int:
     # the handlers go in before the command imports JAX (and come out after it, for callers in-process)
     with stop.handling("stopping after the current cell" if command == "replay" else None):
         if command == "sweep":
-            from trgo_jax.study.sweep import main as run
+            from trgo_jax.study.run.sweep import main as run
         elif command == "report":
-            from trgo_jax.study.sweep import report_main as run
+            from trgo_jax.study.run.sweep import report_main as run
         elif command == "replay":
-            from trgo_jax.study.replay import main as run
+            from trgo_jax.viz.replay import main as run
         elif command == "publish":
-            from trgo_jax.study.publish import main as run
+            from trgo_jax.study.analyse.publish import main as run
         else:
-            from trgo_jax.study.compare import main as run
+            from trgo_jax.study.analyse.compare import main as run
         return run(rest)
 
 

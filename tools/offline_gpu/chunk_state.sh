@@ -31,6 +31,6 @@ chunk_restore() {
 chunk_pack() {
   local run=$1 out=$2
   echo $(( (machine_seq > carried_seq ? machine_seq : carried_seq) + 1 )) > "$run/chunk_seq"
-  mkdir -p "$run/throughput"  # the sweep processes' throughput records (trgo_jax.study.throughput)
+  mkdir -p "$run/throughput"  # the sweep processes' throughput records (trgo_jax.study.core.throughput)
   tar czf "$out/state.tgz" -C "$run" config.yaml source checkpoints external_cells.txt chunk_seq throughput
 }

@@ -381,7 +381,7 @@ def _step(algo, fn, state, key, ref, batched):
 
 def compile_generation(algorithm, state, key, fn=None):
     """:func:`minimize`'s generation, compiled ahead of time for a state and key (or S keys) of
-    these shapes, for a caller with its own loop (``trgo_jax.study.runner``: checkpoints, pooled
+    these shapes, for a caller with its own loop (``trgo_jax.study.run.runner``: checkpoints, pooled
     evaluation, wall times without compilation). fn, pure JAX ``X -> F`` or ``(F, metrics)``:
     ``step(state, key) -> (state, (stats, X_new, F_new, metrics))``. fn None (a host evaluator):
     ``(ask(key, state) -> (X_new, asked), tell(asked, X_new, F_new) -> state)``."""

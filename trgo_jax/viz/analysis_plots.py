@@ -1,4 +1,4 @@
-"""Figures of a study's analysis (`trgo_jax.study.analysis`), one PNG per terrain × algorithm.
+"""Figures of a study's analysis (`trgo_jax.study.analyse.analysis`), one PNG per terrain × algorithm.
 
 - `ecdf_figure`: runtime ECDFs to the fixed target, one panel per objective (COCO's runtime
   distributions: the share of seeds that reached the target within each budget);
@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from trgo_jax.study.tables import ALGORITHM_LABEL, STRATEGY_LABEL
+from trgo_jax.study.analyse.tables import ALGORITHM_LABEL, STRATEGY_LABEL
 from trgo_jax.viz.plots import COLORS
 
 __all__ = ["ecdf_figure", "anytime_figure", "write_analysis_plots"]

@@ -1,7 +1,7 @@
 """Checkpoints of an unfinished unit: its algorithm pytree and host-side progress in one file.
 
 A unit checkpoints every ``checkpoint_every`` generations (and when asked to stop), written
-atomically with its SHA-256 recorded (trgo_jax.study.integrity). A checkpoint holds the
+atomically with its SHA-256 recorded (trgo_jax.study.core.integrity). A checkpoint holds the
 algorithm state's leaves, the per-generation history (``HISTORY_KEYS``), the metrics of the
 population's rows (``METRIC_KEYS``) and which code on which machine computed which generations.
 """
@@ -16,7 +16,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import integrity
+from trgo_jax.study.core import integrity
 
 # f1_mean/f2_mean: over the whole population, the penalty included; *_walking: over the rows that
 # neither fell nor reversed, with their share walking_fraction (NaN means where none walks)
@@ -49,7 +49,7 @@ class UnitState:
 
 def save(path: Path, uid: str, states, us: UnitState, protocol: dict | None = None) -> None:
     """Write unit ``uid``'s checkpoint (atomic, recorded in the folder's SHA256SUMS); ``protocol``:
-    the config fields that decide its numbers (trgo_jax.study.runfolder.protocol)."""
+    the config fields that decide its numbers (trgo_jax.study.core.runfolder.protocol)."""
     leaves = jax.tree_util.tree_leaves(states)
     arrays = {f"leaf_{i}": np.asarray(l) for i, l in enumerate(leaves)}
     for k in HISTORY_KEYS:

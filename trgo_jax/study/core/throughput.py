@@ -16,8 +16,8 @@ import json
 import os
 from pathlib import Path
 
-from . import integrity
-from .tables import fmt_num, md_table
+from trgo_jax.study.core import integrity
+from trgo_jax.study.analyse.tables import fmt_num, md_table
 
 FOLDER = "throughput"
 

@@ -26,13 +26,14 @@ import numpy as np
 from trgo_jax import robots
 from trgo_jax.moea.indicators import first_front
 
-from . import checkpoint, integrity, records, stop
-from .checkpoint import HISTORY_KEYS, METRIC_KEYS, UnitState
-from .console import say
-from .grid import Unit, cell_id, cell_key, needs_source, stable_hash
-from .provenance import code_version, machine_name, simulation_of
-from .runfolder import RunFolder, protocol
-from .schema import SweepConfig, terrain_name
+from trgo_jax.study.run import checkpoint, records, stop
+from trgo_jax.study.core import integrity
+from trgo_jax.study.run.checkpoint import HISTORY_KEYS, METRIC_KEYS, UnitState
+from trgo_jax.study.core.console import say
+from trgo_jax.study.core.grid import Unit, cell_id, cell_key, needs_source, stable_hash
+from trgo_jax.study.core.provenance import code_version, machine_name, simulation_of
+from trgo_jax.study.core.runfolder import RunFolder, protocol
+from trgo_jax.study.core.schema import SweepConfig, terrain_name
 
 
 class Stopped(Exception):
@@ -346,7 +347,7 @@ class Engine:
     def _log_best_gaits(self, unit: Unit) -> None:
         """Stream each finished cell's best gait (torso line strip and pose over simulated time),
         re-simulated once in C MuJoCo from the written result file (off the generation loop)."""
-        from . import replay
+        from trgo_jax.viz import replay
         from trgo_jax import terrains
 
         ter = terrains.load(unit.terrain)

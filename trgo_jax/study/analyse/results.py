@@ -16,7 +16,7 @@ import numpy as np
 
 from trgo_jax.objectives import DEFAULT_PENALTY
 
-from . import integrity
+from trgo_jax.study.core import integrity
 
 
 def load_cells(root: Path, phase: str = "target", skipped: list | None = None) -> list[dict]:
@@ -28,7 +28,7 @@ def load_cells(root: Path, phase: str = "target", skipped: list | None = None) -
     None. Where ``.npz`` files exist, a JSON without one is a cell whose writing was cut off
     (the ``.npz`` comes last and marks it finished) and is left out.
 
-    Every file read is verified first (trgo_jax.study.integrity); one that fails is left out,
+    Every file read is verified first (trgo_jax.study.core.integrity); one that fails is left out,
     and (path relative to ``root``, why: "fails its checksum ...") is appended to ``skipped``."""
     root = Path(root)
     folder = root / ("source" if phase == "source" else "cells")

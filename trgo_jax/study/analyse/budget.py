@@ -33,7 +33,7 @@ VIEWS = ("charged", "uncharged", "source_share")
 
 def uses_source(strategy: str) -> bool:
     """Whether a strategy's initial population is built from the source population: every
-    strategy but Random (as `trgo_jax.study.grid.needs_source`)."""
+    strategy but Random (as `trgo_jax.study.core.grid.needs_source`)."""
     return strategy != "random"
 
 

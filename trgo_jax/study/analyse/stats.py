@@ -6,7 +6,7 @@ numpy arrays, no jit; S = seeds, G = generations, B = budgets on a common axis, 
 
 - paired test: `wilcoxon_paired`, Wilcoxon's signed-rank test with an exact null for n <= 25,
   two-sided or one-sided (the one-sided form is the building block of the equivalence test in
-  `trgo_jax.study.equivalence`);
+  `trgo_jax.study.analyse.equivalence`);
 - effect sizes: `a12` (Vargha & Delaney 2000), `cliffs_delta` (Cliff 1993), `magnitude`
   (Romano et al. 2006), and the matched-pairs rank-biserial correlation (Kerby 2014) that the
   Wilcoxon result carries as the paired effect size;

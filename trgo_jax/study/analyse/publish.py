@@ -12,7 +12,7 @@ DEST is new, empty or an earlier publication, whose results are replaced. A DEST
 folder (checkpoints, ``.npz`` results, quarantined files, lock files) is refused: publishing
 would delete its results. ``--force`` publishes there all the same and removes every result of
 DEST's, so that nothing of two runs is mixed; files outside a run folder's layout are left alone.
-DEST is locked while it is written (trgo_jax.study.lock): a sweep computing there refuses the
+DEST is locked while it is written (trgo_jax.study.core.lock): a sweep computing there refuses the
 publication, even with ``--force``, and no sweep starts there until the report is rebuilt.
 """
 
@@ -23,11 +23,11 @@ import shutil
 import sys
 from pathlib import Path
 
-from . import integrity
-from .lock import FOLDER as LOCKS
-from .lock import RunFolderLocked, RunLock
-from .runfolder import RunFolder
-from .throughput import FOLDER as THROUGHPUT
+from trgo_jax.study.core import integrity
+from trgo_jax.study.core.lock import FOLDER as LOCKS
+from trgo_jax.study.core.lock import RunFolderLocked, RunLock
+from trgo_jax.study.core.runfolder import RunFolder
+from trgo_jax.study.core.throughput import FOLDER as THROUGHPUT
 
 PUBLISHED = ("cells", "source", THROUGHPUT, "plots")  # replaced on every publication
 RUN_ONLY = ("checkpoints", integrity.QUARANTINE)  # a run folder's, never a publication's: --force removes them
@@ -127,7 +127,7 @@ def main(argv: list[str] | None = None) -> int:
                    help="publish into a DEST that holds a run folder, removing every result of it (never into "
                         "one a live sweep holds)")
     args = p.parse_args(argv)
-    from .sweep import report_main
+    from trgo_jax.study.run.sweep import report_main
 
     status = {}
 

@@ -2,10 +2,10 @@
 cells (``trgo report RUN``, or ``trgo sweep --report-only``).
 
 report.md gives where and with which code the cells were computed, the source runs and their
-cost, the paper's tables beside this run's numbers (trgo_jax.study.paper), and per target terrain
-the paired analysis against the reference (trgo_jax.study.sections: fixed targets first, Table
+cost, the paper's tables beside this run's numbers (trgo_jax.study.analyse.paper), and per target terrain
+the paired analysis against the reference (trgo_jax.study.analyse.sections: fixed targets first, Table
 III both ways in three accountings, hypervolume at equal budgets, final populations), then the
-per-strategy Table III analogue (trgo_jax.study.speedup) and final populations (Tables IV-V
+per-strategy Table III analogue (trgo_jax.study.analyse.speedup) and final populations (Tables IV-V
 analogue), and the plots.
 """
 
@@ -21,13 +21,14 @@ from pathlib import Path
 
 import numpy as np
 
-from . import integrity, sections, throughput
-from .paper import beside_the_paper
-from .provenance import computed_on, host_description, provenance
-from .results import final_stats, groups, load_cells, penalty_of, value_at_evals
-from .schema import terrain_name
-from .speedup import OBJECTIVES, table3
-from .tables import ALGORITHM_LABEL, STRATEGY_LABEL, fmt_mid, fmt_num, md_table, order
+from trgo_jax.study.core import integrity, throughput
+from trgo_jax.study.analyse import sections
+from trgo_jax.study.analyse.paper import beside_the_paper
+from trgo_jax.study.core.provenance import computed_on, host_description, provenance
+from trgo_jax.study.analyse.results import final_stats, groups, load_cells, penalty_of, value_at_evals
+from trgo_jax.study.core.schema import terrain_name
+from trgo_jax.study.analyse.speedup import OBJECTIVES, table3
+from trgo_jax.study.analyse.tables import ALGORITHM_LABEL, STRATEGY_LABEL, fmt_mid, fmt_num, md_table, order
 
 
 # --------------------------------------------------------------------------- outputs
@@ -103,7 +104,7 @@ def write_report(root: Path, cfg, cells: list[dict], sources: list[dict], rows: 
         "",
     ]
     if skipped:
-        lines += ["## Files left out", "", "These files fail verification (trgo_jax.study.integrity) and are not in "
+        lines += ["## Files left out", "", "These files fail verification (trgo_jax.study.core.integrity) and are not in "
                   "this report; a sweep on this folder moves them into `quarantine/` and recomputes them:", ""]
         lines += [f"- `{name}` {why}" for name, why in skipped] + [""]
     errors = sorted((root / "checkpoints").glob("*.error.txt"))

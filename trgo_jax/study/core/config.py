@@ -1,6 +1,6 @@
 """Sweep configuration files: lookup by name, ``extends:`` composition, loading and validation.
 
-A config is a YAML mapping of the fields in trgo_jax.study.schema. A bare name (``demo``,
+A config is a YAML mapping of the fields in trgo_jax.study.core.schema. A bare name (``demo``,
 ``paper``) is one of the built-in configs, shipped with the package as ``trgo_jax.config_data``
 (the repository's ``experiments/configs/``; setup.py), so ``trgo sweep --config paper`` works
 from any directory.
@@ -14,8 +14,8 @@ from pathlib import Path
 
 import yaml
 
-from .schema import ConfigError, SourceConfig, SweepConfig, terrain_name
-from .validate import validate
+from trgo_jax.study.core.schema import ConfigError, SourceConfig, SweepConfig, terrain_name
+from trgo_jax.study.core.validate import validate
 
 __all__ = ["CONFIG_DIR", "ConfigError", "SourceConfig", "SweepConfig", "available", "load", "merge",
            "resolve", "terrain_name", "validate"]

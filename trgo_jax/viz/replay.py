@@ -31,7 +31,8 @@ import yaml
 from trgo_jax.objectives import DEFAULT_PENALTY
 from trgo_jax.viz.rerun_sink import RerunSink, ViewerUnavailable, cell_path, parse_mode
 
-from . import integrity, stop
+from trgo_jax.study.core import integrity
+from trgo_jax.study.run import stop
 
 
 @dataclass(frozen=True)

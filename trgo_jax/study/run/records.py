@@ -13,9 +13,9 @@ from trgo_jax.moea import hypervolume
 from trgo_jax.moea.indicators import first_front
 from trgo_jax.objectives import BOOL_METRICS
 
-from . import integrity
-from .checkpoint import HISTORY_KEYS, METRIC_KEYS
-from .results import FINAL_METRICS, final_to_json
+from trgo_jax.study.core import integrity
+from trgo_jax.study.run.checkpoint import HISTORY_KEYS, METRIC_KEYS
+from trgo_jax.study.analyse.results import FINAL_METRICS, final_to_json
 
 
 def metrics_np(metrics: dict, n: int) -> dict[str, np.ndarray]:

@@ -8,11 +8,11 @@ initial-population strategies x seeds, into a run folder, and write its report (
     trgo sweep --config quick --seeds 1         # one seed of it (a study grows by seeds)
 
 Every key is derived from (seed, unit identity), never the order of execution, so --shard,
-resume and one uninterrupted run give the same numbers (trgo_jax.study.grid). A unit checkpoints
+resume and one uninterrupted run give the same numbers (trgo_jax.study.core.grid). A unit checkpoints
 its full state every `checkpoint_every` generations, atomically, its SHA-256 recorded; finished
 cells are skipped. Before it computes, a sweep verifies every file of its folder and moves one
-that fails into quarantine/, to be computed again (trgo_jax.study.integrity); it locks the folder
-against a second sweep (trgo_jax.study.lock). Interrupting (SIGINT, e.g. Ctrl-C, SIGTERM or SIGHUP,
+that fails into quarantine/, to be computed again (trgo_jax.study.core.integrity); it locks the folder
+against a second sweep (trgo_jax.study.core.lock). Interrupting (SIGINT, e.g. Ctrl-C, SIGTERM or SIGHUP,
 from the first line on) stops gracefully: every running unit finishes its generation, checkpoints
 it and returns, and the sweep exits with status 130 without a report; the same command resumes
 with nothing lost. A signal once every unit is finished lets the report be written, says so, and
@@ -31,14 +31,15 @@ import threading
 import time
 from pathlib import Path
 
-from . import config as config_mod
-from . import integrity, stop
-from .console import say
-from .grid import parse_seeds, parse_shard
-from .lock import RunFolderLocked, RunLock, holders
-from .runfolder import (RunFolder, check_same_simulation, check_writable, config_must_be_written,
+from trgo_jax.study.core import config as config_mod
+from trgo_jax.study.core import integrity
+from trgo_jax.study.run import stop
+from trgo_jax.study.core.console import say
+from trgo_jax.study.core.grid import parse_seeds, parse_shard
+from trgo_jax.study.core.lock import RunFolderLocked, RunLock, holders
+from trgo_jax.study.core.runfolder import (RunFolder, check_same_simulation, check_writable, config_must_be_written,
                         prepare_run_folder, recorded_config)
-from .schema import BACKENDS, ConfigError, SweepConfig
+from trgo_jax.study.core.schema import BACKENDS, ConfigError, SweepConfig
 
 REPORT_MESSAGE = "writing the report, then exiting"
 STOP_MESSAGE = ("stopping after the current generation of every running unit (each checkpoints; the same "
@@ -101,7 +102,8 @@ def report_main(argv: list[str] | None = None) -> int:
     status = main(["--out", args.run_dir, "--report-only"] + (["--config", args.config] if args.config else []))
     if status != 0 or not args.reference:
         return status
-    from . import config, report
+    from trgo_jax.study.core import config
+    from trgo_jax.study.analyse import report
 
     cfg = config.load(args.config or str(Path(args.run_dir) / RunFolder.CONFIG))
     for ref in args.reference:
@@ -132,7 +134,7 @@ def _stopped_before_work() -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """The command line. Everything is validated before the run folder is touched; then the
-    folder is locked (trgo_jax.study.lock), verified (RunFolder.repair), computed into, reported."""
+    folder is locked (trgo_jax.study.core.lock), verified (RunFolder.repair), computed into, reported."""
     with stop.handling(STOP_MESSAGE, say):
         return _main(argv)
 
@@ -142,8 +144,8 @@ def _main(argv: list[str] | None) -> int:
 
     from trgo_jax import parallel
 
-    from .runner import Engine
-    from .scheduler import STOPPED, check_evaluators, run_sweep
+    from trgo_jax.study.run.runner import Engine
+    from trgo_jax.study.run.scheduler import STOPPED, check_evaluators, run_sweep
 
     args = build_parser().parse_args(argv)
     # under a cluster launcher (srun, mpirun, JAX_COORDINATOR_ADDRESS): one JAX process per task,
@@ -276,7 +278,7 @@ def _time_limit(seconds: float | None):
 
 
 def _report(run: RunFolder, cfg: SweepConfig, failed: dict) -> int:
-    from . import report
+    from trgo_jax.study.analyse import report
 
     try:
         path = report.write_all(run.root, cfg)

@@ -1,4 +1,4 @@
-"""Validation of a sweep configuration (trgo_jax.study.schema; docs/experiments.md).
+"""Validation of a sweep configuration (trgo_jax.study.core.schema; docs/experiments.md).
 
 Every field is checked before any simulation runs; an error names the field, the value and what
 is allowed, so that a typo in a 4-hour sweep fails in a second, not at cell 17.
@@ -11,7 +11,7 @@ import inspect
 import math
 from typing import Any
 
-from .schema import (ALGORITHMS, BACKENDS, DEFAULT_HV_REF, PAPER_STRATEGIES, ConfigError, SourceConfig,
+from trgo_jax.study.core.schema import (ALGORITHMS, BACKENDS, DEFAULT_HV_REF, PAPER_STRATEGIES, ConfigError, SourceConfig,
                      SweepConfig, terrain_name)
 
 _TOP_KEYS = {

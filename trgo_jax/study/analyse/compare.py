@@ -8,7 +8,7 @@ algorithm, strategy) that both folders hold, and for every metric gives both med
 and a paired comparison over the seeds both hold (seed i of one folder against seed i of the
 other: they start from the same keys): the two-sided Wilcoxon signed-rank p (exact), its
 Holm-adjusted value over the whole table, A12 and Cliff's delta with its magnitude
-(trgo_jax.study.comparison.compare).
+(trgo_jax.study.analyse.comparison.compare).
 
 Two runs of one protocol with different physics are never equal seed for seed (the gaits
 diverge), so the question is whether the differences lean one way. The smallest attainable
@@ -27,10 +27,10 @@ import statistics
 import sys
 from pathlib import Path
 
-from . import integrity
-from .comparison import compare as paired
-from .stats import holm
-from .tables import ALGORITHM_LABEL, STRATEGY_LABEL, md_table
+from trgo_jax.study.core import integrity
+from trgo_jax.study.analyse.comparison import compare as paired
+from trgo_jax.study.analyse.stats import holm
+from trgo_jax.study.analyse.tables import ALGORITHM_LABEL, STRATEGY_LABEL, md_table
 
 # metrics compared, with how they read; target cells come from summary.csv, source runs from
 # their JSON history (which has no walking-only means)

@@ -26,7 +26,7 @@
 The hypervolume reference (25, 10) sits above every valid f1 = 1/Wv (< 1/(0.5 e^{-pi^2/4})
 ~= 23.6, trgo_jax.objectives) and below the failure penalty (100), so a fallen or reversed gait
 contributes exactly zero hypervolume and any walking gait with St < 10 contributes.
-trgo_jax.study.validate checks a raw mapping against it; trgo_jax.study.config reads files.
+trgo_jax.study.core.validate checks a raw mapping against it; trgo_jax.study.core.config reads files.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Costs to reach a level, over a study's cells (docs/experiments.md): runtimes to a target common
 to all strategies (the primary comparison) and the paper's Table III in both directions, each
 row paired by seed against the reference with its A/A placebo. Final quality, hypervolume at
-equal budgets and anytime curves are `trgo_jax.study.quality`'s.
+equal budgets and anytime curves are `trgo_jax.study.analyse.quality`'s.
 
 A cell is one run (terrain, algorithm, strategy, seed) as a dict: ``init_evals`` and
 ``init_wall_s`` (the initial population's simulations and seconds), ``history`` (per-generation
@@ -11,12 +11,12 @@ included), ``hv`` against the fixed per-terrain reference point, and where recor
 ``f1_mean_walking``, ``f2_mean_walking`` and ``walking_fraction``) and ``F`` (the final
 population, (N, 2): f1 = 1/Wv, f2 = St). Host code over numpy, no jit.
 
-Conventions shared by every table (`trgo_jax.study.comparison`):
+Conventions shared by every table (`trgo_jax.study.analyse.comparison`):
 
 - a strategy and the reference (Tr-GO by default) are compared seed by seed (the strategies of
   one seed share its source run): Wilcoxon signed-rank, A12, Cliff's delta, and for costs the
   TOST within ±25 % with its bootstrap interval, and the budget check;
-- costs are in one of three accountings (``view``, `trgo_jax.study.budget.VIEWS`): charged
+- costs are in one of three accountings (``view``, `trgo_jax.study.analyse.budget.VIEWS`): charged
   with the initial population, not charged, or charged with the source run's share too;
 - Holm's correction runs over the comparisons of one table (one call), per terrain by default;
   the placebo and the rows the budgets decide stay out of it;
@@ -32,11 +32,11 @@ from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
-from trgo_jax.study.budget import cost_offset, floor
-from trgo_jax.study.comparison import compare, holm_within, pairs, ratio, roles
-from trgo_jax.study.results import groups
-from trgo_jax.study.speedup import OBJECTIVES as SPEEDUP_OBJECTIVES
-from trgo_jax.study.stats import ecdf
+from trgo_jax.study.analyse.budget import cost_offset, floor
+from trgo_jax.study.analyse.comparison import compare, holm_within, pairs, ratio, roles
+from trgo_jax.study.analyse.results import groups
+from trgo_jax.study.analyse.speedup import OBJECTIVES as SPEEDUP_OBJECTIVES
+from trgo_jax.study.analyse.stats import ecdf
 
 __all__ = ["OBJECTIVES", "TARGETS", "DIRECTIONS", "paired_table3", "median_final", "fixed_target_runtimes",
            "grid_of"]
@@ -95,7 +95,7 @@ def paired_table3(cells: Sequence[dict], benchmark_generation: int, view: str = 
     For each side the first generation whose mean is <= the benchmark gives ``gens``,
     ``evals`` and ``wall_s`` (inf if never), the reference's ``ref_gens``, ``ref_evals`` and
     ``ref_wall_s``: (S,) over ``seeds`` (the reference's ``ref_seeds``), in accounting ``view``
-    (`trgo_jax.study.budget`; ``shares`` from `budget.source_shares` for "source_share").
+    (`trgo_jax.study.analyse.budget`; ``shares`` from `budget.source_shares` for "source_share").
     ``ratio_gens``, ``ratio_evals``, ``ratio_wall_s``: per seed, 1 if both are 0, inf if only
     the denominator is. ``benchmark`` (S,) is the owner's penalised mean; ``benchmark_walking``
     and ``benchmark_penalised`` (S,) the same population's walking-only mean and penalised

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import jax
 
-from .schema import ConfigError, SweepConfig, terrain_name
+from trgo_jax.study.core.schema import ConfigError, SweepConfig, terrain_name
 
 
 @dataclass(frozen=True)

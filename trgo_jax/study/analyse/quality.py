@@ -1,8 +1,8 @@
 """What the strategies' runs reach, over a study's cells (docs/experiments.md): hypervolume at equal
 charged evaluations and at the end, the final populations' quality in a normalised space, and
 anytime curves; each comparison paired by seed against the reference, with the reference's A/A
-placebo and Holm's correction over the table (`trgo_jax.study.comparison`). Cells are as in
-`trgo_jax.study.analysis`. Host code over numpy, no jit.
+placebo and Holm's correction over the table (`trgo_jax.study.analyse.comparison`). Cells are as in
+`trgo_jax.study.analyse.analysis`. Host code over numpy, no jit.
 """
 
 from __future__ import annotations
@@ -14,11 +14,11 @@ import numpy as np
 
 from trgo_jax.moea.indicators import igd_plus
 from trgo_jax.objectives import DEFAULT_PENALTY
-from trgo_jax.study.analysis import grid_of
-from trgo_jax.study.comparison import compare, holm_within, pairs
-from trgo_jax.study.fronts import normalise, normalised_hypervolume, pooled_front, pooled_reference, walking_mask
-from trgo_jax.study.results import groups, value_at_evals
-from trgo_jax.study.stats import bootstrap_band, interpolate_to_grid
+from trgo_jax.study.analyse.analysis import grid_of
+from trgo_jax.study.analyse.comparison import compare, holm_within, pairs
+from trgo_jax.study.analyse.fronts import normalise, normalised_hypervolume, pooled_front, pooled_reference, walking_mask
+from trgo_jax.study.analyse.results import groups, value_at_evals
+from trgo_jax.study.analyse.stats import bootstrap_band, interpolate_to_grid
 
 __all__ = ["hv_at_budget", "anytime_curves", "front_quality", "QUALITY_METRICS", "AT"]
 

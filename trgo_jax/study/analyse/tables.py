@@ -1,6 +1,6 @@
-"""Markdown tables of a study's cost analysis (`trgo_jax.study.analysis`: fixed targets and
+"""Markdown tables of a study's cost analysis (`trgo_jax.study.analyse.analysis`: fixed targets and
 Table III), one per terrain, and the formatting every table of the study shares
-(`trgo_jax.study.quality_tables` renders the quality analysis). Each is a table and a one-line
+(`trgo_jax.study.analyse.quality_tables` renders the quality analysis). Each is a table and a one-line
 note of how to read it.
 
 Per-seed values are summarised as median [25th, 75th percentile] over seeds, infinities (never
@@ -14,7 +14,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from trgo_jax.study.comparison import verdict
+from trgo_jax.study.analyse.comparison import verdict
 
 __all__ = ["STRATEGY_LABEL", "ALGORITHM_LABEL", "VIEW_NOTE", "quantile", "fmt_num", "fmt_mid", "md_table", "order",
            "test_cells", "equivalence_cell", "tests_note", "strategy_cell", "rows_of", "fixed_target_markdown",

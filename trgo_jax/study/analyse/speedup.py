@@ -10,7 +10,7 @@
 - Mann-Whitney U (two-sided, scipy.stats.mannwhitneyu with its exact permutation null, which
   stays correct under ties) between Tr-GO's per-seed evaluations to the benchmark and each
   other strategy's, infinity ranked above every finite value. The paired tests, effect sizes and
-  the A/A placebo are trgo_jax.study.analysis's.
+  the A/A placebo are trgo_jax.study.analyse.analysis's.
 
 Objective means include penalised (fallen or reversed) individuals at the penalty value, as a
 population mean must; so a mean falls both by walking better and by falling less.
@@ -22,8 +22,8 @@ import math
 
 import numpy as np
 
-from .results import groups
-from .tables import quantile
+from trgo_jax.study.analyse.results import groups
+from trgo_jax.study.analyse.tables import quantile
 
 OBJECTIVES = (("stability", "f2_mean", "St"), ("velocity", "f1_mean", "1/Wv"))
 

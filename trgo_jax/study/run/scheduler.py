@@ -6,11 +6,12 @@ from __future__ import annotations
 import sys
 import time
 
-from . import integrity, stop, throughput
-from .console import say
-from .grid import Unit, expand, needs_source, shard
-from .runner import Engine, Stopped
-from .schema import ConfigError
+from trgo_jax.study.core import integrity, throughput
+from trgo_jax.study.run import stop
+from trgo_jax.study.core.console import say
+from trgo_jax.study.core.grid import Unit, expand, needs_source, shard
+from trgo_jax.study.run.runner import Engine, Stopped
+from trgo_jax.study.core.schema import ConfigError
 
 
 def run_concurrently(units: list[Unit], fn, pool) -> None:
@@ -53,7 +54,7 @@ def run_sweep(engine: Engine, k: int, n: int, rerun_mode: str = "off", progress:
               concurrent: bool = True, max_batch: int | None = None) -> dict[str, str]:
     """Run shard k of n of the engine's config into its run folder (checked and prepared:
     see main). Returns {unit id: error} of failed units (empty: all done; the key STOPPED when a
-    stop was requested, trgo_jax.study.stop). A full disk stops every unit at its next
+    stop was requested, trgo_jax.study.run.stop). A full disk stops every unit at its next
     generation and raises the OSError (ENOSPC) once they have returned.
 
     concurrent (jittable backends): run the units of a phase in threads whose simulations are

@@ -25,7 +25,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from trgo_jax.study.stats import bootstrap_band, wilcoxon_paired
+from trgo_jax.study.analyse.stats import bootstrap_band, wilcoxon_paired
 
 __all__ = ["COST_MARGIN", "HV_MARGIN", "ALPHA", "Equivalence", "log_ratio", "bootstrap_interval", "tost",
            "equivalence"]

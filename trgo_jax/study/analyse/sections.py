@@ -12,10 +12,10 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from trgo_jax.objectives import DEFAULT_PENALTY
-from trgo_jax.study import analysis, quality
-from trgo_jax.study.budget import source_shares, uses_source
-from trgo_jax.study.quality_tables import anytime_markdown, front_quality_markdown, hv_budget_markdown
-from trgo_jax.study.tables import ALGORITHM_LABEL, STRATEGY_LABEL, fixed_target_markdown, fmt_num, table3_markdown
+from trgo_jax.study.analyse import analysis, quality
+from trgo_jax.study.analyse.budget import source_shares, uses_source
+from trgo_jax.study.analyse.quality_tables import anytime_markdown, front_quality_markdown, hv_budget_markdown
+from trgo_jax.study.analyse.tables import ALGORITHM_LABEL, STRATEGY_LABEL, fixed_target_markdown, fmt_num, table3_markdown
 
 __all__ = ["PARTS", "build_study", "source_note", "terrain_section"]
 

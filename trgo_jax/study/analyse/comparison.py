@@ -3,8 +3,8 @@ reports it (docs/experiments.md), and the words a comparison supports.
 
 - `compare`: the paired Wilcoxon signed-rank test (two-sided, exact for n <= 25), A12 and
   Cliff's delta; for costs and hypervolumes also the equivalence record
-  (`trgo_jax.study.equivalence`) and, for costs, whether the budgets decide the comparison
-  (`trgo_jax.study.budget.budget_decided`: then no p-value);
+  (`trgo_jax.study.analyse.equivalence`) and, for costs, whether the budgets decide the comparison
+  (`trgo_jax.study.analyse.budget.budget_decided`: then no p-value);
 - `holm_within`: Holm's correction over one table's family, placebo and budget-decided rows
   left out;
 - `pairs`: the cells of a strategy and of the reference paired by seed, or the A/A placebo's
@@ -20,9 +20,9 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from trgo_jax.study.budget import budget_decided
-from trgo_jax.study.equivalence import ALPHA, COST_MARGIN, HV_MARGIN, equivalence, log_ratio
-from trgo_jax.study.stats import a12, cliffs_delta, holm, magnitude, placebo_pairs, wilcoxon_paired
+from trgo_jax.study.analyse.budget import budget_decided
+from trgo_jax.study.analyse.equivalence import ALPHA, COST_MARGIN, HV_MARGIN, equivalence, log_ratio
+from trgo_jax.study.analyse.stats import a12, cliffs_delta, holm, magnitude, placebo_pairs, wilcoxon_paired
 
 __all__ = ["KINDS", "VERDICTS", "compare", "holm_within", "pairs", "roles", "ratio", "verdict"]
 

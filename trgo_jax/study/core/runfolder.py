@@ -10,10 +10,11 @@ from pathlib import Path
 
 import yaml
 
-from . import checkpoint, integrity
-from .console import say
-from .grid import Unit
-from .schema import ConfigError, SweepConfig
+from trgo_jax.study.run import checkpoint
+from trgo_jax.study.core import integrity
+from trgo_jax.study.core.console import say
+from trgo_jax.study.core.grid import Unit
+from trgo_jax.study.core.schema import ConfigError, SweepConfig
 
 
 # --------------------------------------------------------------------------- files
@@ -27,9 +28,9 @@ class RunFolder:
                          per-generation history (hist_*, hist_F: (G + 1, N, 2) objectives)
     checkpoints/UID.npz    the latest checkpoint of an unfinished unit
     SHA256SUMS             in the folder and in source/, cells/, checkpoints/: the SHA-256 of
-                         every file written there (trgo_jax.study.integrity)
+                         every file written there (trgo_jax.study.core.integrity)
     quarantine/            files that failed verification, moved aside (their units recompute)
-    locks/HOST__PID.json   one per running sweep (trgo_jax.study.lock)
+    locks/HOST__PID.json   one per running sweep (trgo_jax.study.core.lock)
     summary.csv, report.md, plots/*.png
     external_cells.txt     optional: target cell ids, one a line, finished and kept in another copy
                          of this run folder; they count as finished here (a study split between

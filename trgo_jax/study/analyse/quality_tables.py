@@ -1,6 +1,6 @@
-"""Markdown tables of a study's quality analysis (`trgo_jax.study.quality`): hypervolume at equal
+"""Markdown tables of a study's quality analysis (`trgo_jax.study.analyse.quality`): hypervolume at equal
 charged evaluations, anytime curves and the final populations, one per terrain, each with a
-one-line note of how to read it (formatting as in `trgo_jax.study.tables`).
+one-line note of how to read it (formatting as in `trgo_jax.study.analyse.tables`).
 """
 
 from __future__ import annotations
@@ -10,8 +10,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from trgo_jax.study.comparison import verdict
-from trgo_jax.study.tables import (ALGORITHM_LABEL, TEST_HEADER, equivalence_cell, fmt_mid, fmt_num, md_table,
+from trgo_jax.study.analyse.comparison import verdict
+from trgo_jax.study.analyse.tables import (ALGORITHM_LABEL, TEST_HEADER, equivalence_cell, fmt_mid, fmt_num, md_table,
                                    rows_of, strategy_cell, test_cells, tests_note, _label)
 
 __all__ = ["hv_budget_markdown", "anytime_markdown", "front_quality_markdown"]

@@ -1,0 +1,1 @@
+"""The study core: what both running and analysing a study build on."""

@@ -1,0 +1,1 @@
+"""Running a study into its run folder."""
