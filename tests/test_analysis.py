@@ -2,13 +2,14 @@
 cells with known answers, and the committed demo and quick run folders checked against the
 report's own Table III."""
 
+import dataclasses
 import math
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from trgo_jax.study.analyse.results import final_stats, load_cells
+from trgo_jax.study.core.cell import Cell, load_cells
 from trgo_jax.study.analyse.speedup import table3
 from trgo_jax.study.analyse import analysis, budget, comparison, stats
 
@@ -31,8 +32,8 @@ def cell(strategy, seed, f, n=10, init=None, terrain="E1", algorithm="nsga2", F=
                        f2_mean_walking=np.asarray(walking[0], np.float64),
                        walking_fraction=np.asarray(walking[1], np.float64))
     F = np.array([[1.0, 0.2], [2.0, 0.1]]) if F is None else np.asarray(F, np.float64)
-    return dict(terrain=terrain, algorithm=algorithm, strategy=strategy, seed=seed, init_evals=init,
-                init_wall_s=0.1 * init, history=history, F=F, pop={})
+    return Cell(terrain=terrain, algorithm=algorithm, strategy=strategy, seed=seed, init_evals=init,
+                init_wall_s=0.1 * init, history=history, F=F)
 
 
 def by(rows, **keys):
@@ -159,7 +160,7 @@ def test_reference_at_its_benchmark_from_generation_zero():
 
 
 def test_holm_family_is_one_terrain_by_default():
-    cells = k_slower_cells(seeds=6) + [dict(c, terrain="E2") for c in k_slower_cells(seeds=6)]
+    cells = k_slower_cells(seeds=6) + [dataclasses.replace(c, terrain="E2") for c in k_slower_cells(seeds=6)]
     rows = analysis.paired_table3(cells, BG)
     np.testing.assert_allclose([r["test"]["p_holm"] for r in rows if not r["placebo"]], 4 / 32)
     rows = analysis.paired_table3(cells, BG, family=())  # one family for the whole table
@@ -237,8 +238,8 @@ def test_budget_decided_rows_have_no_p_value_and_stay_out_of_holm():
 def test_a_censored_side_is_never_decided_by_the_budget():
     cells = budget_cells()
     for c in cells:
-        if c["strategy"] == "random" and c["seed"] == 0:
-            c["history"]["f1_mean"] = np.ones_like(c["history"]["f1_mean"])  # never reached
+        if c.strategy == "random" and c.seed == 0:
+            c.history["f1_mean"] = np.ones_like(c.history["f1_mean"])  # never reached
     rows = analysis.fixed_target_runtimes(cells, reference="random", target_fn=lambda by, key: 0.5)
     ref = by(rows, strategy="random", objective="velocity", placebo=False)
     assert ref["censored"] == 1 and ref["runtimes"][0] == math.inf
@@ -284,10 +285,10 @@ def test_source_share_view_charges_the_transfer_strategies_alone():
     cells = [c for s in range(3) for c in (cell("trgo", s, 1 / (1 + g), init=100),
                                           cell("platdata", s, 1 / (1 + g), init=100),
                                           cell("random", s, 1 / (1 + g / 2)))]
-    sources = [dict(algorithm="nsga2", seed=s, history=dict(evals=np.array([50.0, 1300.0]),
-                                                              wall_s=np.array([1.0, 26.0]))) for s in range(3)]
+    sources = [Cell(phase="source", terrain="E0", algorithm="nsga2", strategy="random", seed=s,
+                    history=dict(evals=np.array([50.0, 1300.0]), wall_s=np.array([1.0, 26.0]))) for s in range(3)]
     shares = budget.source_shares(cells, sources)
-    assert shares[("E1", "nsga2", "trgo", 0)] == (650.0, 13.0) and ("E1", "nsga2", "random", 0) not in shares
+    assert shares["E1__nsga2__trgo__s0"] == (650.0, 13.0) and "E1__nsga2__random__s0" not in shares
     rows = analysis.paired_table3(cells, BG, view="source_share", shares=shares)
     r = by(rows, strategy="random", objective="stability", placebo=False)
     np.testing.assert_allclose(r["ref_evals"], 100 + 10 * BG + 650)
@@ -305,11 +306,11 @@ def test_table3_on_committed_runs_matches_the_report(folder):
     bg = 2
     rows = analysis.paired_table3(cells, bg)
     free = analysis.paired_table3(cells, bg, view="uncharged")
-    init = {(c["terrain"], c["algorithm"], c["strategy"], c["seed"]): c["init_evals"] for c in cells}
+    init = {(c.terrain, c.algorithm, c.strategy, c.seed): c.init_evals for c in cells}
     reported = {(r["terrain"], r["algorithm"], r["strategy"], r["objective"]): r for r in table3(cells, bg)}
     placebos = [r for r in rows if r["placebo"]]
-    n_seeds = len({c["seed"] for c in cells})
-    assert len(placebos) == (0 if n_seeds < 2 else 2 * len({(c["terrain"], c["algorithm"]) for c in cells}))
+    n_seeds = len({c.seed for c in cells})
+    assert len(placebos) == (0 if n_seeds < 2 else 2 * len({(c.terrain, c.algorithm) for c in cells}))
     for r, u in zip(rows, free):
         assert (r["strategy"], r["objective"], r["seeds"]) == (u["strategy"], u["objective"], u["seeds"])
         np.testing.assert_array_equal(r["gens"], u["gens"])  # generations do not depend on the view
@@ -367,7 +368,7 @@ def test_fixed_target_custom_target_and_default_grid():
     assert r["grid"].shape == (101,) and r["grid"][0] == 0
     assert r["grid"][-1] == 70  # Tr-GO's last generation: 50 + 2 * 10
     # without Random the target is every strategy's median: here Tr-GO's own, which it reaches
-    only = analysis.fixed_target_runtimes([c for c in fixed_target_cells() if c["strategy"] == "trgo"])
+    only = analysis.fixed_target_runtimes([c for c in fixed_target_cells() if c.strategy == "trgo"])
     assert {r["strategy"] for r in only} == {"trgo"} and all(np.isfinite(r["target"]) for r in only)
 
 
@@ -376,8 +377,8 @@ def test_a_grid_without_random_still_gets_a_common_target():
     a report of a PlatData/Tr-GO-only grid is written."""
     from trgo_jax.study.analyse import analysis
 
-    h = lambda v: {"f1_mean": np.array([v + 1.0, v]), "f2_mean": np.array([v + 1.0, v])}
-    by = {"platdata": {0: {"history": h(1.0)}}, "trgo": {0: {"history": h(3.0)}}}
+    h = lambda s, k, v: cell(s, k, [v + 1.0, v])
+    by = {"platdata": {0: h("platdata", 0, 1.0)}, "trgo": {0: h("trgo", 0, 3.0)}}
     assert analysis.median_final(by, "f1_mean") == 2.0
-    by["random"] = {0: {"history": h(5.0)}, 1: {"history": h(7.0)}}
+    by["random"] = {0: h("random", 0, 5.0), 1: h("random", 1, 7.0)}
     assert analysis.median_final(by, "f1_mean") == 6.0

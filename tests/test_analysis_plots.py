@@ -7,7 +7,7 @@ import numpy as np
 from matplotlib.colors import to_rgb
 from matplotlib.image import imread
 
-from trgo_jax.study.analyse.results import load_cells
+from trgo_jax.study.core.cell import load_cells
 from test_analysis import cell, fixed_target_cells
 from trgo_jax.study.analyse import analysis, quality
 from trgo_jax.viz import analysis_plots
@@ -54,7 +54,7 @@ def test_write_analysis_plots_on_a_committed_run(tmp_path):
     runtimes = analysis.fixed_target_runtimes(cells)
     curves = quality.anytime_curves(cells, n_boot=200)
     out = analysis_plots.write_analysis_plots(tmp_path, runtimes, curves, dpi=50)
-    pairs = {(c["terrain"], c["algorithm"]) for c in cells}
+    pairs = {(c.terrain, c.algorithm) for c in cells}
     assert set(out) == {(t, a, k) for t, a in pairs for k in ("ecdf", "anytime")}
     green = np.array(to_rgb(COLORS["trgo"]))
     for (terrain, alg, kind), path in out.items():

@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 
 from trgo_jax.study.analyse import budget
+from trgo_jax.study.core.cell import Cell
 
 
 def _cell(strategy, seed, algorithm="nsga2", init=525):
-    return dict(terrain="E1", algorithm=algorithm, strategy=strategy, seed=seed, init_evals=init, init_wall_s=5.0)
+    return Cell(terrain="E1", algorithm=algorithm, strategy=strategy, seed=seed, init_evals=init, init_wall_s=5.0)
 
 
 def test_budget_decided_in_both_directions_and_not_when_censored():
@@ -25,21 +26,21 @@ def test_budget_decided_in_both_directions_and_not_when_censored():
 
 def test_source_shares_split_each_source_run_over_its_users():
     cells = [_cell(s, k, a) for s in ("random", "platdata", "trgo") for k in (0, 1) for a in ("nsga2", "mopso")]
-    src = [dict(algorithm="nsga2", seed=k, history=dict(evals=np.array([200.0, 1200.0 + k]),
-                                                        wall_s=np.array([1.0, 40.0]))) for k in (0, 1)]
+    src = [Cell(phase="source", terrain="E0", algorithm="nsga2", strategy="random", seed=k,
+                history=dict(evals=np.array([200.0, 1200.0 + k]), wall_s=np.array([1.0, 40.0]))) for k in (0, 1)]
     # both target algorithms start from NSGA-II's source run: 4 users a seed
     shares = budget.source_shares(cells, src, source_algorithm=lambda a: "nsga2")
-    assert len(shares) == 8 and shares[("E1", "mopso", "trgo", 1)] == (1201.0 / 4, 10.0)
-    assert sum(v[0] for k, v in shares.items() if k[3] == 0) == pytest.approx(1200.0)  # charged once
+    assert len(shares) == 8 and shares["E1__mopso__trgo__s1"] == (1201.0 / 4, 10.0)
+    assert sum(v[0] for k, v in shares.items() if k.endswith("__s0")) == pytest.approx(1200.0)  # charged once
     # each algorithm its own source: MOPSO's is missing, its share unknown
     own = budget.source_shares(cells, src)
-    assert own[("E1", "nsga2", "platdata", 0)] == (600.0, 20.0)
-    assert all(math.isnan(v[0]) for k, v in own.items() if k[1] == "mopso")
+    assert own["E1__nsga2__platdata__s0"] == (600.0, 20.0)
+    assert all(math.isnan(v[0]) for k, v in own.items() if "__mopso__" in k)
 
 
 def test_cost_offsets_and_floors():
     t, r = _cell("trgo", 0), _cell("random", 0, init=50)
-    shares = {budget.cell_id(t): (160.0, 2.0)}
+    shares = {t.id: (160.0, 2.0)}
     assert budget.cost_offset(t, "charged") == (0.0, 0.0)
     assert budget.cost_offset(t, "uncharged") == (-525.0, -5.0)
     assert budget.cost_offset(t, "source_share", shares) == (160.0, 2.0)

@@ -2,14 +2,14 @@
 and final-front quality on synthetic cells with known answers, and on a committed run folder."""
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from test_analysis import RESULTS, by, cell
 from trgo_jax.study.analyse import comparison, fronts, quality, results
-from trgo_jax.study.analyse.results import final_stats, load_cells
+from trgo_jax.study.analyse.results import final_stats
+from trgo_jax.study.core.cell import load_cells
 
 
 # --------------------------------------------------------------------------- equal budgets
@@ -83,17 +83,17 @@ def test_anytime_curves_median_band_and_the_end_of_a_run():
 def test_anytime_curves_on_a_committed_run():
     cells = load_cells(RESULTS / "quick")
     rows = quality.anytime_curves(cells, key="f1_mean", n_boot=200)
-    assert len(rows) == len({(c["terrain"], c["algorithm"], c["strategy"]) for c in cells})
+    assert len(rows) == len({(c.terrain, c.algorithm, c.strategy) for c in cells})
     for r in rows:
         group = list(results.groups(cells)[(r["terrain"], r["algorithm"])][r["strategy"]].values())
-        last = max(c["history"]["evals"][-1] for c in group)
-        first = min(c["history"]["evals"][0] for c in group)
+        last = max(c.history["evals"][-1] for c in group)
+        first = min(c.history["evals"][0] for c in group)
         g = r["grid"]
         assert np.all(np.isnan(r["median"][(g < first) | (g > last)]))
         # at the last grid point within every seed's run, the median of their last values
-        end = g[g <= min(c["history"]["evals"][-1] for c in group)][-1]
+        end = g[g <= min(c.history["evals"][-1] for c in group)][-1]
         i = int(np.flatnonzero(g == end)[0])
-        vals = [c["history"]["f1_mean"][np.searchsorted(c["history"]["evals"], end, side="right") - 1]
+        vals = [c.history["f1_mean"][np.searchsorted(c.history["evals"], end, side="right") - 1]
                 for c in group]
         assert r["median"][i] == pytest.approx(np.median(vals))
 
@@ -156,7 +156,7 @@ def test_front_quality_on_a_committed_run():
     cells = load_cells(RESULTS / "quick")
     rows = quality.front_quality(cells, penalty=100.0)
     for (terrain, alg), by_s in results.groups(cells).items():
-        pops = [c["F"] for seeds in by_s.values() for c in seeds.values()]
+        pops = [c.F for seeds in by_s.values() for c in seeds.values()]
         ideal, nadir = fronts.pooled_reference(pops, 100.0)
         best = fronts.normalised_hypervolume(fronts.pooled_front(pops, 100.0), ideal, nadir)
         for r in [r for r in rows if (r["terrain"], r["algorithm"]) == (terrain, alg) and not r["placebo"]]:

@@ -1,6 +1,7 @@
 """Table III statistics, summary CSV and report of trgo_jax.study (report, speedup, results) on hand-built histories."""
 
 import csv
+import dataclasses
 import math
 
 import numpy as np
@@ -10,7 +11,9 @@ from hypothesis import strategies as st
 
 from trgo_jax.study.analyse import paper as pt
 from trgo_jax.study.core import provenance
-from trgo_jax.study.analyse import report, results, speedup, tables
+from trgo_jax.study.analyse import report, speedup, tables
+from trgo_jax.study.core import cell
+from trgo_jax.study.core.cell import Cell
 from trgo_jax.study.core.schema import PAPER_STRATEGIES
 
 
@@ -22,13 +25,13 @@ def _hist(f1, f2, evals0=10, per_gen=5, wall_per_gen=0.5):
             "success_rate": np.zeros(n)}
 
 
-def _cell(strategy, seed, f1, f2, evals0=10, terrain="E1", alg="nsga2"):
+def _cell(strategy, seed, f1, f2, evals0=10, terrain="E1", alg="nsga2", **provenance):
     F = np.array([[3.0, 0.5], [2.0, 0.7], [100.0, 100.0]])
-    return {"terrain": terrain, "algorithm": alg, "strategy": strategy, "seed": seed,
-            "history": _hist(f1, f2, evals0), "F": F, "X": np.zeros((3, 54)),
-            "init_evals": evals0, "init_wall_s": 1.0, "backend": "native",
-            "pop": {"wv": np.array([0.3, 0.5, -1.0]), "fell": np.array([False, False, True]),
-                    "reversed": np.array([False, False, False]), "success": np.array([True, False, False])}}
+    return Cell(terrain=terrain, algorithm=alg, strategy=strategy, seed=seed,
+                history=_hist(f1, f2, evals0), F=F, X=np.zeros((3, 54)),
+                init_evals=evals0, init_wall_s=1.0, backend="native", **provenance,
+                pop={"wv": np.array([0.3, 0.5, -1.0]), "fell": np.array([False, False, True]),
+                     "reversed": np.array([False, False, False]), "success": np.array([True, False, False])})
 
 
 def test_quantile_with_infinities():
@@ -106,15 +109,15 @@ def test_generations_ratio_when_trgo_starts_at_the_benchmark():
 
 
 def test_computed_on_and_code_count_every_segment():
-    one = {"machine": "A", "code": "c1"}
-    moved = {"machine": "B", "code": "c2", "segments": [
+    one = _cell("trgo", 0, [1.0], [1.0], machine="A", code="c1")
+    moved = _cell("trgo", 1, [1.0], [1.0], machine="B", code="c2", segments=(
         {"from": -1, "to": 40, "code": None, "machine": None},
         {"from": 40, "to": 70, "code": "c1", "machine": "A"},
-        {"from": 70, "to": 100, "code": "c2", "machine": "B"}]}
+        {"from": 70, "to": 100, "code": "c2", "machine": "B"}))
     assert provenance.provenance(one, "machine") == ["A"]
     assert provenance.provenance(moved, "machine") == ["A", "B", "not recorded"]
     assert provenance.provenance(moved, "code") == ["c1", "c2", "not recorded"]
-    assert provenance.provenance({}, "code") == ["not recorded"]
+    assert provenance.provenance(_cell("trgo", 2, [1.0], [1.0]), "code") == ["not recorded"]
     assert provenance.computed_on([one, moved, one]) == "A (2); A + B + not recorded (1)"
 
 
@@ -168,11 +171,11 @@ def test_report_with_the_paired_analysis(tmp_path, walking):
         cells.append(_cell("trgo", seed, [10, 8, 6, 5, 4, 4, 4], [2, 1.5, 1.0, 1, 1, 1, 1], evals0=30))
         cells.append(_cell("random", seed, [20, 15, 12, 10, 8, 7, 6], [3, 3, 2, 2, 1.2, 0.9, 0.8]))
         src = _cell("random", seed, [5] * 9, [1] * 9, terrain="E0")  # 10 + 8 * 5 = 50 evaluations
-        sources.append(dict(src, phase="source"))
+        sources.append(dataclasses.replace(src, phase="source"))
     if walking:
         for c in cells:
-            n = len(c["history"]["gen"])
-            c["history"].update(f1_mean_walking=np.full(n, 2.5), f2_mean_walking=np.full(n, 0.6),
+            n = len(c.history["gen"])
+            c.history.update(f1_mean_walking=np.full(n, 2.5), f2_mean_walking=np.full(n, 0.6),
                                 walking_fraction=np.full(n, 0.8))
     study = sections.build_study(cells, 2, 100.0, sources=sources, source_algorithm=cfg.source_algorithm, n_boot=100)
     text = report.write_report(tmp_path, cfg, cells, sources, speedup.table3(cells, 2), {}, study=study).read_text()
@@ -212,7 +215,7 @@ def test_beside_the_paper_tables():
         for s in PAPER_STRATEGIES:
             c = _cell(s, seed, [5] * 4, [1] * 4, terrain="E2_h0.8")
             if s != "random":  # PlatData's and Tr-GO's final populations all fall here
-                c["pop"] = dict(c["pop"], fell=np.ones(3, bool))
+                c = dataclasses.replace(c, pop=dict(c.pop, fell=np.ones(3, bool)))
             cells.append(c)
     rows = speedup.table3(cells, benchmark_generation=2)
     text = "\n".join(pt.beside_the_paper(cells, rows, 100.0))
@@ -222,7 +225,7 @@ def test_beside_the_paper_tables():
     assert "vs PlatData" not in text  # no PlatData cells on E1
     # the walking individuals of _cell's population: F rows (3, 0.5) and (2, 0.7)
     assert "| rocks, height 0.8 | E2_h0.8 | 43.33 / -1 / -1 | 0.6 / -1 / -1 | 4.45 / -1 / -1 | 2.5 / -1 / -1 |" in text
-    assert pt.beside_the_paper([c for c in cells if c["terrain"] == "E5"], [], 100.0) == []
+    assert pt.beside_the_paper([c for c in cells if c.terrain == "E5"], [], 100.0) == []
 
 
 @settings(max_examples=40, deadline=None)
@@ -237,7 +240,7 @@ def test_final_population_json_round_trip_is_exact(n, seed):
     if n:
         F[0, 0], wv[-1] = np.inf, np.nan
     pop = {"fell": rng.random(n) < 0.5, "reversed": rng.random(n) < 0.5, "wv": wv}
-    F2, pop2 = results.final_from_json(json.loads(json.dumps(results.final_to_json(F, pop))))
+    F2, pop2 = cell.final_from_json(json.loads(json.dumps(cell.final_to_json(F, pop))))
     assert F2.dtype == np.float32 and F2.shape == (n, 2) and np.array_equal(F2, F)
     assert pop2["wv"].dtype == np.float64 and np.array_equal(pop2["wv"], wv, equal_nan=True)
     assert all(pop2[k].dtype == bool and np.array_equal(pop2[k], pop[k]) for k in ("fell", "reversed"))

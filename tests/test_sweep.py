@@ -158,11 +158,13 @@ def test_shards_partition_the_grid(n_t, n_a, n_s, n_seeds, n_shards, batch, same
 
 
 def test_keys_depend_on_cell_identity_only():
-    k = grid.cell_key(3, "target", "E1", "nsga2", "trgo")
-    assert np.array_equal(k, grid.cell_key(3, "target", "terrains/E1.yaml", "nsga2", "trgo"))
-    others = [grid.cell_key(4, "target", "E1", "nsga2", "trgo"), grid.cell_key(3, "target", "E2", "nsga2", "trgo"),
-              grid.cell_key(3, "target", "E1", "mopso", "trgo"), grid.cell_key(3, "target", "E1", "nsga2", "random"),
-              grid.cell_key(3, "source", "E1", "nsga2", "trgo")]
+    key = lambda seed, *identity: grid.cell_key(grid.Unit(*identity, (seed,)), seed)  # noqa: E731
+    k = key(3, "target", "E1", "nsga2", "trgo")
+    assert np.array_equal(k, key(3, "target", "terrains/E1.yaml", "nsga2", "trgo"))
+    assert np.array_equal(k, grid.cell_key(grid.Unit("target", "E1", "nsga2", "trgo", (1, 3)), 3))  # seeds batched
+    others = [key(4, "target", "E1", "nsga2", "trgo"), key(3, "target", "E2", "nsga2", "trgo"),
+              key(3, "target", "E1", "mopso", "trgo"), key(3, "target", "E1", "nsga2", "random"),
+              key(3, "source", "E1", "nsga2", "trgo")]
     assert all(not np.array_equal(k, o) for o in others)
     assert grid.stable_hash("target", "E1") == 0x7FFFFFFF & __import__("zlib").crc32(b"target|E1")
     assert np.array_equal(jax.random.key_data(jax.random.wrap_key_data(k)), k)

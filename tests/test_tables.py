@@ -144,7 +144,7 @@ def test_front_quality_markdown_cells():
 def test_terrain_section_of_a_committed_run(tmp_path):
     from pathlib import Path
 
-    from trgo_jax.study.analyse.results import load_cells
+    from trgo_jax.study.core.cell import load_cells
     from trgo_jax.viz.analysis_plots import write_analysis_plots
 
     root = Path(__file__).resolve().parents[1] / "experiments" / "results" / "quick"

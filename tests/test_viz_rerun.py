@@ -10,12 +10,14 @@ import numpy as np
 import pytest
 import rerun as rr
 import yaml
+
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from trgo_jax import terrains
 from trgo_jax.robots import hexapod
 from trgo_jax.moea import indicators
+from trgo_jax.study.core.cell import read_cell
 from trgo_jax.viz import replay
 from trgo_jax.viz.rerun_sink import RerunSink, cell_path, parse_mode
 
@@ -385,33 +387,34 @@ def test_sweep_streams_to_a_recording_that_matches_its_result_files(tmp_path):
     assert len(files) == 3  # the source run and two target cells
     walked = 0
     for f in files:
-        cell = replay.read_cell(f)
-        src = cell.info["phase"] == "source"
+        cell = read_cell(f)
+        path = replay.entity_path(cell)
+        src = cell.phase == "source"
         G = TINY_SWEEP["source"]["generations"] if src else TINY_SWEEP["generations"]
         hist = json.loads(f.with_suffix(".json").read_text())["history"]
         for m in ("f1_mean", "f2_mean", "hv", "success_rate", "evals"):
-            d = data[f"/curves/{m}/{cell.path}"]
+            d = data[f"/curves/{m}/{path}"]
             assert d["generation"] == list(range(G + 1)) == hist["gen"]
             assert np.allclose([v[0] for v in d["Scalars:scalars"]], hist[m])
-        front = data[f"/fronts/{cell.path}/front"]
+        front = data[f"/fronts/{path}/front"]
         assert front["generation"] == list(range(G + 1))
-        F = np.asarray(cell.arrays["F"], np.float64)
-        ok = (F < cell.info["penalty"]).all(axis=1)
+        F = np.asarray(cell.F, np.float64)
+        ok = (F < cell.penalty).all(axis=1)
         assert np.allclose(front["Points2D:positions"][-1], F[first_front(F) & ok][:, ::-1], rtol=1e-6)
-        hist_F = cell.arrays["hist_F"]
+        hist_F = cell.hist_F
         for g in range(G + 1):
             Fg = np.asarray(hist_F[g], np.float64)
-            okg = (Fg < cell.info["penalty"]).all(axis=1)
+            okg = (Fg < cell.penalty).all(axis=1)
             assert np.allclose(front["Points2D:positions"][g], Fg[first_front(Fg) & okg][:, ::-1],
                                rtol=1e-6)
         # The best gait's torso path: re-simulated from the result file, it is what was logged.
         best = replay.best_index(cell)
         if best is not None:
-            strip = np.asarray(data[f"/world/{cell.path}/trajectory:static"]["LineStrips3D:strips"][0][0])
-            pos, _, _ = replay.gait_trajectory(terrains.load(cell.info["terrain"]), cell.arrays["X"][best],
+            strip = np.asarray(data[f"/world/{path}/trajectory:static"]["LineStrips3D:strips"][0][0])
+            pos, _, _ = replay.gait_trajectory(terrains.load(cell.terrain), cell.X[best],
                                                **TINY_SWEEP.get("simulation", {}))
             assert np.allclose(strip, pos, atol=1e-5)
-            assert f"/world/{cell.path}/torso" in data
+            assert f"/world/{path}/torso" in data
             walked += 1
     assert walked >= 1
     assert {"/world/E0/terrain:static", "/world/E1/terrain:static"} <= set(data)

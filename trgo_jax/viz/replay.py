@@ -11,18 +11,16 @@ metrics) and logs, per cell, what the live ``--rerun`` sink logs: every ``hist_*
 ``generation`` timeline (the same values, so a replay and a live recording agree), the front of
 each generation when the file stores ``hist_F (G + 1, N, 2)`` (else only the final population's,
 at the last generation), the terrain mesh, and the best gait: the successful individual with the
-lowest f1 (fastest), else the lowest f1 under the penalty. Its torso trajectory is read from the
-file (``best_pos (T, 3)``, ``best_quat (T, 4)`` wxyz, ``best_dt``) when present; otherwise one
-episode of that stored gait is simulated with C MuJoCo (~0.2 s; ``--no-gait`` skips it).
+lowest f1 (fastest), else the lowest f1 under the penalty, whose torso trajectory is one episode
+of that stored gait simulated with C MuJoCo (~0.2 s; ``--no-gait`` skips it). The files are read
+as trgo_jax.study.core.cell reads them.
 """
 
 from __future__ import annotations
 
 import argparse
 import fnmatch
-import json
 import sys
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -31,36 +29,14 @@ import yaml
 from trgo_jax.objectives import DEFAULT_PENALTY
 from trgo_jax.viz.rerun_sink import RerunSink, ViewerUnavailable, cell_path, parse_mode
 
-from trgo_jax.study.core import integrity
+from trgo_jax.study.core.cell import Cell, read_cell, verified
 from trgo_jax.study.run import stop
 
 
-@dataclass(frozen=True)
-class Cell:
-    """One stored result file: its entity path, metadata and arrays (all numpy)."""
-
-    path: str  # TERRAIN/ALGORITHM/STRATEGY/sSEED, as the sweep logs it
-    file: Path
-    info: dict
-    arrays: dict
-
-    @property
-    def generations(self) -> np.ndarray:
-        return np.asarray(self.arrays["hist_gen"], np.int64)
-
-    def history(self) -> dict[str, np.ndarray]:
-        """metric -> (G + 1,) values per generation (``hist_gen`` excluded)."""
-        return {k[5:]: np.asarray(v) for k, v in self.arrays.items()
-                if k.startswith("hist_") and k not in ("hist_gen", "hist_F")}
-
-
-def read_cell(file: Path) -> Cell:
-    with np.load(file) as z:
-        arrays = {k: z[k] for k in z.files}
-    info = json.loads(str(arrays.pop("info")))
-    strategy = "source" if info.get("phase") == "source" else info["strategy"]
-    return Cell(cell_path(info["terrain"], info["algorithm"], strategy, info["seed"]), file, info,
-                arrays)
+def entity_path(cell: Cell) -> str:
+    """TERRAIN/ALGORITHM/STRATEGY/sSEED, the cell's path as the sweep logs it (a source run's
+    strategy reads "source")."""
+    return cell_path(cell.terrain, cell.algorithm, "source" if cell.phase == "source" else cell.strategy, cell.seed)
 
 
 def find_cells(run_dir: Path, patterns: list[str] | None = None) -> list[Cell]:
@@ -72,32 +48,30 @@ def find_cells(run_dir: Path, patterns: list[str] | None = None) -> list[Cell]:
     if not files:
         raise FileNotFoundError(f"no result files under {run_dir}/source or {run_dir}/cells "
                                 f"(is this a sweep run folder?)")
-    good = []
-    for f in files:
-        problem = integrity.verify(f, record=False)
-        if problem is None:
-            good.append(f)
-        else:
-            print(f"skipped {f.relative_to(run_dir)}, which {problem} (a sweep on this folder recomputes it)",
-                  file=sys.stderr)
-    files = good
-    cells = [read_cell(f) for f in files]
+    skipped: list = []
+    every = [read_cell(f) for f in verified(run_dir, files, skipped)]
+    for name, problem in skipped:
+        print(f"skipped {name}, which {problem} (a sweep on this folder recomputes it)", file=sys.stderr)
+    cells = every
     if patterns:
-        cells = [c for c in cells if any(fnmatch.fnmatch(c.path, p) or fnmatch.fnmatch(c.file.stem, p)
+        cells = [c for c in every if any(fnmatch.fnmatch(entity_path(c), p) or fnmatch.fnmatch(c.file.stem, p)
                                          for p in patterns)]
         if not cells:
-            raise ValueError(f"no cell matches {patterns}; cells: "
-                             f"{', '.join(read_cell(f).path for f in files)}")
+            raise ValueError(f"no cell matches {patterns}; cells: {', '.join(entity_path(c) for c in every)}")
     return cells
+
+
+def _penalty(cell: Cell) -> float:
+    """The cell's failure penalty (the evaluator's default where it does not record one)."""
+    return float(DEFAULT_PENALTY if cell.penalty is None else cell.penalty)
 
 
 def best_index(cell: Cell) -> int | None:
     """Row of the best gait of the final population: the fastest (lowest f1) successful one,
     else the fastest under the penalty; None if every row failed."""
-    F = np.asarray(cell.arrays["F"], np.float64)
-    penalty = float(cell.info.get("penalty", DEFAULT_PENALTY))
-    ok = np.isfinite(F).all(axis=1) & (F < penalty).all(axis=1)
-    success = np.asarray(cell.arrays.get("pop_success", np.zeros(len(F), bool)), bool) & ok
+    F = np.asarray(cell.F, np.float64)
+    ok = np.isfinite(F).all(axis=1) & (F < _penalty(cell)).all(axis=1)
+    success = np.asarray(cell.pop.get("success", np.zeros(len(F), bool)), bool) & ok
     pool = success if success.any() else ok
     if not pool.any():
         return None
@@ -132,36 +106,30 @@ def replay(run_dir: Path, sink: RerunSink, patterns: list[str] | None = None,
     cfg = yaml.safe_load(cfg_file.read_text()) if cfg_file.exists() else {}
     sim_kwargs = dict(cfg.get("simulation") or {})
     cells = find_cells(run_dir, patterns)
-    sink.penalty = float(cells[0].info.get("penalty", DEFAULT_PENALTY))  # the run's, as the live sink had it
+    sink.penalty = _penalty(cells[0])  # the run's, as the live sink had it
     done = []
     for cell in cells:
         if stop.requested():
             break
         done.append(cell)
-        terrain = terrains.load(cell.info["terrain"])
-        sink.log_terrain(cell.path, terrain)
-        ref = cell.info.get("hv_ref")
-        hist, gens = cell.history(), cell.generations
-        hist_F = cell.arrays.get("hist_F")
+        path = entity_path(cell)
+        terrain = terrains.load(cell.terrain)
+        sink.log_terrain(path, terrain)
+        gens = np.asarray(cell.history["gen"], np.int64)
+        hist = {k: np.asarray(v) for k, v in cell.history.items() if k != "gen"}
         for i, g in enumerate(gens):
             metrics = {k: v[i] for k, v in hist.items()}
-            if hist_F is not None:
-                F = hist_F[i]
+            if cell.hist_F is not None:
+                F = cell.hist_F[i]
             elif i == len(gens) - 1:
-                F = cell.arrays["F"]
+                F = cell.F
             else:
                 F = None
-            sink.log_generation(cell.path, int(g), F, None, metrics, ref=ref)  # sink ranks F
+            sink.log_generation(path, int(g), F, None, metrics, ref=cell.hv_ref)  # sink ranks F
         best = best_index(cell)
-        if best is None:
-            continue
-        if "best_pos" in cell.arrays:
-            pos, quat, dt = cell.arrays["best_pos"], cell.arrays["best_quat"], float(cell.arrays["best_dt"])
-        elif simulate:
-            pos, quat, dt = gait_trajectory(terrain, cell.arrays["X"][best], robot=cfg.get("robot", "hexapod"), **sim_kwargs)
-        else:
-            continue
-        sink.log_trajectory(cell.path, pos, quat, dt)
+        if best is not None and simulate:
+            pos, quat, dt = gait_trajectory(terrain, cell.X[best], robot=cfg.get("robot", "hexapod"), **sim_kwargs)
+            sink.log_trajectory(path, pos, quat, dt)
     return done
 
 

@@ -3,7 +3,7 @@ to all strategies (the primary comparison) and the paper's Table III in both dir
 row paired by seed against the reference with its A/A placebo. Final quality, hypervolume at
 equal budgets and anytime curves are `trgo_jax.study.analyse.quality`'s.
 
-A cell is one run (terrain, algorithm, strategy, seed) as a dict: ``init_evals`` and
+A cell is one run (terrain, algorithm, strategy, seed), a `trgo_jax.study.core.cell.Cell`: ``init_evals`` and
 ``init_wall_s`` (the initial population's simulations and seconds), ``history`` (per-generation
 arrays, generation 0 = the initial population: ``gen``, ``evals`` and ``wall_s`` cumulative and
 charged with the initial population, the population means ``f1_mean`` and ``f2_mean`` (penalty
@@ -37,6 +37,7 @@ from trgo_jax.study.analyse.comparison import compare, holm_within, pairs, ratio
 from trgo_jax.study.analyse.results import groups
 from trgo_jax.study.analyse.speedup import OBJECTIVES as SPEEDUP_OBJECTIVES
 from trgo_jax.study.analyse.stats import ecdf
+from trgo_jax.study.core.cell import Cell
 
 __all__ = ["OBJECTIVES", "TARGETS", "DIRECTIONS", "paired_table3", "median_final", "fixed_target_runtimes",
            "grid_of"]
@@ -56,19 +57,19 @@ def _first(values, level: float, sense: str = "min") -> int | None:
     return int(hit[0]) if hit.size else None
 
 
-def _cost(cell: dict, g: int | None, view: str, shares) -> tuple[float, float, float]:
+def _cost(cell: Cell, g: int | None, view: str, shares) -> tuple[float, float, float]:
     """(generation, evaluations, wall s) of generation index g in `view`; inf where g is None."""
     if g is None:
         return math.inf, math.inf, math.inf
-    h = cell["history"]
+    h = cell.history
     ev, wall = cost_offset(cell, view, shares)
     return float(h["gen"][g]), float(h["evals"][g]) + ev, float(h["wall_s"][g]) + wall
 
 
-def _walking(cell: dict, key: str, g: int | None) -> tuple[float, float]:
+def _walking(cell: Cell, key: str, g: int | None) -> tuple[float, float]:
     """(walking-only mean of the objective, penalised share) of the population at generation
     index g; NaN where g is None or the history does not record them."""
-    h = cell["history"]
+    h = cell.history
     wk = _WALKING.get(key)
     if g is None or wk not in h or "walking_fraction" not in h:
         return math.nan, math.nan
@@ -77,7 +78,7 @@ def _walking(cell: dict, key: str, g: int | None) -> tuple[float, float]:
 
 # --------------------------------------------------------------------------- Table III
 
-def paired_table3(cells: Sequence[dict], benchmark_generation: int, view: str = "charged",
+def paired_table3(cells: Sequence[Cell], benchmark_generation: int, view: str = "charged",
                   reference: str = "trgo", placebo: str | None = None, directions: Sequence[str] = ("paper",),
                   shares: Mapping | None = None, family: Sequence[str] = ("terrain",),
                   n_boot: int = 2000, seed: int = 0) -> list[dict]:
@@ -114,15 +115,15 @@ def paired_table3(cells: Sequence[dict], benchmark_generation: int, view: str = 
                     if pr is None:
                         continue
                     owner = pr[1] if direction == "paper" else pr[0]
-                    g_bench = [min(benchmark_generation, len(c["history"][key]) - 1) for c in owner]
-                    bench = np.array([c["history"][key][g] for c, g in zip(owner, g_bench)], np.float64)
+                    g_bench = [min(benchmark_generation, len(c.history[key]) - 1) for c in owner]
+                    bench = np.array([c.history[key][g] for c, g in zip(owner, g_bench)], np.float64)
                     walk = np.array([_walking(c, key, g) for c, g in zip(owner, g_bench)], np.float64)
-                    got = np.array([[_cost(c, _first(c["history"][key], b), view, shares) for c, b in zip(side, bench)]
+                    got = np.array([[_cost(c, _first(c.history[key], b), view, shares) for c, b in zip(side, bench)]
                                     for side in pr], np.float64)  # (2, S, 3): gens, evals, wall_s
                     num, den = (0, 1) if direction == "paper" else (1, 0)
                     r = dict(terrain=terrain, algorithm=alg, objective=obj, direction=direction, strategy=strategy,
-                             placebo=is_placebo, view=view, seeds=[c["seed"] for c in pr[0]],
-                             ref_seeds=[c["seed"] for c in pr[1]], benchmark=bench,
+                             placebo=is_placebo, view=view, seeds=[c.seed for c in pr[0]],
+                             ref_seeds=[c.seed for c in pr[1]], benchmark=bench,
                              benchmark_walking=walk[:, 0], benchmark_penalised=walk[:, 1])
                     for i, m in enumerate(("gens", "evals", "wall_s")):
                         r[m], r["ref_" + m] = got[0, :, i], got[1, :, i]
@@ -145,18 +146,18 @@ def median_final(by_strategy: dict[str, dict[int, dict]], key: str, strategy: st
     seeds instead."""
     seeds = by_strategy.get(strategy)
     cells = list(seeds.values()) if seeds else [c for s in by_strategy.values() for c in s.values()]
-    return float(np.median([c["history"][key][-1] for c in cells]))
+    return float(np.median([c.history[key][-1] for c in cells]))
 
 
 def grid_of(by: dict, grid=None, n_grid: int = 101) -> np.ndarray:
     """Budgets (B,): `grid`, or n_grid points from 0 to the largest final charged evaluations."""
     if grid is not None:
         return np.asarray(grid, np.float64)
-    top = max(float(c["history"]["evals"][-1]) for seeds in by.values() for c in seeds.values())
+    top = max(float(c.history["evals"][-1]) for seeds in by.values() for c in seeds.values())
     return np.linspace(0.0, top, n_grid)
 
 
-def fixed_target_runtimes(cells: Sequence[dict], target_fn: Callable[[dict, str], float] = median_final,
+def fixed_target_runtimes(cells: Sequence[Cell], target_fn: Callable[[dict, str], float] = median_final,
                           grid=None, n_grid: int = 101, reference: str = "trgo", placebo: str | None = None,
                           view: str = "charged", shares: Mapping | None = None,
                           family: Sequence[str] = ("terrain",), n_boot: int = 2000, seed: int = 0) -> list[dict]:
@@ -183,7 +184,7 @@ def fixed_target_runtimes(cells: Sequence[dict], target_fn: Callable[[dict, str]
         g = grid_of(by, grid, n_grid)
         for obj, key, sense in TARGETS:
             target = float(target_fn(by, key))
-            hit = {s: {k: _first(c["history"][key], target, sense) for k, c in seeds.items()}
+            hit = {s: {k: _first(c.history[key], target, sense) for k, c in seeds.items()}
                    for s, seeds in by.items()}
             rt = {s: {k: _cost(c, hit[s][k], view, shares)[1] for k, c in seeds.items()} for s, seeds in by.items()}
             base = dict(terrain=terrain, algorithm=alg, objective=obj, sense=sense, target=target, view=view, grid=g)
@@ -193,7 +194,7 @@ def fixed_target_runtimes(cells: Sequence[dict], target_fn: Callable[[dict, str]
                 test = None
                 pr = pairs(by, s, reference, False)
                 if pr is not None:
-                    test = compare([rt[s][c["seed"]] for c in pr[0]], [rt[reference][c["seed"]] for c in pr[1]],
+                    test = compare([rt[s][c.seed] for c in pr[0]], [rt[reference][c.seed] for c in pr[1]],
                                    kind="cost", names=(s, reference), n_boot=n_boot, seed=seed,
                                    floors=(floor(pr[0], view, shares), floor(pr[1], view, shares)))
                 rows.append(dict(base, strategy=s, placebo=False, seeds=list(seeds), runtimes=r,
@@ -203,9 +204,9 @@ def fixed_target_runtimes(cells: Sequence[dict], target_fn: Callable[[dict, str]
             pr = pairs(by, s, reference, True)
             if pr is not None:
                 fl = floor(pr[0], view, shares)
-                test = compare([rt[s][c["seed"]] for c in pr[0]], [rt[s][c["seed"]] for c in pr[1]], kind="cost",
+                test = compare([rt[s][c.seed] for c in pr[0]], [rt[s][c.seed] for c in pr[1]], kind="cost",
                                floors=(fl, fl), names=(f"{s} i", f"{s} i+1"), n_boot=n_boot, seed=seed)
-                rows.append(dict(base, strategy=s, placebo=True, seeds=[c["seed"] for c in pr[0]], runtimes=None,
+                rows.append(dict(base, strategy=s, placebo=True, seeds=[c.seed for c in pr[0]], runtimes=None,
                                  censored=None, walking_at_target=None, penalised_at_target=None, ecdf=None,
                                  test=test))
     holm_within(rows, family, lambda r: [r["test"]])

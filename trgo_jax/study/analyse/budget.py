@@ -26,7 +26,9 @@ from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
-__all__ = ["VIEWS", "uses_source", "cell_id", "source_shares", "cost_offset", "floor", "budget_decided"]
+from trgo_jax.study.core.cell import Cell
+
+__all__ = ["VIEWS", "uses_source", "source_shares", "cost_offset", "floor", "budget_decided"]
 
 VIEWS = ("charged", "uncharged", "source_share")
 
@@ -37,53 +39,49 @@ def uses_source(strategy: str) -> bool:
     return strategy != "random"
 
 
-def cell_id(cell: dict) -> tuple:
-    return cell["terrain"], cell["algorithm"], cell["strategy"], cell["seed"]
-
-
-def source_shares(cells: Sequence[dict], sources: Sequence[dict],
+def source_shares(cells: Sequence[Cell], sources: Sequence[Cell],
                   source_algorithm: Callable[[str], str] | None = None) -> dict[tuple, tuple[float, float]]:
-    """``cell_id`` -> (evaluations, wall seconds) of the source run's share, for each target cell
+    """Cell id -> (evaluations, wall seconds) of the source run's share, for each target cell
     that uses a source run (`uses_source`).
 
-    sources: source runs as `results.load_cells(root, "source")` gives them (``algorithm``,
+    sources: source runs as `cell.load_cells(root, "source")` gives them (``algorithm``,
     ``seed``, ``history`` with cumulative ``evals`` and ``wall_s``); source_algorithm: the
     algorithm whose source run a target algorithm's cells start from (the config's
     ``source_algorithm``; default: the same algorithm). A cell whose source run is not among
     `sources` gets (NaN, NaN): its share is unknown.
     """
     src_of = source_algorithm or (lambda a: a)
-    cost = {(s["algorithm"], s["seed"]): (float(s["history"]["evals"][-1]), float(s["history"]["wall_s"][-1]))
+    cost = {(s.algorithm, s.seed): (float(s.history["evals"][-1]), float(s.history["wall_s"][-1]))
             for s in sources}
-    users = [c for c in cells if uses_source(c["strategy"])]
-    count = Counter((src_of(c["algorithm"]), c["seed"]) for c in users)
+    users = [c for c in cells if uses_source(c.strategy)]
+    count = Counter((src_of(c.algorithm), c.seed) for c in users)
     out = {}
     for c in users:
-        k = (src_of(c["algorithm"]), c["seed"])
+        k = (src_of(c.algorithm), c.seed)
         ev, wall = cost.get(k, (math.nan, math.nan))
-        out[cell_id(c)] = (ev / count[k], wall / count[k])
+        out[c.id] = (ev / count[k], wall / count[k])
     return out
 
 
-def cost_offset(cell: dict, view: str, shares: Mapping | None = None) -> tuple[float, float]:
+def cost_offset(cell: Cell, view: str, shares: Mapping | None = None) -> tuple[float, float]:
     """(evaluations, wall seconds) to add to a cell's charged history in `view` (``VIEWS``)."""
     if view == "charged":
         return 0.0, 0.0
     if view == "uncharged":
-        return -float(cell["init_evals"]), -float(cell["init_wall_s"])
+        return -float(cell.init_evals), -float(cell.init_wall_s)
     if view == "source_share":
         if shares is None:
             raise ValueError("view 'source_share' needs shares: source_shares(cells, sources)")
-        if not uses_source(cell["strategy"]):
+        if not uses_source(cell.strategy):
             return 0.0, 0.0
-        return shares.get(cell_id(cell), (math.nan, math.nan))
+        return shares.get(cell.id, (math.nan, math.nan))
     raise ValueError(f"view must be one of {VIEWS}, got {view!r}")
 
 
-def floor(cells: Sequence[dict], view: str, shares: Mapping | None = None) -> float:
+def floor(cells: Sequence[Cell], view: str, shares: Mapping | None = None) -> float:
     """The least evaluations any of these runs can cost in `view`: the smallest over them of
     their generation 0 (``init_evals`` plus `cost_offset`)."""
-    return min(float(c["init_evals"]) + cost_offset(c, view, shares)[0] for c in cells)
+    return min(float(c.init_evals) + cost_offset(c, view, shares)[0] for c in cells)
 
 
 def _fmt(v: float) -> str:

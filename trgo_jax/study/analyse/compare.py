@@ -21,13 +21,13 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
 import math
 import statistics
 import sys
 from pathlib import Path
 
 from trgo_jax.study.core import integrity
+from trgo_jax.study.core.cell import read_cell
 from trgo_jax.study.analyse.comparison import compare as paired
 from trgo_jax.study.analyse.stats import holm
 from trgo_jax.study.analyse.tables import ALGORITHM_LABEL, STRATEGY_LABEL, md_table
@@ -71,16 +71,18 @@ def load_folder(root: Path) -> tuple[dict, dict]:
     for path in sorted((root / "source").glob("*.json")):
         problem = integrity.verify(path, record=False)
         if problem is None:
-            c = json.loads(path.read_text())
-            if not (isinstance(c, dict) and isinstance(c.get("history"), dict)):
+            try:
+                c = read_cell(path)
+            except ValueError:
+                c = None
+            if c is None or not c.history:
                 problem = "is not a source run's summary (no history)"
         if problem is not None:
             print(f"compare: left out {path}, which {problem}", file=sys.stderr)
             continue
-        h = c["history"]
-        key = ("source", c["terrain"], c["algorithm"], c["strategy"])
-        groups.setdefault(key, {})[int(c["seed"])] = {m: float(h[m][-1]) for m, _ in SOURCE_METRICS}
-        physics.add((c.get("backend", "?"), c.get("impl", "jax"), c.get("solver", "?")))
+        key = ("source", c.terrain, c.algorithm, c.strategy)
+        groups.setdefault(key, {})[int(c.seed)] = {m: float(c.history[m][-1]) for m, _ in SOURCE_METRICS}
+        physics.add((c.backend or "?", c.impl, c.solver or "?"))
     return groups, {"physics": sorted(physics)}
 
 

@@ -15,6 +15,7 @@ from trgo_jax.study.analyse.results import final_stats
 from trgo_jax.study.core.schema import PAPER_STRATEGIES  # the paper's, in its tables' order
 from trgo_jax.study.analyse.speedup import OBJECTIVES, summarise
 from trgo_jax.study.analyse.tables import ALGORITHM_LABEL, STRATEGY_LABEL, fmt_mid, fmt_num, md_table, order
+from trgo_jax.study.core.cell import Cell
 
 INF = math.inf
 
@@ -58,7 +59,7 @@ def family_of(terrain: str) -> str | None:
     return None
 
 
-def beside_the_paper(cells: list[dict], rows: list[dict], penalty: float) -> list[str]:
+def beside_the_paper(cells: list[Cell], rows: list[dict], penalty: float) -> list[str]:
     """Report lines setting the paper's Table III (E1) and Tables IV-V (the failure terrains,
     NSGA-II) beside this run's numbers, for the terrains and algorithms the run has."""
     lines: list[str] = []
@@ -85,14 +86,14 @@ def beside_the_paper(cells: list[dict], rows: list[dict], penalty: float) -> lis
                   "[25th, 75th percentile] over seeds (> 1: Tr-GO is faster).", ""]
     body = []
     a = TABLES_IV_V_ALGORITHM
-    terrains = order({c["terrain"] for c in cells if c["algorithm"] == a and family_of(c["terrain"])},
+    terrains = order({c.terrain for c in cells if c.algorithm == a and family_of(c.terrain)},
                       [t for fam in TABLES_IV_V.values() for t in fam[0]])
     for t in terrains:
         family = family_of(t)
         _, p_st, p_wv = TABLES_IV_V[family]
         ours = {}
         for s in PAPER_STRATEGIES:
-            st = [final_stats(c, penalty) for c in cells if (c["terrain"], c["algorithm"], c["strategy"]) == (t, a, s)]
+            st = [final_stats(c, penalty) for c in cells if (c.terrain, c.algorithm, c.strategy) == (t, a, s)]
             if not st:
                 ours[s] = ("n/a", "n/a")
                 continue

@@ -19,6 +19,7 @@ from trgo_jax.study.analyse.comparison import compare, holm_within, pairs
 from trgo_jax.study.analyse.fronts import normalise, normalised_hypervolume, pooled_front, pooled_reference, walking_mask
 from trgo_jax.study.analyse.results import groups, value_at_evals
 from trgo_jax.study.analyse.stats import bootstrap_band, interpolate_to_grid
+from trgo_jax.study.core.cell import Cell
 
 __all__ = ["hv_at_budget", "anytime_curves", "front_quality", "QUALITY_METRICS", "AT"]
 
@@ -43,13 +44,13 @@ def _test(values: dict[str, dict[int, float]], by: dict, strategy: str, is_place
     if pr is None:
         return None
     other = strategy if is_placebo else reference
-    return compare([values[strategy][c["seed"]] for c in pr[0]], [values[other][c["seed"]] for c in pr[1]],
+    return compare([values[strategy][c.seed] for c in pr[0]], [values[other][c.seed] for c in pr[1]],
                    kind=kind, n_boot=n_boot, seed=seed)
 
 
 # --------------------------------------------------------------------------- equal budgets
 
-def hv_at_budget(cells: Sequence[dict], reference: str = "trgo", placebo: str | None = None, key: str = "hv",
+def hv_at_budget(cells: Sequence[Cell], reference: str = "trgo", placebo: str | None = None, key: str = "hv",
                  budget: float | None = None, family: Sequence[str] = ("terrain",), n_boot: int = 2000,
                  seed: int = 0) -> list[dict]:
     """Hypervolume at equal charged evaluations and at the end, one row per (terrain, algorithm,
@@ -74,16 +75,16 @@ def hv_at_budget(cells: Sequence[dict], reference: str = "trgo", placebo: str | 
     rows = []
     for (terrain, alg), by in groups(cells).items():
         every = [c for seeds in by.values() for c in seeds.values()]
-        b = min(float(c["history"]["evals"][-1]) for c in every) if budget is None else float(budget)
-        lo = min(float(np.nanmin(c["history"][key])) for c in every)
-        hi = max(float(np.nanmax(c["history"][key])) for c in every)
+        b = min(float(c.history["evals"][-1]) for c in every) if budget is None else float(budget)
+        lo = min(float(np.nanmin(c.history[key])) for c in every)
+        hi = max(float(np.nanmax(c.history[key])) for c in every)
         span = hi - lo if hi > lo else math.nan
         for at in AT:
             ev: dict = {}
             values: dict = {}
             for s, seeds in by.items():
                 for k, c in seeds.items():
-                    h = c["history"]
+                    h = c.history
                     i = int(np.searchsorted(h["evals"], b, side="right")) - 1 if at == "budget" else len(h["evals"]) - 1
                     ev.setdefault(s, {})[k] = float(h["evals"][i]) if i >= 0 else math.nan
                     raw = value_at_evals(h, key, b) if at == "budget" else float(h[key][-1])
@@ -100,7 +101,7 @@ def hv_at_budget(cells: Sequence[dict], reference: str = "trgo", placebo: str | 
 
 # --------------------------------------------------------------------------- anytime curves
 
-def anytime_curves(cells: Sequence[dict], key: str = "hv", grid=None, n_grid: int = 101,
+def anytime_curves(cells: Sequence[Cell], key: str = "hv", grid=None, n_grid: int = 101,
                    n_boot: int = 2000, seed: int = 0) -> list[dict]:
     """Median over seeds of a per-generation metric against charged simulations, with a
     percentile-bootstrap band of the median (95 %), one row per (terrain, algorithm, strategy).
@@ -115,8 +116,8 @@ def anytime_curves(cells: Sequence[dict], key: str = "hv", grid=None, n_grid: in
     for (terrain, alg), by in groups(cells).items():
         g = grid_of(by, grid, n_grid)
         for s, seeds in by.items():
-            ev = [np.asarray(c["history"]["evals"], np.float64) for c in seeds.values()]
-            C = interpolate_to_grid(ev, [c["history"][key] for c in seeds.values()], g)
+            ev = [np.asarray(c.history["evals"], np.float64) for c in seeds.values()]
+            C = interpolate_to_grid(ev, [c.history[key] for c in seeds.values()], g)
             C[g[None, :] > np.array([e[-1] for e in ev])[:, None]] = np.nan
             band = bootstrap_band(C, n_boot=n_boot, seed=seed)
             rows.append(dict(terrain=terrain, algorithm=alg, strategy=s, key=key, grid=g,
@@ -142,7 +143,7 @@ def _quality(F: np.ndarray, ideal, nadir, front_n: np.ndarray | None, penalty: f
                 penalised=float(1.0 - ok.mean()))
 
 
-def front_quality(cells: Sequence[dict], penalty: float = DEFAULT_PENALTY, reference: str = "trgo",
+def front_quality(cells: Sequence[Cell], penalty: float = DEFAULT_PENALTY, reference: str = "trgo",
                   placebo: str | None = None, tested: Sequence[str] = ("nhv", "igd_plus"),
                   family: Sequence[str] = ("terrain",), n_boot: int = 2000, seed: int = 0) -> list[dict]:
     """Quality of the final populations, one row per (terrain, algorithm, strategy) and a
@@ -167,13 +168,13 @@ def front_quality(cells: Sequence[dict], penalty: float = DEFAULT_PENALTY, refer
         raise ValueError(f"tested must name metrics among {sorted(QUALITY_METRICS)}, got {sorted(unknown)}")
     rows = []
     for (terrain, alg), by in groups(cells).items():
-        fronts = [c["F"] for seeds in by.values() for c in seeds.values()]
+        fronts = [c.F for seeds in by.values() for c in seeds.values()]
         if any(walking_mask(F, penalty).any() for F in fronts):
             ideal, nadir = pooled_reference(fronts, penalty)
             front_n = normalise(pooled_front(fronts, penalty), ideal, nadir)
         else:  # nothing walks anywhere: no front to measure against
             ideal = nadir = front_n = None
-        q = {s: {k: _quality(c["F"], ideal, nadir, front_n, penalty) for k, c in seeds.items()}
+        q = {s: {k: _quality(c.F, ideal, nadir, front_n, penalty) for k, c in seeds.items()}
              for s, seeds in by.items()}
         per_metric = {m: {s: {k: v[m] for k, v in per.items()} for s, per in q.items()} for m in tested}
         base = dict(terrain=terrain, algorithm=alg, ideal=ideal, nadir=nadir)

@@ -25,10 +25,11 @@ from trgo_jax.study.core import integrity, throughput
 from trgo_jax.study.analyse import sections
 from trgo_jax.study.analyse.paper import beside_the_paper
 from trgo_jax.study.core.provenance import computed_on, host_description, provenance
-from trgo_jax.study.analyse.results import final_stats, groups, load_cells, penalty_of, value_at_evals
+from trgo_jax.study.analyse.results import final_stats, groups, penalty_of, value_at_evals
 from trgo_jax.study.core.schema import terrain_name
 from trgo_jax.study.analyse.speedup import OBJECTIVES, table3
 from trgo_jax.study.analyse.tables import ALGORITHM_LABEL, STRATEGY_LABEL, fmt_mid, fmt_num, md_table, order
+from trgo_jax.study.core.cell import Cell, load_cells
 
 
 # --------------------------------------------------------------------------- outputs
@@ -55,7 +56,7 @@ def _penalised(h: dict, g: int) -> float:
     return 1.0 - float(w[min(g, len(w) - 1)]) if w is not None else math.nan
 
 
-def write_summary_csv(path: Path, cells: list[dict], rows: list[dict], penalty: float | None) -> None:
+def write_summary_csv(path: Path, cells: list[Cell], rows: list[dict], penalty: float | None) -> None:
     reach = {}
     for r in rows:
         short = "f2" if r["objective"] == "stability" else "f1"
@@ -66,16 +67,16 @@ def write_summary_csv(path: Path, cells: list[dict], rows: list[dict], penalty: 
     f = io.StringIO(newline="")
     w = csv.DictWriter(f, fieldnames=SUMMARY_FIELDS)
     w.writeheader()
-    for c in sorted(cells, key=lambda c: (c["terrain"], c["algorithm"], c["strategy"], c["seed"])):
-        row = {"terrain": c["terrain"], "algorithm": c["algorithm"], "strategy": c["strategy"],
-               "seed": c["seed"], **final_stats(c, penalty)}
-        row.update(reach.get((c["terrain"], c["algorithm"], c["strategy"], c["seed"]), {}))
+    for c in sorted(cells, key=lambda c: (c.terrain, c.algorithm, c.strategy, c.seed)):
+        row = {"terrain": c.terrain, "algorithm": c.algorithm, "strategy": c.strategy,
+               "seed": c.seed, **final_stats(c, penalty)}
+        row.update(reach.get((c.terrain, c.algorithm, c.strategy, c.seed), {}))
         w.writerow({k: row.get(k, "") for k in SUMMARY_FIELDS})
     integrity.write_text(path, f.getvalue(), record=False)  # atomic: shards may write it at once
 
 
 
-def write_report(root: Path, cfg, cells: list[dict], sources: list[dict], rows: list[dict],
+def write_report(root: Path, cfg, cells: list[Cell], sources: list[Cell], rows: list[dict],
                  plots: dict, skipped: list | None = None, study: dict | None = None) -> Path:
     root = Path(root)
     sources_text = sections.source_note(cells, sources, cfg.source_algorithm)
@@ -84,7 +85,7 @@ def write_report(root: Path, cfg, cells: list[dict], sources: list[dict], rows: 
     lines = [f"# Sweep report: {cfg.name}", ""]
     if cfg.description:
         lines += [cfg.description.strip(), ""]
-    backends = sorted({c.get("backend", "?") + ("" if c.get("impl", "jax") == "jax" else f" ({c['impl']})")
+    backends = sorted({(c.backend or "?") + ("" if c.impl == "jax" else f" ({c.impl})")
                        for c in cells + sources})
     codes = sorted({v for c in cells + sources for v in provenance(c, "code")})
     lines += [
@@ -117,9 +118,9 @@ def write_report(root: Path, cfg, cells: list[dict], sources: list[dict], rows: 
     if sources:
         lines += ["## Source runs", ""]
         srows = []
-        for s in sorted(sources, key=lambda c: (c["algorithm"], c["seed"])):
+        for s in sorted(sources, key=lambda c: (c.algorithm, c.seed)):
             st = final_stats(s, penalty)
-            srows.append([ALGORITHM_LABEL.get(s["algorithm"], s["algorithm"]), str(s["seed"]), fmt_num(st["evals"], "int"),
+            srows.append([ALGORITHM_LABEL.get(s.algorithm, s.algorithm), str(s.seed), fmt_num(st["evals"], "int"),
                           fmt_num(st["wall_s"], "s"), fmt_num(st["f1_mean"], "g"), fmt_num(st["f2_mean"], "g"),
                           fmt_num(st["hv"], "hv"), f"{st['success_rate']:.2f}", fmt_num(st["best_wv"], "g")])
         lines += [md_table(["algorithm", "seed", "evaluations", "wall s", "mean f1", "mean f2 (St)",
@@ -132,11 +133,11 @@ def write_report(root: Path, cfg, cells: list[dict], sources: list[dict], rows: 
     by_terrain: dict = {}
     for r in rows:
         by_terrain.setdefault(r["terrain"], []).append(r)
-    for terrain in order({c["terrain"] for c in cells}, [terrain_name(t) for t in cfg.targets]):
+    for terrain in order({c.terrain for c in cells}, [terrain_name(t) for t in cfg.targets]):
         trows = by_terrain.get(terrain, [])
-        algs = order({r["algorithm"] for r in trows} | {c["algorithm"] for c in cells if c["terrain"] == terrain},
+        algs = order({r["algorithm"] for r in trows} | {c.algorithm for c in cells if c.terrain == terrain},
                       list(cfg.algorithms))
-        strategies = order({c["strategy"] for c in cells if c["terrain"] == terrain}, list(cfg.strategies))
+        strategies = order({c.strategy for c in cells if c.terrain == terrain}, list(cfg.strategies))
         cols = [(a, s) for a in algs for s in strategies]
         header = ["objective", "to reach the benchmark"] + [
             f"{ALGORITHM_LABEL.get(a, a)} {STRATEGY_LABEL.get(s, s)}" for a, s in cols]
@@ -163,8 +164,8 @@ def write_report(root: Path, cfg, cells: list[dict], sources: list[dict], rows: 
                 for label, kind, value in (("benchmark population, walking-only mean", "g", _walking_mean(key)),
                                            ("benchmark population, penalised share", "%", _penalised)):
                     body.append([f"{obj} ({sym})", label] + [
-                        fmt_mid([value(c["history"], cfg.benchmark_generation) for c in cells
-                                 if (c["terrain"], c["algorithm"], c["strategy"]) == (terrain, a, "trgo")], kind)
+                        fmt_mid([value(c.history, cfg.benchmark_generation) for c in cells
+                                 if (c.terrain, c.algorithm, c.strategy) == (terrain, a, "trgo")], kind)
                         if s == "trgo" else "" for a, s in cols])
             lines += [md_table(header, body), "",
                       "Median [25th, 75th percentile] over seeds; ∞: the strategy's population mean never "
@@ -176,15 +177,15 @@ def write_report(root: Path, cfg, cells: list[dict], sources: list[dict], rows: 
         lines += ["### Final populations (Tables IV-V analogue)", ""]
         fbody = []
         for a in algs:
-            group = [c for c in cells if c["terrain"] == terrain and c["algorithm"] == a]
-            budget = min(int(c["history"]["evals"][-1]) for c in group) if group else 0
+            group = [c for c in cells if c.terrain == terrain and c.algorithm == a]
+            budget = min(int(c.history["evals"][-1]) for c in group) if group else 0
             for s in strategies:
-                cs = [c for c in group if c["strategy"] == s]
+                cs = [c for c in group if c.strategy == s]
                 if not cs:
                     continue
                 st = [final_stats(c, penalty) for c in cs]
                 for x, c in zip(st, cs):
-                    x["hv_budget"] = value_at_evals(c["history"], "hv", budget)
+                    x["hv_budget"] = value_at_evals(c.history, "hv", budget)
 
                 def col(k, kind):
                     return fmt_mid([x[k] for x in st if not math.isnan(x[k])], kind)
@@ -216,7 +217,7 @@ def write_report(root: Path, cfg, cells: list[dict], sources: list[dict], rows: 
     return path
 
 
-def make_plots(root: Path, cells: list[dict], benchmark_generation: int, penalty: float) -> dict:
+def make_plots(root: Path, cells: list[Cell], benchmark_generation: int, penalty: float) -> dict:
     from trgo_jax.viz import plots
 
     out = {}
@@ -224,15 +225,15 @@ def make_plots(root: Path, cells: list[dict], benchmark_generation: int, penalty
     folder.mkdir(parents=True, exist_ok=True)
     for (terrain, alg), by_strategy in sorted(groups(cells).items()):
         by_strategy = {s: by_strategy[s] for s in order(set(by_strategy), list(STRATEGY_LABEL))}
-        fronts = {s: [seeds[k]["F"] for k in sorted(seeds)] for s, seeds in by_strategy.items()}
+        fronts = {s: [seeds[k].F for k in sorted(seeds)] for s, seeds in by_strategy.items()}
         p = folder / f"{terrain}__{alg}__fronts.png"
         plots.plot_fronts(p, fronts, title=f"{terrain}, {ALGORITHM_LABEL.get(alg, alg)}: final fronts",
                           best=100, penalty=penalty)
         out[(terrain, alg, "fronts")] = p
-        curves = {s: [seeds[k]["history"] for k in sorted(seeds)] for s, seeds in by_strategy.items()}
+        curves = {s: [seeds[k].history for k in sorted(seeds)] for s, seeds in by_strategy.items()}
         bench = None
         if "trgo" in by_strategy:
-            hs = [c["history"] for c in by_strategy["trgo"].values()]
+            hs = [c.history for c in by_strategy["trgo"].values()]
             g = min(benchmark_generation, len(hs[0]["f1_mean"]) - 1)
             bench = {"f1_mean": float(np.median([h["f1_mean"][g] for h in hs])),
                      "f2_mean": float(np.median([h["f2_mean"][g] for h in hs]))}
@@ -275,7 +276,7 @@ def write_against(root: Path, cfg, reference: str) -> Path:
     root = Path(root)
     cells = load_cells(root, "target", [])
     sources = load_cells(root, "source", [])
-    present = order({c["strategy"] for c in cells}, list(cfg.strategies))
+    present = order({c.strategy for c in cells}, list(cfg.strategies))
     if reference not in present:
         raise ValueError(f"--reference: no finished cell of strategy {reference!r}; strategies here: "
                          f"{', '.join(present) or 'none'}")
@@ -288,7 +289,7 @@ def write_against(root: Path, cfg, reference: str) -> Path:
              f"The paired tables of `report.md` with {label} as the reference: each strategy's seeds "
              f"against {label}'s, Holm-adjusted within each table, with {label}'s A/A placebo row. Written "
              f"{_dt.datetime.now(_dt.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')} from {len(cells)} target cells.", ""]
-    for terrain in order({c["terrain"] for c in cells}, [terrain_name(t) for t in cfg.targets]):
+    for terrain in order({c.terrain for c in cells}, [terrain_name(t) for t in cfg.targets]):
         lines += [f"## {terrain}", "", sections.terrain_section(terrain, **study, plots=plots, level=3,
                                                                 reference=reference, sources_text=sources_text), ""]
     path = root / f"report_vs_{reference}.md"

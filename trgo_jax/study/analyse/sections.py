@@ -16,6 +16,7 @@ from trgo_jax.study.analyse import analysis, quality
 from trgo_jax.study.analyse.budget import source_shares, uses_source
 from trgo_jax.study.analyse.quality_tables import anytime_markdown, front_quality_markdown, hv_budget_markdown
 from trgo_jax.study.analyse.tables import ALGORITHM_LABEL, STRATEGY_LABEL, fixed_target_markdown, fmt_num, table3_markdown
+from trgo_jax.study.core.cell import Cell
 
 __all__ = ["PARTS", "build_study", "source_note", "terrain_section"]
 
@@ -23,8 +24,8 @@ __all__ = ["PARTS", "build_study", "source_note", "terrain_section"]
 PARTS = ("runtimes", "runtimes_share", "table3", "table3_free", "table3_share", "hv_budget", "curves", "quality")
 
 
-def build_study(cells: Sequence[dict], benchmark_generation: int, penalty: float = DEFAULT_PENALTY,
-                reference: str = "trgo", sources: Sequence[dict] = (),
+def build_study(cells: Sequence[Cell], benchmark_generation: int, penalty: float = DEFAULT_PENALTY,
+                reference: str = "trgo", sources: Sequence[Cell] = (),
                 source_algorithm: Callable[[str], str] | None = None, n_boot: int = 2000) -> dict:
     """``PARTS`` -> rows: every table of the paired analysis against `reference`. The
     source-share views (``runtimes_share``, ``table3_share``) are empty without `sources`."""
@@ -44,19 +45,19 @@ def build_study(cells: Sequence[dict], benchmark_generation: int, penalty: float
     return study
 
 
-def source_note(cells: Sequence[dict], sources: Sequence[dict],
+def source_note(cells: Sequence[Cell], sources: Sequence[Cell],
                 source_algorithm: Callable[[str], str] | None = None) -> str:
     """One sentence: per source algorithm, what its source runs cost (median over seeds), how many
     target cells of a seed start from each, and the share each is charged (`budget.source_shares`)."""
     if not sources:
         return ""
     src_of = source_algorithm or (lambda a: a)
-    users = Counter((src_of(c["algorithm"]), c["seed"]) for c in cells if uses_source(c["strategy"]))
+    users = Counter((src_of(c.algorithm), c.seed) for c in cells if uses_source(c.strategy))
     parts = []
-    for alg in sorted({s["algorithm"] for s in sources}):
-        runs = [s for s in sources if s["algorithm"] == alg]
-        ev = np.array([float(s["history"]["evals"][-1]) for s in runs])
-        n = np.array([users[(alg, s["seed"])] for s in runs])
+    for alg in sorted({s.algorithm for s in sources}):
+        runs = [s for s in sources if s.algorithm == alg]
+        ev = np.array([float(s.history["evals"][-1]) for s in runs])
+        n = np.array([users[(alg, s.seed)] for s in runs])
         share = ev[n > 0] / n[n > 0]
         parts.append(f"{ALGORITHM_LABEL.get(alg, alg)} {fmt_num(float(np.median(ev)), 'int')} evaluations a seed "
                      f"(median over {len(runs)} source runs), shared by {fmt_num(float(np.median(n)), 'int')} target "
@@ -92,7 +93,7 @@ def terrain_section(terrain: str, plots: dict | None = None, level: int = 3, ref
     costs = lambda r, t: fixed_target_markdown(r, t, reference=ref)  # noqa: E731
     table3 = lambda r, t: table3_markdown(r, t, reference=ref)  # noqa: E731
     titles = {
-        "runtimes": (f"Fixed targets: cost to reach a target common to all strategies, initial population charged",
+        "runtimes": ("Fixed targets: cost to reach a target common to all strategies, initial population charged",
                      costs, "ecdf"),
         "runtimes_share": ("Fixed targets: the same, charged with the source run's share", costs, None),
         "table3": (f"Table III, paired by seed: cost to reach {ref}'s benchmark (the paper's direction) and each "

@@ -24,6 +24,7 @@ import numpy as np
 
 from trgo_jax.study.analyse.results import groups
 from trgo_jax.study.analyse.tables import quantile
+from trgo_jax.study.core.cell import Cell
 
 OBJECTIVES = (("stability", "f2_mean", "St"), ("velocity", "f1_mean", "1/Wv"))
 
@@ -61,7 +62,7 @@ def rank_sum(a, b) -> float:
     return float(mannwhitneyu(a, b, alternative="two-sided", method=method).pvalue)
 
 
-def table3(cells: list[dict], benchmark_generation: int) -> list[dict]:
+def table3(cells: list[Cell], benchmark_generation: int) -> list[dict]:
     """Rows of the Table III analogue, one per (terrain, algorithm, strategy, objective).
 
     Each row holds per-seed lists `gens`, `evals`, `wall_s`, `speedup_evals`, `speedup_wall`,
@@ -80,10 +81,10 @@ def table3(cells: list[dict], benchmark_generation: int) -> list[dict]:
                 for seed in sorted(seeds):
                     if seed not in trgo:
                         continue
-                    th = trgo[seed]["history"]
+                    th = trgo[seed].history
                     g = min(benchmark_generation, len(th[key]) - 1)
                     bench = float(th[key][g])
-                    gen, ev, wall = first_reach(seeds[seed]["history"], key, bench)
+                    gen, ev, wall = first_reach(seeds[seed].history, key, bench)
                     r["gens"].append(gen)
                     r["evals"].append(ev)
                     r["wall_s"].append(wall)

@@ -15,8 +15,6 @@ from __future__ import annotations
 import zlib
 from dataclasses import dataclass
 
-import jax
-
 from trgo_jax.study.core.schema import ConfigError, SweepConfig, terrain_name
 
 
@@ -37,14 +35,14 @@ class Unit:
             return f"source__{self.algorithm}__s{seeds}"
         return f"{terrain_name(self.terrain)}__{self.algorithm}__{self.strategy}__s{seeds}"
 
+    def cell_id(self, seed: int) -> str:
+        """The name of the cell of ``seed`` (its result files' stem)."""
+        if self.phase == "source":
+            return f"{self.algorithm}__s{seed}"
+        return f"{terrain_name(self.terrain)}__{self.algorithm}__{self.strategy}__s{seed}"
+
     def cell_ids(self) -> list[str]:
-        return [cell_id(self.phase, self.terrain, self.algorithm, self.strategy, s) for s in self.seeds]
-
-
-def cell_id(phase: str, terrain: str, algorithm: str, strategy: str, seed: int) -> str:
-    if phase == "source":
-        return f"{algorithm}__s{seed}"
-    return f"{terrain_name(terrain)}__{algorithm}__{strategy}__s{seed}"
+        return [self.cell_id(s) for s in self.seeds]
 
 
 def stable_hash(*names: str) -> int:
@@ -52,9 +50,12 @@ def stable_hash(*names: str) -> int:
     return zlib.crc32("|".join(names).encode()) & 0x7FFFFFFF
 
 
-def cell_key(seed: int, phase: str, terrain: str, algorithm: str, strategy: str):
+def cell_key(unit: Unit, seed: int):
+    """The key of the cell of ``seed`` in ``unit``: a function of its identity alone."""
+    import jax  # here, not at the top: the report reads cells without JAX
+
     key = jax.random.PRNGKey(seed)
-    return jax.random.fold_in(key, stable_hash(phase, terrain_name(terrain), algorithm, strategy))
+    return jax.random.fold_in(key, stable_hash(unit.phase, terrain_name(unit.terrain), unit.algorithm, unit.strategy))
 
 
 def expand(cfg: SweepConfig, batch_seeds: bool) -> tuple[list[Unit], list[Unit]]:

@@ -70,16 +70,17 @@ def simulation_of(ev) -> dict:
             "collider": str(getattr(ev, "collider", "exact"))}
 
 
-def provenance(result: dict, field: str) -> list[str]:
-    """The `field` ("machine" or "code") of every part of a result: one per segment of
-    generations (a unit resumed on another machine or by other code has several), else the
-    result's own; "not recorded" where a part did not record it."""
-    segments = result.get("segments")
-    values = [seg.get(field) for seg in segments] if segments else [result.get(field)]
+def provenance(result, field: str) -> list[str]:
+    """The `field` ("machine" or "code") of every part of a result (a
+    `trgo_jax.study.core.cell.Cell`): one per segment of generations (a unit resumed on another
+    machine or by other code has several), else the result's own; "not recorded" where a part
+    did not record it."""
+    segments = result.segments
+    values = [seg.get(field) for seg in segments] if segments else [getattr(result, field)]
     return sorted({v if v else "not recorded" for v in values})
 
 
-def computed_on(results: list[dict]) -> str:
+def computed_on(results) -> str:
     """The machines the results name, each with its count of cells and source runs; a result
     whose generations ran on several machines counts under all of them, joined by ' + '."""
     counts: dict[str, int] = {}

@@ -7,11 +7,13 @@ import json
 import os
 import shutil
 from pathlib import Path
+from typing import NamedTuple
 
+import numpy as np
 import yaml
 
-from trgo_jax.study.run import checkpoint
 from trgo_jax.study.core import integrity
+from trgo_jax.study.core.cell import read_cell, verified
 from trgo_jax.study.core.console import say
 from trgo_jax.study.core.grid import Unit
 from trgo_jax.study.core.schema import ConfigError, SweepConfig
@@ -119,19 +121,48 @@ def recorded_config(run: RunFolder) -> tuple[dict | None, str | None]:
     return None, problem
 
 
-def recorded_results(run: RunFolder) -> list[tuple[str, dict]]:
-    """(path in the folder, what it records) of every verified result and checkpoint: a result's
-    JSON summary, a checkpoint's meta (its ``segments`` and ``protocol``). Files that fail
+def checkpoint_meta(path: Path) -> dict:
+    """What a checkpoint file records of itself (trgo_jax.study.run.checkpoint): version, uid,
+    generation, ``segments`` and ``protocol`` ({} if it cannot be read)."""
+    try:
+        with np.load(path) as z:
+            meta = json.loads(str(z["meta"]))
+    except (ValueError, KeyError, AttributeError, OSError):
+        return {}
+    return meta if isinstance(meta, dict) else {}
+
+
+class Recorded(NamedTuple):
+    """What a result or checkpoint of a run folder records of what made it."""
+
+    name: str  # its path in the folder
+    protocol: dict | None  # None: not recorded
+    physics: list[tuple[str, str, str]]  # (backend, impl, solver) of it and of its segments
+
+
+def _physics(parts) -> list[tuple[str, str, str]]:
+    return [(p["backend"], p.get("impl", "jax"), p["solver"]) for p in parts
+            if isinstance(p, dict) and "backend" in p and "solver" in p]
+
+
+def recorded_results(run: RunFolder) -> list[Recorded]:
+    """What every verified result (its JSON) and checkpoint (its meta) records. Files that fail
     verification are left out (the sweep quarantines them). Read only."""
     out = []
     for folder in (run.source, run.cells):
-        for path in sorted(folder.glob("*.json")):
-            if integrity.verify(path, record=False) is None:
-                info = json.loads(path.read_text())
-                out.append((str(path.relative_to(run.root)), info if isinstance(info, dict) else {}))
-    for path in sorted(run.checkpoints.glob("*.npz")):
-        if integrity.verify(path, record=False) is None:
-            out.append((str(path.relative_to(run.root)), checkpoint.meta_of(path)))
+        for path in verified(run.root, sorted(folder.glob("*.json")), []):
+            name = str(path.relative_to(run.root))
+            try:
+                c = read_cell(path)
+            except ValueError:  # records no cell: nothing about what made it
+                out.append(Recorded(name, None, []))
+                continue
+            own = ({"backend": c.backend, "impl": c.impl, "solver": c.solver}
+                   if c.backend is not None and c.solver is not None else None)
+            out.append(Recorded(name, c.protocol, _physics([own, *c.segments])))
+    for path in verified(run.root, sorted(run.checkpoints.glob("*.npz")), []):
+        meta = checkpoint_meta(path)
+        out.append(Recorded(str(path.relative_to(run.root)), meta.get("protocol"), _physics(meta.get("segments") or [])))
     return out
 
 
@@ -146,13 +177,13 @@ def check_results_match(run: RunFolder, cfg: SweepConfig, config_problem: str | 
     mine, unrecorded, results = protocol(cfg), [], recorded_results(run)
     restore = (f"restore {RunFolder.CONFIG} (from a copy of the folder, or from quarantine/ if a sweep moved a "
                "damaged one there), " if config_problem is not None else "")
-    for name, rec in results:
-        theirs = rec.get("protocol")
+    for rec in results:
+        theirs = rec.protocol
         if theirs is None:
-            unrecorded.append(name)
+            unrecorded.append(rec.name)
         elif theirs != mine:
             raise ConfigError(
-                f"run folder {str(run.root)!r} holds results of another config ({name} records other values of "
+                f"run folder {str(run.root)!r} holds results of another config ({rec.name} records other values of "
                 f"the fields {', '.join(_differ(theirs, mine))}); {restore}pass --fresh to discard them, or "
                 "--out for another folder")
     if config_problem is not None and unrecorded:
@@ -226,10 +257,9 @@ def recorded_simulations(run: RunFolder) -> dict[tuple, str]:
     one file that has it. Cells and checkpoints from before these were recorded say nothing. Read
     only."""
     seen: dict[tuple, str] = {}
-    for name, rec in recorded_results(run):
-        for part in [rec] + list(rec.get("segments") or []):
-            if isinstance(part, dict) and "backend" in part and "solver" in part:
-                seen.setdefault((part["backend"], part.get("impl", "jax"), part["solver"]), Path(name).name)
+    for rec in recorded_results(run):
+        for physics in rec.physics:
+            seen.setdefault(physics, Path(rec.name).name)
     return seen
 
 

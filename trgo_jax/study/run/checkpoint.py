@@ -17,14 +17,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from trgo_jax.study.core import integrity
+from trgo_jax.study.core.cell import HISTORY_KEYS, METRIC_KEYS
 
-# f1_mean/f2_mean: over the whole population, the penalty included; *_walking: over the rows that
-# neither fell nor reversed, with their share walking_fraction (NaN means where none walks)
-HISTORY_KEYS = ("gen", "evals", "wall_s", "f1_mean", "f2_mean", "f1_min", "f2_min", "hv",
-                "success_rate", "offspring_success_rate", "front_size", "f1_mean_walking", "f2_mean_walking",
-                "walking_fraction", "F")  # F: (N, 2) population objectives
-METRIC_KEYS = ("wv", "fs", "dtheta", "dx", "dy", "displacement", "fell", "reversed", "reached", "success", "stuck",
-               "body_contact")
 VERSION = 2  # 2: the walking means and share in the history
 
 
@@ -82,14 +76,3 @@ def load(path: Path, uid: str, template, n_seeds: int):
             init_evals=z["init_evals"].tolist(), init_wall_s=z["init_wall_s"].tolist(),
             segments=meta.get("segments") or [{"from": -1, "to": int(meta["gen"]), "code": None, "machine": None}])
     return jax.tree_util.tree_unflatten(treedef, leaves), us
-
-
-def meta_of(path: Path) -> dict:
-    """What a checkpoint file records of itself: version, uid, generation, ``segments`` and
-    ``protocol`` ({} if it cannot be read)."""
-    try:
-        with np.load(path) as z:
-            meta = json.loads(str(z["meta"]))
-    except (ValueError, KeyError, AttributeError, OSError):
-        return {}
-    return meta if isinstance(meta, dict) else {}

@@ -1,10 +1,7 @@
-"""What a unit records: the per-generation history of each seed, the metrics of the population's
-rows, and the finished cell's result files (``cells/ID.npz`` and ``ID.json``; a source run's in
-``source/``, with its POP_S)."""
+"""What a unit records while it runs: the per-generation history of each seed and the metrics of
+the population's rows (the finished cell's files: trgo_jax.study.core.cell)."""
 
 from __future__ import annotations
-
-import json
 
 import jax.numpy as jnp
 import numpy as np
@@ -13,9 +10,7 @@ from trgo_jax.moea import hypervolume
 from trgo_jax.moea.indicators import first_front
 from trgo_jax.objectives import BOOL_METRICS
 
-from trgo_jax.study.core import integrity
-from trgo_jax.study.run.checkpoint import HISTORY_KEYS, METRIC_KEYS
-from trgo_jax.study.analyse.results import FINAL_METRICS, final_to_json
+from trgo_jax.study.core.cell import METRIC_KEYS
 
 
 def metrics_np(metrics: dict, n: int) -> dict[str, np.ndarray]:
@@ -82,21 +77,3 @@ def record(h: dict, gen: int, evals: int, wall: float, F_all: np.ndarray, valid:
     h["walking_fraction"].append(float(walking.mean()))
     # float32: the objectives come from float32 populations, so nothing is lost
     h["F"].append(np.where(valid[:, None], F_all, np.nan).astype(np.float32))
-
-
-def write_cell(path, X: np.ndarray, F: np.ndarray, hist: dict, pop_metrics: dict, info: dict,
-               pop_s: tuple[np.ndarray, np.ndarray] | None = None) -> None:
-    """Write one finished cell: ``path`` (.npz: final population ``X``, ``F``, ``hist_*``,
-    ``pop_*`` and, for a source run, POP_S = ``(X_s, F_s)`` as ``pop_s_X``/``pop_s_F``) and its
-    JSON summary beside it (enough to rebuild the report). The .npz comes last: with the JSON,
-    it marks the cell finished."""
-    arrays = {"X": X, "F": F}
-    arrays.update({f"hist_{k}": np.asarray(hist[k]) for k in HISTORY_KEYS})
-    arrays.update({f"pop_{k}": pop_metrics[k] for k in METRIC_KEYS})
-    if pop_s is not None:
-        arrays["pop_s_X"], arrays["pop_s_F"] = pop_s
-    arrays["info"] = np.array(json.dumps(info))
-    final = final_to_json(F, {k: pop_metrics[k] for k in FINAL_METRICS})
-    summary = dict(info, history={k: hist[k] for k in HISTORY_KEYS if k != "F"}, final=final)
-    integrity.write_text(path.with_suffix(".json"), json.dumps(summary, indent=1))
-    integrity.savez(path, arrays)

@@ -28,9 +28,10 @@ from trgo_jax.moea.indicators import first_front
 
 from trgo_jax.study.run import checkpoint, records, stop
 from trgo_jax.study.core import integrity
-from trgo_jax.study.run.checkpoint import HISTORY_KEYS, METRIC_KEYS, UnitState
+from trgo_jax.study.run.checkpoint import UnitState
 from trgo_jax.study.core.console import say
-from trgo_jax.study.core.grid import Unit, cell_id, cell_key, needs_source, stable_hash
+from trgo_jax.study.core.cell import HISTORY_KEYS, METRIC_KEYS, Cell, read_cell, write_cell
+from trgo_jax.study.core.grid import Unit, cell_key, needs_source, stable_hash
 from trgo_jax.study.core.provenance import code_version, machine_name, simulation_of
 from trgo_jax.study.core.runfolder import RunFolder, protocol
 from trgo_jax.study.core.schema import SweepConfig, terrain_name
@@ -136,10 +137,9 @@ class Engine:
 
             Xs = Fs = None
             if needs_source(unit):
-                src_cell = cell_id("source", self.cfg.source.terrain, self.cfg.source_algorithm(unit.algorithm),
-                                   "random", seed)
-                with np.load(self.run.result_path("source", src_cell)) as z:
-                    Xs, Fs = z["pop_s_X"], z["pop_s_F"]
+                src = Unit("source", self.cfg.source.terrain, self.cfg.source_algorithm(unit.algorithm), "random",
+                           (seed,))
+                Xs, Fs = read_cell(self.run.result_path("source", src.cell_id(seed))).pop_s
             ip = transfer.initial_population(
                 unit.strategy, key, ev, self.cfg.pop_size, X_source=Xs, F_source=Fs,
                 n_source=self.cfg.source.pop_s, sample_fn=self.sample, **self.cfg.transfer)
@@ -192,8 +192,7 @@ class Engine:
         N = cfg.source.pop_size if unit.phase == "source" else cfg.pop_size
         S = len(unit.seeds)
         ref = cfg.hv_reference(terrain_name(unit.terrain))
-        keys = jnp.stack([cell_key(s, unit.phase, unit.terrain, unit.algorithm, unit.strategy)
-                          for s in unit.seeds])
+        keys = jnp.stack([cell_key(unit, s) for s in unit.seeds])
 
         ck = run.checkpoint_path(unit)
         t_unit = time.perf_counter()
@@ -328,37 +327,35 @@ class Engine:
         ev = self.evaluator(unit.terrain)
         name = terrain_name(unit.terrain)
         for i, seed in enumerate(unit.seeds):
-            cid = cell_id(unit.phase, unit.terrain, unit.algorithm, unit.strategy, seed)
             v = valid[i]
-            info = {"cell": cid, "phase": unit.phase, "terrain": name,
-                    "algorithm": unit.algorithm, "strategy": unit.strategy, "seed": seed,
-                    "init_evals": int(us.init_evals[i]), "init_wall_s": float(us.init_wall_s[i]),
-                    **simulation_of(ev), "penalty": float(ev.penalty), "code": self.code_version,
-                    "machine": self.machine, "segments": us.computed_segments(),
-                    "hv_ref": list(self.cfg.hv_reference(name)), "protocol": protocol(self.cfg)}
             pop_s = None
             if unit.phase == "source":
                 X, F = cX[i][cv[i]], cF[i][cv[i]]
                 best = best_by_nds(F, self.cfg.source.pop_s)
                 pop_s = (X[best], F[best])
-            records.write_cell(self.run.result_path(unit.phase, cid), popX[i][v], popF[i][v], us.hist[i],
-                               {k: us.pop_metrics[i][k][v] for k in METRIC_KEYS}, info, pop_s)
+            cell = Cell(phase=unit.phase, terrain=name, algorithm=unit.algorithm, strategy=unit.strategy, seed=seed,
+                        X=popX[i][v], F=popF[i][v], history={k: h for k, h in us.hist[i].items() if k != "F"},
+                        hist_F=np.asarray(us.hist[i]["F"]),
+                        pop={k: us.pop_metrics[i][k][v] for k in METRIC_KEYS}, pop_s=pop_s,
+                        init_evals=int(us.init_evals[i]), init_wall_s=float(us.init_wall_s[i]), **simulation_of(ev),
+                        penalty=float(ev.penalty), code=self.code_version, machine=self.machine,
+                        segments=tuple(us.computed_segments()), hv_ref=tuple(self.cfg.hv_reference(name)),
+                        protocol=protocol(self.cfg))
+            write_cell(self.run.result_path(unit.phase, cell.id), cell)
 
     def _log_best_gaits(self, unit: Unit) -> None:
         """Stream each finished cell's best gait (torso line strip and pose over simulated time),
         re-simulated once in C MuJoCo from the written result file (off the generation loop)."""
-        from trgo_jax.viz import replay
         from trgo_jax import terrains
+        from trgo_jax.viz import replay
 
         ter = terrains.load(unit.terrain)
         for seed in unit.seeds:
-            cid = cell_id(unit.phase, unit.terrain, unit.algorithm, unit.strategy, seed)
-            cell = replay.read_cell(self.run.result_path(unit.phase, cid))
+            cell = read_cell(self.run.result_path(unit.phase, unit.cell_id(seed)))
             best = replay.best_index(cell)
             if best is not None:
-                pos, quat, dt = replay.gait_trajectory(ter, cell.arrays["X"][best], robot=self.cfg.robot,
-                                                       **self.cfg.simulation)
-                self.sink.log_trajectory(cell.path, pos, quat, dt)
+                pos, quat, dt = replay.gait_trajectory(ter, cell.X[best], robot=self.cfg.robot, **self.cfg.simulation)
+                self.sink.log_trajectory(replay.entity_path(cell), pos, quat, dt)
 
     def _log_sink(self, unit: Unit, popF: np.ndarray, valid: np.ndarray, us: UnitState,
                   terrain: bool = False) -> None:
