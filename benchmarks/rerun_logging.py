@@ -28,7 +28,7 @@ from benchmarks._out import Results, out_path
 from benchmarks.machine import device_name
 from trgo_jax import terrains
 from trgo_jax.objectives import DEFAULT_PENALTY
-from trgo_jax.moea.indicators import first_front
+from trgo_jax.pareto import first_front
 from trgo_jax.viz.rerun_sink import RerunSink
 
 CELL = "E1/nsga2/random/s0"

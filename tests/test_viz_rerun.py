@@ -11,12 +11,9 @@ import pytest
 import rerun as rr
 import yaml
 
-from hypothesis import given, settings
-from hypothesis import strategies as st
-
+from test_pareto import brute_first_front as first_front
 from trgo_jax import terrains
 from trgo_jax.robots import hexapod
-from trgo_jax.moea import indicators
 from trgo_jax.study.core.cell import read_cell
 from trgo_jax.viz import replay
 from trgo_jax.viz.rerun_sink import RerunSink, cell_path, parse_mode
@@ -82,20 +79,6 @@ def read_blueprint(path):
 
     root = uuid.UUID(bytes=bytes(parts["/viewport"]["root_container"][0]))
     return node(f"container/{root}"), parts["/time_panel"]["timeline"][0]
-
-
-def first_front(F):
-    """Brute-force first non-dominated front of (N, 2) minimised objectives."""
-    F = np.asarray(F)
-    dom = (F[None, :, :] <= F[:, None, :]).all(-1) & (F[None, :, :] < F[:, None, :]).any(-1)
-    return ~dom.any(axis=1)
-
-
-@settings(max_examples=200, deadline=None)
-@given(st.lists(st.tuples(st.integers(0, 6), st.integers(0, 6)), min_size=1, max_size=40))
-def test_first_front_matches_brute_force(points):
-    F = np.array(points, np.float64)  # small integers: many ties and duplicates
-    assert np.array_equal(indicators.first_front(F), first_front(F))
 
 
 # --------------------------------------------------------------------------- modes
@@ -375,12 +358,12 @@ TINY_SWEEP = {
 
 
 def test_sweep_streams_to_a_recording_that_matches_its_result_files(tmp_path):
-    from trgo_jax.study.run import sweep
+    from trgo_jax import cli
 
     cfg = tmp_path / "tiny.yaml"
     cfg.write_text(yaml.safe_dump(TINY_SWEEP))
     run, rrd = tmp_path / "run", tmp_path / "live.rrd"
-    assert sweep.main(["--config", str(cfg), "--out", str(run), "--rerun", f"save:{rrd}",
+    assert cli.sweep(["--config", str(cfg), "--out", str(run), "--rerun", f"save:{rrd}",
                        "--no-progress"]) == 0
     data = read_rrd(rrd)
     files = sorted((run / "cells").glob("*.npz")) + sorted((run / "source").glob("*.npz"))

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import jax
 import jax.numpy as jnp
-import numpy as np
 
 from trgo_jax.moea.operators import sanitize_objectives
 
@@ -105,20 +104,3 @@ def igd_plus(F: jax.Array, front: jax.Array, mask: jax.Array | None = None) -> j
     if mask is not None:
         d2 = jnp.where(jnp.asarray(mask, bool)[None, :], d2, jnp.inf)
     return jnp.mean(jnp.sqrt(jnp.min(d2, axis=1)))
-
-
-def first_front(F) -> np.ndarray:
-    """(N,) bool: rows of ``F (N, 2)``, minimised, that no other row dominates (ties kept): the
-    rows of rank 0 of ``non_dominated_rank``.
-
-    O(N log N) numpy, for the host side: no JAX dispatch or compilation per generation.
-    """
-    F = np.asarray(F, np.float64)
-    if F.ndim != 2 or F.shape[1] != 2:
-        raise ValueError(f"first_front takes (N, 2) objectives, got shape {F.shape}")
-    f1, f2 = F[:, 0], F[:, 1]
-    u, group = np.unique(f1, return_inverse=True)  # u sorted ascending
-    gmin = np.full(len(u), np.inf)
-    np.minimum.at(gmin, group, f2)
-    before = np.concatenate([[np.inf], np.minimum.accumulate(gmin)[:-1]])  # best f2 at smaller f1
-    return (f2 <= gmin[group]) & (f2 < before[group])

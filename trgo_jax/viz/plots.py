@@ -16,6 +16,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from trgo_jax.pareto import best_by_rank_crowding  # noqa: E402
+
 COLORS = {"random": "tab:red", "platdata": "black", "trgo": "tab:green", "mutation": "tab:purple",
           "best_of_k": "tab:orange", "trgo_lean": "tab:olive", "trgo_surrogate": "tab:cyan",
           "trgo_nearest": "tab:brown", "trgo_identity": "tab:pink"}  # tab:blue: the benchmark line
@@ -23,13 +25,10 @@ LABELS = {"random": "Random", "platdata": "PlatData", "trgo": "Tr-GO"}
 
 
 def best_by_sorting(F: np.ndarray, k: int) -> np.ndarray:
-    """The best k rows of F (N, 2) by non-dominated rank, then crowding distance."""
-    from trgo_jax.moea import operators
-
+    """The best k rows of F (N, 2) by non-dominated rank, then crowding distance, ranked in
+    float32 as NSGA-II ranks them (numpy: a report draws without JAX)."""
     F = np.asarray(F)
-    k = min(k, F.shape[0])
-    idx, _, _ = operators.survival_rank_crowding(F, k)
-    return F[np.asarray(idx)]
+    return F[best_by_rank_crowding(F.astype(np.float32), min(k, F.shape[0]))]
 
 
 def plot_fronts(path: Path, fronts: dict[str, list[np.ndarray]], title: str = "", best: int = 100, *,

@@ -39,7 +39,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from trgo_jax.moea.indicators import first_front
+from trgo_jax.pareto import first_front
 from trgo_jax.objectives import DEFAULT_PENALTY
 
 APPLICATION_ID = "trgo_jax"

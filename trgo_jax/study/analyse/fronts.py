@@ -1,7 +1,8 @@
 """Final fronts in a normalised objective space (docs/experiments.md): the walking rows of a set of
 populations, their pooled non-dominated front, its ideal and nadir, and the hypervolume after
-normalising by them. Host code over numpy arrays; F: (N, M) objectives, minimised, M = 2 here
-(f1 = 1/Wv, f2 = St). IGD+ against the pooled front is `trgo_jax.moea.indicators.igd_plus`.
+normalising by them. Host code over numpy arrays (`trgo_jax.pareto`); F: (N, M) objectives,
+minimised, M = 2 here (f1 = 1/Wv, f2 = St). IGD+ against the pooled front is
+`trgo_jax.pareto.igd_plus`.
 """
 
 from __future__ import annotations
@@ -10,8 +11,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from trgo_jax.moea.indicators import hypervolume
-from trgo_jax.moea.operators import non_dominated_mask
+from trgo_jax.pareto import first_front, hypervolume
 
 __all__ = ["walking_mask", "pooled_front", "pooled_reference", "normalise", "normalised_hypervolume"]
 
@@ -42,7 +42,7 @@ def pooled_front(fronts: Sequence, penalty: float) -> np.ndarray:
     the reference front for IGD+ and the source of `pooled_reference`.
     """
     P = np.unique(_walking_rows(fronts, penalty), axis=0)
-    return P[np.asarray(non_dominated_mask(P))]
+    return P[first_front(P.astype(np.float32))]  # dominance in float32, the hypervolume's precision
 
 
 def pooled_reference(fronts: Sequence, penalty: float) -> tuple[np.ndarray, np.ndarray]:
@@ -77,7 +77,7 @@ def normalised_hypervolume(F, ideal, nadir, ref: float = 1.1) -> float:
     """Hypervolume of F (N, M) after `normalise`, reference point (ref, ..., ref).
 
     In [0, ref^M] (1.21 for two objectives and 1.1): penalised and non-finite rows and points
-    beyond the reference add nothing. Exact (`trgo_jax.moea.indicators.hypervolume`, float32).
+    beyond the reference add nothing. Exact (`trgo_jax.pareto.hypervolume`, float32).
     """
     Z = normalise(F, ideal, nadir)
-    return float(hypervolume(Z, np.full(Z.shape[-1], ref)))
+    return hypervolume(Z, np.full(Z.shape[-1], ref))

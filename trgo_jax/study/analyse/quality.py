@@ -12,12 +12,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from trgo_jax.moea.indicators import igd_plus
-from trgo_jax.objectives import DEFAULT_PENALTY
+from trgo_jax.pareto import igd_plus
 from trgo_jax.study.analyse.analysis import grid_of
 from trgo_jax.study.analyse.comparison import compare, holm_within, pairs
 from trgo_jax.study.analyse.fronts import normalise, normalised_hypervolume, pooled_front, pooled_reference, walking_mask
-from trgo_jax.study.analyse.results import groups, value_at_evals
+from trgo_jax.study.analyse.results import groups, penalty_of, value_at_evals
 from trgo_jax.study.analyse.stats import bootstrap_band, interpolate_to_grid
 from trgo_jax.study.core.cell import Cell
 
@@ -136,14 +135,14 @@ def _quality(F: np.ndarray, ideal, nadir, front_n: np.ndarray | None, penalty: f
         nhv = igd = math.nan
     else:  # rows that do not walk are masked out of IGD+; the nadir keeps them finite
         nhv = normalised_hypervolume(F, ideal, nadir)
-        igd = float(igd_plus(normalise(np.where(ok[:, None], F, nadir), ideal, nadir), front_n, ok))
+        igd = igd_plus(normalise(np.where(ok[:, None], F, nadir), ideal, nadir), front_n, ok)
     return dict(nhv=nhv, igd_plus=igd,
                 f1_walking=float(walk[:, 0].mean()) if ok.any() else math.nan,
                 f2_walking=float(walk[:, 1].mean()) if ok.any() else math.nan,
                 penalised=float(1.0 - ok.mean()))
 
 
-def front_quality(cells: Sequence[Cell], penalty: float = DEFAULT_PENALTY, reference: str = "trgo",
+def front_quality(cells: Sequence[Cell], penalty: float | None = None, reference: str = "trgo",
                   placebo: str | None = None, tested: Sequence[str] = ("nhv", "igd_plus"),
                   family: Sequence[str] = ("terrain",), n_boot: int = 2000, seed: int = 0) -> list[dict]:
     """Quality of the final populations, one row per (terrain, algorithm, strategy) and a
@@ -161,11 +160,13 @@ def front_quality(cells: Sequence[Cell], penalty: float = DEFAULT_PENALTY, refer
     (kind "hv" for nhv: the TOST within ±0.02), for each metric in `tested` (empty for the
     reference's own row; the placebo row, the reference's seed i against seed i + 1, has tests
     only). The final populations of strategies with unequal budgets are compared as they are:
-    `hv_at_budget` compares at equal charged evaluations.
+    `hv_at_budget` compares at equal charged evaluations. ``penalty``: the failure penalty
+    (default: the one the cells record, `results.penalty_of`).
     """
     unknown = set(tested) - set(QUALITY_METRICS)
     if unknown:
         raise ValueError(f"tested must name metrics among {sorted(QUALITY_METRICS)}, got {sorted(unknown)}")
+    penalty = penalty_of(cells) if penalty is None else penalty
     rows = []
     for (terrain, alg), by in groups(cells).items():
         fronts = [c.F for seeds in by.values() for c in seeds.values()]

@@ -11,7 +11,6 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from trgo_jax.objectives import DEFAULT_PENALTY
 from trgo_jax.study.analyse import analysis, quality
 from trgo_jax.study.analyse.budget import source_shares, uses_source
 from trgo_jax.study.analyse.quality_tables import anytime_markdown, front_quality_markdown, hv_budget_markdown
@@ -24,11 +23,12 @@ __all__ = ["PARTS", "build_study", "source_note", "terrain_section"]
 PARTS = ("runtimes", "runtimes_share", "table3", "table3_free", "table3_share", "hv_budget", "curves", "quality")
 
 
-def build_study(cells: Sequence[Cell], benchmark_generation: int, penalty: float = DEFAULT_PENALTY,
+def build_study(cells: Sequence[Cell], benchmark_generation: int, penalty: float | None = None,
                 reference: str = "trgo", sources: Sequence[Cell] = (),
                 source_algorithm: Callable[[str], str] | None = None, n_boot: int = 2000) -> dict:
     """``PARTS`` -> rows: every table of the paired analysis against `reference`. The
-    source-share views (``runtimes_share``, ``table3_share``) are empty without `sources`."""
+    source-share views (``runtimes_share``, ``table3_share``) are empty without `sources`;
+    ``penalty``: the failure penalty (default: the one the cells record)."""
     bg, kw = benchmark_generation, dict(reference=reference, n_boot=n_boot)
     both = ("paper", "reversed")
     study = dict(runtimes=analysis.fixed_target_runtimes(cells, **kw), runtimes_share=[],

@@ -24,7 +24,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from trgo_jax import robots
-from trgo_jax.moea.indicators import first_front
+from trgo_jax.pareto import first_front
 
 from trgo_jax.study.run import checkpoint, records, stop
 from trgo_jax.study.core import integrity
