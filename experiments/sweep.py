@@ -1,4 +1,4 @@
-"""``python -m experiments.sweep``: ``trgo sweep`` from a checkout (trgo_jax.study.run.sweep; ``--help`` lists the options)."""
+"""``python -m experiments.sweep``: ``trgo sweep`` from a checkout (trgo_jax.cli.sweep; ``--help`` lists the options)."""
 
 from trgo_jax.study.run import stop
 
@@ -7,6 +7,6 @@ if __name__ == "__main__":
 
     stop.install()  # before JAX starts: a signal while it starts would be lost
 
-    from trgo_jax.study.run.sweep import main
+    from trgo_jax.cli import sweep
 
-    sys.exit(main())
+    sys.exit(sweep())

@@ -288,22 +288,22 @@ def test_replay_without_a_display_says_so_and_skips_a_damaged_cell(base, tmp_pat
     ({"episode_s": 0.5, "timestep": 0.0031}, "config field 'simulation': timestep"),
 ])
 def test_a_config_that_fails_validation_writes_nothing(tmp_path, capsys, simulation, needle):
-    from trgo_jax.study.run import sweep
+    from trgo_jax import cli
 
     cfg = tmp_path / "bad.yaml"
     cfg.write_text(yaml.safe_dump(dict(CFG, simulation=simulation)))
-    assert sweep.main(["--config", str(cfg), "--out", str(tmp_path / "out"), "--no-progress"]) == 2
+    assert cli.sweep(["--config", str(cfg), "--out", str(tmp_path / "out"), "--no-progress"]) == 2
     err = capsys.readouterr().err
     assert needle in err and err.count("\n") == 1
     assert not (tmp_path / "out").exists()  # so the corrected config is not refused there
 
 
 def test_a_garbage_config_file_is_named_in_one_line(tmp_path, capsys):
-    from trgo_jax.study.run import sweep
+    from trgo_jax import cli
 
     cfg = tmp_path / "garbage.yaml"
     cfg.write_bytes(b"name: x\n  - [: {\x00\xff")
-    assert sweep.main(["--config", str(cfg), "--out", str(tmp_path / "out")]) == 2
+    assert cli.sweep(["--config", str(cfg), "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err
     assert err.startswith(f"error: config file {str(cfg)!r}") and err.count("\n") == 1
 
@@ -323,9 +323,9 @@ def _files(folder: Path) -> dict[str, bytes]:
 
 
 def _in_process(cfg: Path, out: Path, *extra) -> int:
-    from trgo_jax.study.run import sweep
+    from trgo_jax import cli
 
-    return sweep.main(["--config", str(cfg), "--out", str(out), "--no-progress", *extra])
+    return cli.sweep(["--config", str(cfg), "--out", str(out), "--no-progress", *extra])
 
 
 def test_a_lost_config_is_never_taken_for_no_config(base, tmp_path, capsys):

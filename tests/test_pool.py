@@ -173,11 +173,11 @@ hv_ref: {{default: [25.0, 10.0]}}
 def test_sweep_concurrent_mjx_path(tmp_path, evaluators):
     """The sweep on mjx runs units concurrently through the pool; the final populations'
     objectives are those of their gaits simulated directly, and every simulation is counted."""
-    from trgo_jax.study.run import sweep
+    from trgo_jax import cli
 
     cfg_path = tiny_config(tmp_path, "tiny", seeds=[0], strategies=["random", "platdata"])
     out = tmp_path / "run"
-    assert sweep.main(["--config", str(cfg_path), "--out", str(out), "--no-progress"]) == 0
+    assert cli.sweep(["--config", str(cfg_path), "--out", str(out), "--no-progress"]) == 0
     for t in ("E1",):
         for s in ("random", "platdata"):
             with np.load(out / "cells" / f"{t}__nsga2__{s}__s0.npz") as z:
@@ -191,19 +191,19 @@ def test_sweep_grows_by_seeds_with_the_same_numbers(tmp_path):
     alone, then seed 0 beside it, gives the cells of both seeds run as one batched unit (the
     keys depend on a cell's identity, not on the seeds batched beside it); bad --seeds are refused
     before anything runs."""
-    from trgo_jax.study.run import sweep
+    from trgo_jax import cli
 
     cfg_path = tiny_config(tmp_path, "two", seeds=[0, 1], strategies=["platdata"])
     apart, together = tmp_path / "apart", tmp_path / "together"
     base = ["--config", str(cfg_path), "--no-progress"]
     for bad in ("2", "0,0", "x", "0,2"):
-        assert sweep.main(base + ["--out", str(apart), "--seeds", bad]) == 2
-    assert sweep.main(base + ["--out", str(apart), "--seeds", "0", "--fresh"]) == 2
+        assert cli.sweep(base + ["--out", str(apart), "--seeds", bad]) == 2
+    assert cli.sweep(base + ["--out", str(apart), "--seeds", "0", "--fresh"]) == 2
     assert not (apart / "cells").exists() or not any((apart / "cells").iterdir())
-    assert sweep.main(base + ["--out", str(apart), "--seeds", "1"]) == 0
+    assert cli.sweep(base + ["--out", str(apart), "--seeds", "1"]) == 0
     assert sorted(p.name for p in (apart / "cells").glob("*.npz")) == ["E1__nsga2__platdata__s1.npz"]
-    assert sweep.main(base + ["--out", str(apart), "--seeds", "0"]) == 0
-    assert sweep.main(base + ["--out", str(together)]) == 0
+    assert cli.sweep(base + ["--out", str(apart), "--seeds", "0"]) == 0
+    assert cli.sweep(base + ["--out", str(together)]) == 0
     for s in (0, 1):
         name = f"E1__nsga2__platdata__s{s}.npz"
         with np.load(apart / "cells" / name) as a, np.load(together / "cells" / name) as b:

@@ -244,3 +244,30 @@ def test_final_population_json_round_trip_is_exact(n, seed):
     assert F2.dtype == np.float32 and F2.shape == (n, 2) and np.array_equal(F2, F)
     assert pop2["wv"].dtype == np.float64 and np.array_equal(pop2["wv"], wv, equal_nan=True)
     assert all(pop2[k].dtype == bool and np.array_equal(pop2[k], pop[k]) for k in ("fell", "reversed"))
+
+
+@pytest.mark.parametrize("argv", [["trgo_jax.cli", "report", "RUN"],
+                                  ["experiments.sweep", "--out", "RUN", "--report-only"]])
+def test_a_report_never_imports_jax(tmp_path, argv):
+    """`trgo report RUN` and `python -m experiments.sweep --out RUN --report-only` rebuild a real
+    run folder's report (the committed demo study's) and end without JAX in the process."""
+    import os
+    import shutil
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    repo = Path(__file__).resolve().parents[1]
+    run = tmp_path / "demo"
+    shutil.copytree(repo / "experiments" / "results" / "demo", run)
+    (run / "report.md").unlink()
+    code = ("import runpy, sys\nsys.argv = sys.argv[1:]\n"
+            "try:\n    runpy.run_module(sys.argv[0], run_name='__main__')\nexcept SystemExit as end:\n    rc = end.code\n"
+            "print(sorted(m for m in sys.modules if m.split('.')[0] in ('jax', 'jaxlib', 'mujoco')))\nsys.exit(rc)")
+    env = dict(os.environ, PYTHONPATH=str(repo))
+    out = subprocess.run([sys.executable, "-c", code, *[str(run) if a == "RUN" else a for a in argv]], cwd=repo,
+                         env=env, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert out.stdout.splitlines()[-1] == "[]", out.stdout  # no module of JAX (or MuJoCo) was imported
+    assert f"report: {run / 'report.md'}" in out.stdout
+    assert (run / "report.md").read_text().startswith("# Sweep report: demo")

@@ -11,7 +11,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from trgo_jax.study.core import config, grid, runfolder, schema
-from trgo_jax.study.run import records, sweep
+from trgo_jax import cli
+from trgo_jax.study.run import records
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -60,7 +61,7 @@ def test_bad_config_fails_before_compute(tmp_path, capsys, changes, needle):
     path = tmp_path / "bad.yaml"
     path.write_text(yaml.safe_dump(_with(**changes)))
     out = tmp_path / "run"
-    rc = sweep.main(["--config", str(path), "--out", str(out), "--no-progress"])
+    rc = cli.sweep(["--config", str(path), "--out", str(out), "--no-progress"])
     err = capsys.readouterr().err
     assert rc == 2
     assert needle in err, err
@@ -75,7 +76,7 @@ def test_an_algorithm_registered_by_the_user_runs_in_a_sweep_by_name(tmp_path, c
     path.write_text(yaml.safe_dump(_with(algorithms=["test-nsga2-copy"], strategies=["random"],
                                          algorithm_params={"test-nsga2-copy": {"eta_c": 15.0}})))
     out = tmp_path / "run"
-    rc = sweep.main(["--config", str(path), "--out", str(out), "--no-progress"])
+    rc = cli.sweep(["--config", str(path), "--out", str(out), "--no-progress"])
     assert rc == 0, capsys.readouterr().err
     assert (out / "cells" / "E1__test-nsga2-copy__random__s0.npz").is_file()
     assert "test-nsga2-copy" in (out / "report.md").read_text()
@@ -86,15 +87,15 @@ def test_unwritable_output_and_bad_cli(tmp_path, capsys):
     path.write_text(yaml.safe_dump(BASE))
     blocker = tmp_path / "a_file"
     blocker.write_text("not a folder")
-    rc = sweep.main(["--config", str(path), "--out", str(blocker / "run"), "--no-progress"])
+    rc = cli.sweep(["--config", str(path), "--out", str(blocker / "run"), "--no-progress"])
     assert rc == 2 and "is not writable" in capsys.readouterr().err
-    rc = sweep.main(["--config", str(path), "--out", str(tmp_path / "r"), "--shard", "2/2"])
+    rc = cli.sweep(["--config", str(path), "--out", str(tmp_path / "r"), "--shard", "2/2"])
     assert rc == 2 and "--shard: got '2/2'" in capsys.readouterr().err
-    rc = sweep.main(["--config", str(path), "--out", str(tmp_path / "r"), "--rerun", "save:"])
+    rc = cli.sweep(["--config", str(path), "--out", str(tmp_path / "r"), "--rerun", "save:"])
     assert rc == 2 and "--rerun" in capsys.readouterr().err
-    rc = sweep.main(["--config", str(path), "--out", str(tmp_path / "r"), "--fresh", "--shard", "0/2"])
+    rc = cli.sweep(["--config", str(path), "--out", str(tmp_path / "r"), "--fresh", "--shard", "0/2"])
     assert rc == 2 and "would delete the other shards" in capsys.readouterr().err
-    rc = sweep.main(["--config", str(tmp_path / "missing.yaml")])
+    rc = cli.sweep(["--config", str(tmp_path / "missing.yaml")])
     assert rc == 2 and "built-in configs: " in capsys.readouterr().err
 
 

@@ -399,7 +399,6 @@ def test_report_against_another_reference(runs, tmp_path):
     shutil.copytree(runs["A"], f, ignore=shutil.ignore_patterns("locks", "*.npz", "plots"))
     from trgo_jax.study.core import config
     from trgo_jax.study.analyse import report
-    from trgo_jax.study.run.sweep import report_main
 
     text = report.write_against(f, config.load(str(f / "config.yaml")), "random").read_text()
     assert text.startswith("# tiny: every strategy against Random")
@@ -408,6 +407,6 @@ def test_report_against_another_reference(runs, tmp_path):
     assert any("| Tr-GO |" in l for l in rows) and any("| PlatData |" in l for l in rows)
     table3 = text.split("### Table III, paired by seed: the same")[0]
     assert "| NSGA-II | stability (St) | Random |" not in table3  # the reference is not tested against itself
-    assert report_main([str(tmp_path / "missing"), "--reference", "random"]) == 2
+    assert report.main([str(tmp_path / "missing"), "--reference", "random"]) == 2
     with pytest.raises(ValueError, match="no finished cell of strategy 'best_of_k'; strategies here: random"):
         report.write_against(f, config.load(str(f / "config.yaml")), "best_of_k")

@@ -9,6 +9,10 @@
 
 ``trgo COMMAND --help`` lists each command's options. Signal handlers are installed before JAX is
 imported (trgo_jax.study.run.stop), so Ctrl-C stops gracefully from the first line on.
+
+This is the layer that both runs and analyses: ``trgo sweep`` computes (trgo_jax.study.run.sweep)
+and then writes the report (trgo_jax.study.analyse.report) while the run folder is still locked;
+``trgo report`` and ``trgo sweep --report-only`` rebuild a report alike, without JAX.
 """
 
 from __future__ import annotations
@@ -44,9 +48,9 @@ def main(argv: list[str] | None = None) -> int:
     # the handlers go in before the command imports JAX (and come out after it, for callers in-process)
     with stop.handling("stopping after the current cell" if command == "replay" else None):
         if command == "sweep":
-            from trgo_jax.study.run.sweep import main as run
+            run = sweep
         elif command == "report":
-            from trgo_jax.study.run.sweep import report_main as run
+            run = report
         elif command == "replay":
             from trgo_jax.viz.replay import main as run
         elif command == "publish":
@@ -54,6 +58,42 @@ def main(argv: list[str] | None = None) -> int:
         else:
             from trgo_jax.study.analyse.compare import main as run
         return run(rest)
+
+
+def sweep(argv: list[str] | None = None) -> int:
+    """``trgo sweep``: the study computed into its run folder, then its report written there;
+    ``--report-only``: the report alone, as ``trgo report`` writes it."""
+    from trgo_jax.study.analyse import report as study_report
+    from trgo_jax.study.core.schema import ConfigError
+    from trgo_jax.study.run import sweep as study_sweep
+
+    args = study_sweep.build_parser().parse_args(argv)
+    if not args.report_only:
+        return study_sweep.main(argv, then=lambda run, cfg: study_report.write_and_say(run.root, cfg))
+    try:
+        study_sweep.check_flags(args)
+        if args.seeds is not None:
+            raise ConfigError(study_sweep.SEEDS_ALONE)
+    except ConfigError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    return _report(study_report.rebuild, args.out, args.config)
+
+
+def report(argv: list[str] | None = None) -> int:
+    """``trgo report RUN``: the run folder's report rebuilt from its finished cells, without JAX."""
+    from trgo_jax.study.analyse import report as study_report
+
+    return _report(study_report.main, argv)
+
+
+def _report(fn, *args) -> int:
+    """A report command under the report's stop message: a first signal lets the report finish."""
+    from trgo_jax.study.run import stop
+    from trgo_jax.study.run.sweep import REPORT_MESSAGE, stopped_before_work
+
+    with stop.handling(REPORT_MESSAGE):
+        return stopped_before_work() if stop.requested() else fn(*args)
 
 
 if __name__ == "__main__":

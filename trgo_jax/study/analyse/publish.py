@@ -23,6 +23,7 @@ import shutil
 import sys
 from pathlib import Path
 
+from trgo_jax.study.analyse.report import rebuild
 from trgo_jax.study.core import integrity
 from trgo_jax.study.core.lock import FOLDER as LOCKS
 from trgo_jax.study.core.lock import RunFolderLocked, RunLock
@@ -127,13 +128,11 @@ def main(argv: list[str] | None = None) -> int:
                    help="publish into a DEST that holds a run folder, removing every result of it (never into "
                         "one a live sweep holds)")
     args = p.parse_args(argv)
-    from trgo_jax.study.run.sweep import report_main
-
     status = {}
 
     def report(copied: list[Path]) -> None:
         print(f"copied {len(copied)} files into {args.dest}")
-        status["report"] = report_main([args.dest])
+        status["report"] = rebuild(Path(args.dest))
 
     try:
         publish(Path(args.run_dir), Path(args.dest), args.partial, args.force, then=report)

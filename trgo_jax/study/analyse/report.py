@@ -1,5 +1,6 @@
 """The report of a run folder: summary.csv, plots/ and report.md, rebuilt from its finished
-cells (``trgo report RUN``, or ``trgo sweep --report-only``).
+cells (``trgo report RUN``, or ``trgo sweep --report-only``: both are :func:`rebuild`, and nothing
+it imports imports JAX).
 
 report.md gives where and with which code the cells were computed, the source runs and their
 cost, the paper's tables beside this run's numbers (trgo_jax.study.analyse.paper), and per target terrain
@@ -11,25 +12,28 @@ analogue), and the plots.
 
 from __future__ import annotations
 
+import argparse
 import csv
 import datetime as _dt
 import io
-import json
 import math
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from trgo_jax.study.core import integrity, throughput
 from trgo_jax.study.analyse import sections
+from trgo_jax.study.analyse.overview import opening, throughput_section
 from trgo_jax.study.analyse.paper import beside_the_paper
-from trgo_jax.study.core.provenance import computed_on, host_description, provenance
 from trgo_jax.study.analyse.results import final_stats, groups, penalty_of, value_at_evals
-from trgo_jax.study.core.schema import terrain_name
 from trgo_jax.study.analyse.speedup import OBJECTIVES, table3
-from trgo_jax.study.analyse.tables import ALGORITHM_LABEL, STRATEGY_LABEL, fmt_mid, fmt_num, md_table, order
+from trgo_jax.study.analyse.tables import ALGORITHM_LABEL, STRATEGY_LABEL, fmt_mid, md_table, order
+from trgo_jax.study.core import config as config_mod
+from trgo_jax.study.core import integrity
 from trgo_jax.study.core.cell import Cell, load_cells
+from trgo_jax.study.core.runfolder import (RunFolder, check_writable, config_must_be_written, prepare_run_folder,
+                                           recorded_config)
+from trgo_jax.study.core.schema import ConfigError, terrain_name
 
 
 # --------------------------------------------------------------------------- outputs
@@ -80,56 +84,10 @@ def write_report(root: Path, cfg, cells: list[Cell], sources: list[Cell], rows: 
                  plots: dict, skipped: list | None = None, study: dict | None = None) -> Path:
     root = Path(root)
     sources_text = sections.source_note(cells, sources, cfg.source_algorithm)
-    expected = len(cfg.targets) * len(cfg.algorithms) * len(cfg.strategies) * len(cfg.seeds)
     penalty = penalty_of(cells + sources)
-    lines = [f"# Sweep report: {cfg.name}", ""]
-    if cfg.description:
-        lines += [cfg.description.strip(), ""]
-    backends = sorted({(c.backend or "?") + ("" if c.impl == "jax" else f" ({c.impl})")
-                       for c in cells + sources})
-    codes = sorted({v for c in cells + sources for v in provenance(c, "code")})
-    lines += [
-        f"- written {_dt.datetime.now(_dt.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')} from the files in "
-        f"`{root.name}/` ({len(cells)} of {expected} target cells finished, {len(sources)} source runs)",
-        f"- computed on: {computed_on(cells + sources)}; simulation backend: {', '.join(backends)}",
-        f"- report written on: {host_description()}",
-        f"- code: {', '.join(codes)}" + (" (**mixed: cells were computed by different code versions**)"
-                                         if len(codes) > 1 else ""),
-        f"- source: {cfg.source.terrain}, population {cfg.source.pop_size}, {cfg.source.generations} generations, "
-        f"POP_S = best {cfg.source.pop_s} (algorithm: {cfg.source.algorithm})",
-        f"- targets: {', '.join(cfg.targets)} × {', '.join(cfg.algorithms)} × {', '.join(cfg.strategies)}; "
-        f"population {cfg.pop_size}, {cfg.generations} generations; seeds {list(cfg.seeds)}",
-        f"- simulation: {json.dumps(cfg.simulation)}; transfer: {json.dumps(cfg.transfer)}",
-        f"- benchmark generation: {cfg.benchmark_generation}; hypervolume reference (f1, f2): "
-        f"{json.dumps(cfg.hv_ref)}",
-        "",
-    ]
-    if skipped:
-        lines += ["## Files left out", "", "These files fail verification (trgo_jax.study.core.integrity) and are not in "
-                  "this report; a sweep on this folder moves them into `quarantine/` and recomputes them:", ""]
-        lines += [f"- `{name}` {why}" for name, why in skipped] + [""]
-    errors = sorted((root / "checkpoints").glob("*.error.txt"))
-    if errors:
-        lines += ["## Failed units", "", "These units raised an error (a rerun retries them):", ""]
-        for e in errors:
-            last = e.read_text().strip().splitlines()[-1] if e.stat().st_size else "?"
-            lines.append(f"- `{e.name[:-len('.error.txt')]}`: {last} (`checkpoints/{e.name}`)")
-        lines.append("")
-    if sources:
-        lines += ["## Source runs", ""]
-        srows = []
-        for s in sorted(sources, key=lambda c: (c.algorithm, c.seed)):
-            st = final_stats(s, penalty)
-            srows.append([ALGORITHM_LABEL.get(s.algorithm, s.algorithm), str(s.seed), fmt_num(st["evals"], "int"),
-                          fmt_num(st["wall_s"], "s"), fmt_num(st["f1_mean"], "g"), fmt_num(st["f2_mean"], "g"),
-                          fmt_num(st["hv"], "hv"), f"{st['success_rate']:.2f}", fmt_num(st["best_wv"], "g")])
-        lines += [md_table(["algorithm", "seed", "evaluations", "wall s", "mean f1", "mean f2 (St)",
-                             "hypervolume", "success", "best Wv"], srows), ""]
-        if sources_text:
-            lines += [sources_text, ""]
-
+    lines = opening(root, cfg, cells, sources, penalty=penalty, skipped=skipped or (), sources_text=sources_text)
     lines += beside_the_paper(cells, rows, penalty)
-    lines += throughput.section(root)
+    lines += throughput_section(root)
     by_terrain: dict = {}
     for r in rows:
         by_terrain.setdefault(r["terrain"], []).append(r)
@@ -295,3 +253,69 @@ def write_against(root: Path, cfg, reference: str) -> Path:
     path = root / f"report_vs_{reference}.md"
     integrity.write_text(path, "\n".join(lines) + "\n", record=False)
     return path
+
+
+def write_and_say(root: Path, cfg) -> int:
+    """:func:`write_all`, then say where it wrote (status 0), or name what is wrong (status 2)."""
+    try:
+        path = write_all(root, cfg)
+    except ValueError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    print(f"report: {path}")
+    return 0
+
+
+def rebuild(root: Path | None, config: str | None = None) -> int:
+    """Rebuild a run folder's report with the config it recorded, or with ``config`` (a file or
+    a built-in name; with no folder given, into runs/<its name>), checked against the schema
+    alone; a folder of another config's results is refused. Says where, or names what is
+    wrong (status 2)."""
+    try:
+        run = RunFolder(Path(root)) if root is not None else None
+        if config is None and run is not None and (run.root / RunFolder.CONFIG).exists():
+            raw, problem = recorded_config(run)  # the folder as it was run
+            if problem is not None:
+                raise ConfigError(f"{run.root / RunFolder.CONFIG} {problem}; pass --config to report with a "
+                                  "config of your choice")
+            cfg = config_mod.validate(raw, check_modules=False)
+        else:
+            cfg = config_mod.load(config, check_modules=False)
+        run = run or RunFolder(Path("runs") / cfg.name)
+        config_must_be_written(run, cfg)
+        check_writable(run.root)
+    except ConfigError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    try:
+        prepare_run_folder(run, cfg, fresh=False)
+        return write_and_say(run.root, cfg)
+    except OSError as err:
+        return integrity.no_space(err, run.root)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``trgo report RUN [--config C] [--reference STRATEGY ...]``."""
+    p = argparse.ArgumentParser(prog="trgo report", description="Rebuild a run folder's summary.csv, plots/ and "
+                                "report.md from its finished cells.")
+    p.add_argument("run_dir", help="a run folder written by trgo sweep (or a committed results folder)")
+    p.add_argument("--config", default=None, help="report with this config instead of the folder's own")
+    p.add_argument("--reference", action="append", default=[], metavar="STRATEGY",
+                   help="also write report_vs_STRATEGY.md: the paired tables with STRATEGY instead of Tr-GO "
+                        "as the reference (repeatable)")
+    args = p.parse_args(argv)
+    root = Path(args.run_dir)
+    if not root.is_dir():
+        print(f"error: {args.run_dir}: no such run folder", file=sys.stderr)
+        return 2
+    status = rebuild(root, args.config)
+    if status != 0 or not args.reference:
+        return status
+    cfg = config_mod.load(args.config or str(root / RunFolder.CONFIG), check_modules=False)
+    for ref in args.reference:
+        try:
+            print(f"report: {write_against(root, cfg, ref)}")
+        except ValueError as err:
+            print(f"error: {err}", file=sys.stderr)
+            return 2
+    return 0

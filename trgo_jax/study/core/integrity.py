@@ -34,6 +34,7 @@ import json
 import os
 import shutil
 import string
+import sys
 import threading
 import time
 from contextlib import contextmanager
@@ -131,6 +132,19 @@ def out_of_space(err: BaseException) -> bool:
     """Whether ``err`` says a filesystem is full (write_bytes raises OutOfSpace; other writers,
     a plot's, raise OSError ENOSPC)."""
     return isinstance(err, OSError) and err.errno in NO_SPACE
+
+
+def no_space(err: OSError, root: Path) -> int:
+    """A command's answer to a full disk: one line naming the folder (and the bytes a write
+    needed), status 2. Every write is atomic, so the folder holds what the last checkpoints
+    wrote; an error other than a full disk goes on up."""
+    if not out_of_space(err):
+        raise err
+    what = str(err) if isinstance(err, OutOfSpace) else (
+        f"no space left on the device of {Path(err.filename).parent if err.filename else root}")
+    print(f"error: {what}; free space there and run the same command: it resumes from the last checkpoints",
+          file=sys.stderr)
+    return 2
 
 
 def write_bytes(path: Path, data: bytes, record: bool = True) -> None:

@@ -52,14 +52,9 @@ def machine_name() -> str:
 
 
 def host_description() -> str:
-    """The machine a report is written on: CPU, cores, JAX devices and Python."""
-    try:
-        import jax
-
-        dev = ", ".join(sorted({d.device_kind for d in jax.devices()}))
-    except Exception:  # noqa: BLE001 - informational only
-        dev = "?"
-    return f"{cpu_model()}, {os.cpu_count()} logical cores; JAX devices: {dev}; Python {platform.python_version()}"
+    """The machine a report is written on: CPU, cores and Python (a report computes with numpy
+    and scipy alone; which machine computed the cells is in the cells)."""
+    return f"{cpu_model()}, {os.cpu_count()} logical cores; Python {platform.python_version()}"
 
 
 def simulation_of(ev) -> dict:

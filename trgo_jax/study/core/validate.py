@@ -151,10 +151,12 @@ def _check_physics(physics: Any, robot) -> None:
 def validate(raw: dict, *, check_modules: bool = True) -> SweepConfig:
     """Validate a raw YAML mapping and resolve defaults. Raises ConfigError.
 
-    With `check_modules` (the default), terrains are loaded, algorithm parameters are passed to
-    the algorithm constructors and simulation/transfer keywords are checked against the
-    signatures of `make_evaluator` and `initial_population`, so that nothing fails after the
-    compute has started.
+    With `check_modules` (the default), names are looked up in the library's registries
+    (algorithms, strategies, robots and their sampling modes, physics options), terrains are
+    loaded, algorithm parameters are passed to the algorithm constructors and simulation/transfer
+    keywords are checked against the signatures of `make_evaluator` and `initial_population`, so
+    that nothing fails after the compute has started. Without, the mapping is checked against
+    the schema alone and nothing imports JAX: a report reads the config its sweep recorded.
     """
     if raw is None:
         raw = {}
@@ -207,20 +209,24 @@ def validate(raw: dict, *, check_modules: bool = True) -> SweepConfig:
     if not isinstance(src_terrain, str):
         _fail("source.terrain", src_terrain, "a terrain name or path")
     src_alg = rs.get("algorithm", "same")
-    if src_alg not in ("same",) + _algorithm_names():
+    if check_modules and src_alg not in ("same",) + _algorithm_names():
         _fail("source.algorithm", src_alg, "same, " + ", ".join(_algorithm_names()))
-    from trgo_jax import robots
-
     robot = raw.get("robot", "hexapod")
-    if robot not in robots.robot_names():
-        _fail("robot", robot, ", ".join(robots.robot_names()))
-    modes = robots.get_robot(robot).sample_modes
     sampling = raw.get("sampling", "tripod" if robot == "hexapod" else "template")
-    if sampling not in modes:
-        _fail("sampling", sampling, ", ".join(modes))
+    for key, value in (("source.algorithm", src_alg), ("robot", robot), ("sampling", sampling)):
+        if not (check_modules or isinstance(value, str)):
+            _fail(key, value, "a name")
+    if check_modules:
+        from trgo_jax import robots
+
+        if robot not in robots.robot_names():
+            _fail("robot", robot, ", ".join(robots.robot_names()))
+        modes = robots.get_robot(robot).sample_modes
+        if sampling not in modes:
+            _fail("sampling", sampling, ", ".join(modes))
     if "robot" in simulation:
         _fail("simulation.robot", simulation["robot"], "the top-level field robot instead")
-    if "physics" in simulation:
+    if check_modules and "physics" in simulation:
         _check_physics(simulation["physics"], robots.get_robot(robot))
     source = SourceConfig(
         terrain=src_terrain,
@@ -237,8 +243,8 @@ def validate(raw: dict, *, check_modules: bool = True) -> SweepConfig:
     stems = [terrain_name(t) for t in targets]
     if len(set(stems)) != len(stems):  # results are filed under the terrain's name
         _fail("targets", targets, "terrains with distinct names (file stems)")
-    algorithms = _choice_list(raw, "algorithms", ALGORITHMS, _algorithm_names())
-    strategies = _choice_list(raw, "strategies", PAPER_STRATEGIES, _strategy_names())
+    algorithms = _choice_list(raw, "algorithms", ALGORITHMS, _algorithm_names() if check_modules else None)
+    strategies = _choice_list(raw, "strategies", PAPER_STRATEGIES, _strategy_names() if check_modules else None)
 
     pop_size = _int(raw, "pop_size", 200, 2)
     if pop_size < source.pop_s:
@@ -270,7 +276,7 @@ def validate(raw: dict, *, check_modules: bool = True) -> SweepConfig:
     if not isinstance(alg_params, dict):
         _fail("algorithm_params", alg_params, "a mapping algorithm -> keyword arguments")
     for key in alg_params:
-        if key not in _algorithm_names():
+        if check_modules and key not in _algorithm_names():
             _fail(f"algorithm_params.{key}", key, ", ".join(_algorithm_names()))
     transfer = raw.get("transfer", {}) or {}
     if not isinstance(transfer, dict):

@@ -24,6 +24,13 @@ def run_concurrently(units: list[Unit], fn, pool) -> None:
 STOPPED = "<stopped>"  # the key in run_sweep's result when a stop was requested
 
 
+def pool_phase(phase: str, pool, wall_s: float) -> dict:
+    """One phase of the batched path: its wall time and its pool's counters."""
+    return {"phase": phase, "wall_s": wall_s, "gaits": pool.rows, "padded_gaits": pool.padded_rows,
+            "batches": pool.batches, "sim_s": pool.sim_seconds, "compile_s": pool.compile_seconds,
+            "steady_steps_per_s": pool.steady_steps_per_s()}
+
+
 def check_evaluators(engine: Engine) -> None:
     """Build every terrain's evaluator (still before any episode): invalid simulation options
     raise ConfigError naming the field."""
@@ -120,7 +127,7 @@ def run_sweep(engine: Engine, k: int, n: int, rerun_mode: str = "off", progress:
                 t_phase = time.perf_counter()
                 run_concurrently(units, run_one, engine.pool)
                 p, engine.pool = engine.pool, None
-                phases.append(throughput.pool_phase(phase, p, time.perf_counter() - t_phase))
+                phases.append(pool_phase(phase, p, time.perf_counter() - t_phase))
                 rate = p.steady_steps_per_s()
                 steady = (f"steady {rate:,.0f} steps/s" if rate > 0 else
                           "no steady rate (every shape ran once)")

@@ -19,6 +19,9 @@ with nothing lost. A signal once every unit is finished lets the report be writt
 exits as a finished sweep does. A second signal exits at once (back to the last checkpoint).
 --time-limit SECONDS does the same after that long (status 3). A full disk stops the sweep with
 one line naming the folder, status 2. docs/reliability.md lists the faults a run folder survives.
+
+This module computes; the command (trgo_jax.cli) writes the report once every unit is finished,
+and answers --report-only as ``trgo report`` does.
 """
 
 from __future__ import annotations
@@ -31,15 +34,18 @@ import threading
 import time
 from pathlib import Path
 
+from collections.abc import Callable
+
 from trgo_jax.study.core import config as config_mod
 from trgo_jax.study.core import integrity
-from trgo_jax.study.run import stop
 from trgo_jax.study.core.console import say
 from trgo_jax.study.core.grid import parse_seeds, parse_shard
+from trgo_jax.study.core.integrity import no_space
 from trgo_jax.study.core.lock import RunFolderLocked, RunLock, holders
 from trgo_jax.study.core.runfolder import (RunFolder, check_same_simulation, check_writable, config_must_be_written,
-                        prepare_run_folder, recorded_config)
+                                           prepare_run_folder)
 from trgo_jax.study.core.schema import BACKENDS, ConfigError, SweepConfig
+from trgo_jax.study.run import stop
 
 REPORT_MESSAGE = "writing the report, then exiting"
 STOP_MESSAGE = ("stopping after the current generation of every running unit (each checkpoints; the same "
@@ -69,7 +75,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--fresh", dest="fresh", action="store_true",
                    help="discard earlier results in the run folder and start over")
     p.add_argument("--report-only", action="store_true",
-                   help="only rebuild summary, plots and report (of --out's own config unless --config is given)")
+                   help="only rebuild summary, plots and report, as trgo report does (of --out's own config "
+                        "unless --config is given)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--time-limit", type=float, default=None, metavar="SECONDS",
                    help="stop gracefully after this long (every running unit checkpoints; exit status 3); "
@@ -83,36 +90,14 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-
-
-def report_main(argv: list[str] | None = None) -> int:
-    """``trgo report RUN [--config C]``: rebuild a run folder's summary.csv, plots/ and report.md
-    from its finished cells (``trgo sweep --out RUN --report-only``)."""
-    p = argparse.ArgumentParser(prog="trgo report", description="Rebuild a run folder's summary.csv, plots/ and "
-                                "report.md from its finished cells.")
-    p.add_argument("run_dir", help="a run folder written by trgo sweep (or a committed results folder)")
-    p.add_argument("--config", default=None, help="report with this config instead of the folder's own")
-    p.add_argument("--reference", action="append", default=[], metavar="STRATEGY",
-                   help="also write report_vs_STRATEGY.md: the paired tables with STRATEGY instead of Tr-GO "
-                        "as the reference (repeatable)")
-    args = p.parse_args(argv)
-    if not Path(args.run_dir).is_dir():
-        print(f"error: {args.run_dir}: no such run folder", file=sys.stderr)
-        return 2
-    status = main(["--out", args.run_dir, "--report-only"] + (["--config", args.config] if args.config else []))
-    if status != 0 or not args.reference:
-        return status
-    from trgo_jax.study.core import config
-    from trgo_jax.study.analyse import report
-
-    cfg = config.load(args.config or str(Path(args.run_dir) / RunFolder.CONFIG))
-    for ref in args.reference:
-        try:
-            print(f"report: {report.write_against(Path(args.run_dir), cfg, ref)}")
-        except ValueError as err:
-            print(f"error: {err}", file=sys.stderr)
-            return 2
-    return 0
+def check_flags(args: argparse.Namespace) -> tuple[int, int]:
+    """The flags that need no config, checked (ConfigError naming the flag); --shard's (K, N)."""
+    k, n = parse_shard(args.shard)
+    if args.max_batch is not None and args.max_batch < 1:
+        raise ConfigError(f"--max-batch: got {args.max_batch}; allowed: a positive number of gaits")
+    if args.time_limit is not None and not (math.isfinite(args.time_limit) and args.time_limit > 0):
+        raise ConfigError(f"--time-limit: got {args.time_limit}; allowed: a positive number of seconds")
+    return k, n
 
 
 def _check_rerun(mode: str) -> str:
@@ -127,92 +112,71 @@ def _check_rerun(mode: str) -> str:
     return mode
 
 
-def _stopped_before_work() -> int:
+def stopped_before_work() -> int:
     print("stopped before any work; run the same command to start", file=sys.stderr)
     return stop.EXIT_STATUS
 
 
-def main(argv: list[str] | None = None) -> int:
-    """The command line. Everything is validated before the run folder is touched; then the
-    folder is locked (trgo_jax.study.core.lock), verified (RunFolder.repair), computed into, reported."""
+def main(argv: list[str] | None = None, *, then: Callable[[RunFolder, SweepConfig], int] | None = None) -> int:
+    """The sweep of the command line (but --report-only, which trgo_jax.cli answers). Everything is
+    validated before the run folder is touched; then the folder is locked (trgo_jax.study.core.lock),
+    verified (RunFolder.repair) and computed into. Once every unit is finished, ``then(run, cfg)``
+    runs while the folder is still locked (the command writes the report) and gives the status;
+    a unit that failed makes it 1."""
     with stop.handling(STOP_MESSAGE, say):
-        return _main(argv)
+        return _main(build_parser().parse_args(argv), then)
 
 
-def _main(argv: list[str] | None) -> int:
+def _main(args: argparse.Namespace, then) -> int:
     import jax
 
     from trgo_jax import parallel
-
     from trgo_jax.study.run.runner import Engine
     from trgo_jax.study.run.scheduler import STOPPED, check_evaluators, run_sweep
 
-    args = build_parser().parse_args(argv)
     # under a cluster launcher (srun, mpirun, JAX_COORDINATOR_ADDRESS): one JAX process per task,
     # each with its local GPUs; without --shard, task i of n runs shard i/n
     distributed = parallel.initialize_distributed()
-    fresh = args.fresh and not args.report_only
+    fresh = args.fresh
     try:
         run = RunFolder(Path(args.out)) if args.out else None
-        if args.report_only and args.config is None and run is not None and (run.root / RunFolder.CONFIG).exists():
-            old, problem = recorded_config(run)  # report on the folder as it was run
-            if problem is not None:
-                raise ConfigError(f"{run.root / RunFolder.CONFIG} {problem}; pass --config to report with a "
-                                  "config of your choice")
-            cfg = config_mod.validate(old)
-        else:
-            cfg = config_mod.load(args.config)
+        cfg = config_mod.load(args.config)
         if args.backend is not None:
             cfg = dataclasses.replace(cfg, backend=args.backend)
-        k, n = parse_shard(args.shard)
+        k, n = check_flags(args)
         if distributed and args.shard == "0/1":
             k, n = jax.process_index(), jax.process_count()
-        if args.fresh and n > 1:
+        if fresh and n > 1:
             raise ConfigError("--fresh with --shard K/N (N > 1) would delete the other shards' results; "
                               "start once with --fresh (or an empty --out), then run the shards")
         run_cfg = cfg
         if args.seeds is not None:
-            if args.fresh or args.report_only:
-                raise ConfigError("--seeds runs some of the config's seeds into a folder that keeps the others; "
-                                  "it does not go with --fresh (which would delete them) or --report-only")
+            if fresh:
+                raise ConfigError(SEEDS_ALONE)
             run_cfg = dataclasses.replace(cfg, seeds=parse_seeds(args.seeds, cfg.seeds))
         rerun_mode = _check_rerun(args.rerun)
-        if args.max_batch is not None and args.max_batch < 1:
-            raise ConfigError(f"--max-batch: got {args.max_batch}; allowed: a positive number of gaits")
-        if args.time_limit is not None and not (math.isfinite(args.time_limit) and args.time_limit > 0):
-            raise ConfigError(f"--time-limit: got {args.time_limit}; allowed: a positive number of seconds")
         run = run or RunFolder(Path("runs") / cfg.name)
         lock = RunLock(run.root, (k, n), fresh=fresh)
-        if not args.report_only:
-            lock.check()  # read only, as every check here: nothing is written before all pass
+        lock.check()  # read only, as every check here: nothing is written before all pass
         if not fresh:
             config_must_be_written(run, cfg)  # another config's folder is refused here
-        engine = None
-        if not args.report_only:
-            engine = Engine(run_cfg, run, run_cfg.backend)
-            check_evaluators(engine)
-            if not fresh:
-                check_same_simulation(run, engine.simulation())
+        engine = Engine(run_cfg, run, run_cfg.backend)
+        check_evaluators(engine)
+        if not fresh:
+            check_same_simulation(run, engine.simulation())
         if stop.requested():
-            return _stopped_before_work()
+            return stopped_before_work()
         check_writable(run.root)
     except (ConfigError, RunFolderLocked) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
-    if args.report_only:
-        try:
-            stop.install(REPORT_MESSAGE)
-            prepare_run_folder(run, cfg, fresh=False)
-            return _report(run, cfg, failed={})
-        except OSError as err:
-            return _no_space(err, run)
     try:
         lock.acquire(note=say)
     except RunFolderLocked as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
     except OSError as err:
-        return _no_space(err, run)
+        return no_space(err, run.root)
     forget = stop.on_abort(lock.release)
     timer = _time_limit(args.time_limit)
     try:
@@ -221,7 +185,7 @@ def _main(argv: list[str] | None) -> int:
         prepare_run_folder(run, cfg, fresh=fresh)
         run.repair()
         if stop.requested():
-            return _stopped_before_work()
+            return stopped_before_work()
         failed = run_sweep(engine, k, n, rerun_mode, progress=not args.no_progress,
                            concurrent=not args.sequential, max_batch=args.max_batch)
         if STOPPED in failed:
@@ -233,9 +197,10 @@ def _main(argv: list[str] | None) -> int:
         if timer is not None:
             timer.cancel()  # the report is not cut short
         stop.install(f"every unit is finished: {REPORT_MESSAGE} as a finished sweep does")
-        return _report(run, cfg, failed)
+        status = then(run, cfg) if then is not None else 0
+        return status or (1 if failed else 0)
     except OSError as err:
-        return _no_space(err, run)
+        return no_space(err, run.root)
     finally:
         if timer is not None:
             timer.cancel()
@@ -243,16 +208,8 @@ def _main(argv: list[str] | None) -> int:
         lock.release()
 
 
-def _no_space(err: OSError, run: RunFolder) -> int:
-    """A full disk: one line naming the folder (and the bytes a write needed), status 2. Every
-    write is atomic, so the folder holds what the last checkpoints wrote; other errors go on up."""
-    if not integrity.out_of_space(err):
-        raise err
-    what = str(err) if isinstance(err, integrity.OutOfSpace) else (
-        f"no space left on the device of {Path(err.filename).parent if err.filename else run.root}")
-    print(f"error: {what}; free space there and run the same command: it resumes from the last checkpoints",
-          file=sys.stderr)
-    return 2
+SEEDS_ALONE = ("--seeds runs some of the config's seeds into a folder that keeps the others; it does not go "
+               "with --fresh (which would delete them) or --report-only")
 
 
 TIME_LIMIT_STATUS = 3  # stopped at --time-limit: resumable, not an error
@@ -275,16 +232,3 @@ def _time_limit(seconds: float | None):
     timer.fired = False
     timer.start()
     return timer
-
-
-def _report(run: RunFolder, cfg: SweepConfig, failed: dict) -> int:
-    from trgo_jax.study.analyse import report
-
-    try:
-        path = report.write_all(run.root, cfg)
-    except ValueError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
-    print(f"report: {path}")
-    return 1 if failed else 0
-
