@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from trgo_jax.study.analyse import paper as pt
 from trgo_jax.study.core import provenance
-from trgo_jax.study.analyse import report, speedup, tables
+from trgo_jax.study.analyse import report, results, speedup, tables
 from trgo_jax.study.core import cell
 from trgo_jax.study.core.cell import Cell
 from trgo_jax.study.core.schema import PAPER_STRATEGIES
@@ -49,7 +49,7 @@ def test_quantile_with_infinities():
 @given(st.lists(st.floats(0, 50, allow_nan=False), min_size=1, max_size=30), st.floats(0, 50))
 def test_first_reach_is_first_generation_at_or_below(vals, bench):
     h = _hist(vals, vals)
-    g, ev, wall = speedup.first_reach(h, "f1_mean", bench)
+    g, ev, wall = results.cost_at(h, results.first_reach(h, "f1_mean", bench))
     below = [i for i, v in enumerate(vals) if v <= bench]
     if not below:
         assert g == ev == wall == math.inf

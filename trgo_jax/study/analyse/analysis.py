@@ -34,7 +34,7 @@ import numpy as np
 
 from trgo_jax.study.analyse.budget import cost_offset, floor
 from trgo_jax.study.analyse.comparison import compare, holm_within, pairs, ratio, roles
-from trgo_jax.study.analyse.results import groups
+from trgo_jax.study.analyse.results import cost_at, first_reach, groups
 from trgo_jax.study.analyse.speedup import OBJECTIVES as SPEEDUP_OBJECTIVES
 from trgo_jax.study.analyse.stats import ecdf
 from trgo_jax.study.core.cell import Cell
@@ -50,20 +50,13 @@ DIRECTIONS = ("paper", "reversed")
 _WALKING = {"f1_mean": "f1_mean_walking", "f2_mean": "f2_mean_walking"}
 
 
-def _first(values, level: float, sense: str = "min") -> int | None:
-    """Index of the first generation at or below (min) / at or above (max) level, or None."""
-    v = np.asarray(values, np.float64)
-    hit = np.flatnonzero(v <= level if sense == "min" else v >= level)
-    return int(hit[0]) if hit.size else None
-
-
 def _cost(cell: Cell, g: int | None, view: str, shares) -> tuple[float, float, float]:
     """(generation, evaluations, wall s) of generation index g in `view`; inf where g is None."""
+    gen, ev, wall = cost_at(cell.history, g)
     if g is None:
-        return math.inf, math.inf, math.inf
-    h = cell.history
-    ev, wall = cost_offset(cell, view, shares)
-    return float(h["gen"][g]), float(h["evals"][g]) + ev, float(h["wall_s"][g]) + wall
+        return gen, ev, wall
+    extra_ev, extra_wall = cost_offset(cell, view, shares)
+    return gen, ev + extra_ev, wall + extra_wall
 
 
 def _walking(cell: Cell, key: str, g: int | None) -> tuple[float, float]:
@@ -118,7 +111,7 @@ def paired_table3(cells: Sequence[Cell], benchmark_generation: int, view: str = 
                     g_bench = [min(benchmark_generation, len(c.history[key]) - 1) for c in owner]
                     bench = np.array([c.history[key][g] for c, g in zip(owner, g_bench)], np.float64)
                     walk = np.array([_walking(c, key, g) for c, g in zip(owner, g_bench)], np.float64)
-                    got = np.array([[_cost(c, _first(c.history[key], b), view, shares) for c, b in zip(side, bench)]
+                    got = np.array([[_cost(c, first_reach(c.history, key, b), view, shares) for c, b in zip(side, bench)]
                                     for side in pr], np.float64)  # (2, S, 3): gens, evals, wall_s
                     num, den = (0, 1) if direction == "paper" else (1, 0)
                     r = dict(terrain=terrain, algorithm=alg, objective=obj, direction=direction, strategy=strategy,
@@ -184,7 +177,7 @@ def fixed_target_runtimes(cells: Sequence[Cell], target_fn: Callable[[dict, str]
         g = grid_of(by, grid, n_grid)
         for obj, key, sense in TARGETS:
             target = float(target_fn(by, key))
-            hit = {s: {k: _first(c.history[key], target, sense) for k, c in seeds.items()}
+            hit = {s: {k: first_reach(c.history, key, target, sense) for k, c in seeds.items()}
                    for s, seeds in by.items()}
             rt = {s: {k: _cost(c, hit[s][k], view, shares)[1] for k, c in seeds.items()} for s, seeds in by.items()}
             base = dict(terrain=terrain, algorithm=alg, objective=obj, sense=sense, target=target, view=view, grid=g)

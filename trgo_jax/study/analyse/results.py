@@ -1,6 +1,7 @@
 """The finished cells of a study as the analysis groups and summarises them: by terrain,
-algorithm, strategy and seed, their last-generation numbers, a history's value at a budget, and
-the failure penalty they were computed with (the cells themselves: trgo_jax.study.core.cell).
+algorithm, strategy and seed, their last-generation numbers, when a history first reaches a
+level and what it cost to get there, its value at a budget, and the failure penalty they were
+computed with (the cells themselves: trgo_jax.study.core.cell).
 """
 
 from __future__ import annotations
@@ -19,6 +20,22 @@ def groups(cells: Sequence[Cell]) -> dict[tuple[str, str], dict[str, dict[int, C
     for c in sorted(cells, key=lambda c: (c.terrain, c.algorithm, c.strategy, c.seed)):
         out.setdefault((c.terrain, c.algorithm), {}).setdefault(c.strategy, {})[c.seed] = c
     return out
+
+
+def first_reach(history: dict, key: str, level: float, sense: str = "min") -> int | None:
+    """Index of the first generation whose ``history[key]`` is at or below ``level`` ("min") or
+    at or above it ("max"); None if no generation of the run gets there."""
+    v = np.asarray(history[key], np.float64)
+    hit = np.flatnonzero(v <= level if sense == "min" else v >= level)
+    return int(hit[0]) if hit.size else None
+
+
+def cost_at(history: dict, g: int | None) -> tuple[float, float, float]:
+    """(generation, cumulative evaluations, cumulative wall seconds) at generation index ``g``,
+    the initial population charged; infinite where ``g`` is None (never reached)."""
+    if g is None:
+        return math.inf, math.inf, math.inf
+    return float(history["gen"][g]), float(history["evals"][g]), float(history["wall_s"][g])
 
 
 def value_at_evals(history: dict, key: str, budget: float) -> float:

@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-from trgo_jax.study.analyse.results import groups
+from trgo_jax.study.analyse.results import cost_at, first_reach, groups
 from trgo_jax.study.analyse.tables import quantile
 from trgo_jax.study.core.cell import Cell
 
@@ -32,16 +32,6 @@ OBJECTIVES = (("stability", "f2_mean", "St"), ("velocity", "f1_mean", "1/Wv"))
 def summarise(values) -> tuple[float, float, float]:
     """(median, 25th, 75th percentile), +inf kept as a value."""
     return quantile(values, 0.5), quantile(values, 0.25), quantile(values, 0.75)
-
-
-def first_reach(history: dict, key: str, benchmark: float) -> tuple[float, float, float]:
-    """(generation, evaluations, wall seconds) of the first generation with mean <= benchmark."""
-    vals = np.asarray(history[key])
-    hit = np.flatnonzero(vals <= benchmark)
-    if hit.size == 0:
-        return math.inf, math.inf, math.inf
-    g = int(hit[0])
-    return float(history["gen"][g]), float(history["evals"][g]), float(history["wall_s"][g])
 
 
 def rank_sum(a, b) -> float:
@@ -84,7 +74,8 @@ def table3(cells: list[Cell], benchmark_generation: int) -> list[dict]:
                     th = trgo[seed].history
                     g = min(benchmark_generation, len(th[key]) - 1)
                     bench = float(th[key][g])
-                    gen, ev, wall = first_reach(seeds[seed].history, key, bench)
+                    h = seeds[seed].history
+                    gen, ev, wall = cost_at(h, first_reach(h, key, bench))
                     r["gens"].append(gen)
                     r["evals"].append(ev)
                     r["wall_s"].append(wall)
