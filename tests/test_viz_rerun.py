@@ -269,7 +269,7 @@ def test_a_generation_logs_each_row_once_and_compiles_nothing(tmp_path):
 
 def write_run(root, episode_s=0.3):
     """A run folder as experiments.sweep writes it: config.yaml and cells/ID.npz with info,
-    final X/F, hist_* per generation and pop_* metrics (runner.Engine._write_results)."""
+    final X/F, hist_* per generation and pop_* metrics (trgo_jax.study.core.cell.write_cell)."""
     rng = np.random.default_rng(2)
     (root / "cells").mkdir(parents=True)
     (root / "source").mkdir()

@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -41,25 +42,32 @@ class UnitState:
         return [s for s in self.segments if s["to"] > s["from"]]
 
 
-def save(path: Path, uid: str, states, us: UnitState, protocol: dict | None = None) -> None:
+class Restored(NamedTuple):
+    """A unit as its checkpoint holds it."""
+
+    states: Any  # the seeds' algorithm states, a pytree with leading axis S
+    progress: UnitState
+
+
+def save(path: Path, *, uid: str, states, progress: UnitState, protocol: dict | None = None) -> None:
     """Write unit ``uid``'s checkpoint (atomic, recorded in the folder's SHA256SUMS); ``protocol``:
     the config fields that decide its numbers (trgo_jax.study.core.runfolder.protocol)."""
     leaves = jax.tree_util.tree_leaves(states)
     arrays = {f"leaf_{i}": np.asarray(l) for i, l in enumerate(leaves)}
     for k in HISTORY_KEYS:
-        arrays[f"hist_{k}"] = np.array([h[k] for h in us.hist])
+        arrays[f"hist_{k}"] = np.array([h[k] for h in progress.hist])
     for k in METRIC_KEYS:
-        arrays[f"pop_{k}"] = np.stack([pm[k] for pm in us.pop_metrics])
-    arrays["init_evals"] = np.array(us.init_evals)
-    arrays["init_wall_s"] = np.array(us.init_wall_s)
-    arrays["meta"] = np.array(json.dumps({"version": VERSION, "uid": uid, "gen": us.gen,
-                                          "n_leaves": len(leaves), "segments": us.computed_segments(),
+        arrays[f"pop_{k}"] = np.stack([pm[k] for pm in progress.pop_metrics])
+    arrays["init_evals"] = np.array(progress.init_evals)
+    arrays["init_wall_s"] = np.array(progress.init_wall_s)
+    arrays["meta"] = np.array(json.dumps({"version": VERSION, "uid": uid, "gen": progress.gen,
+                                          "n_leaves": len(leaves), "segments": progress.computed_segments(),
                                           "protocol": protocol}))
     integrity.savez(path, arrays)
 
 
-def load(path: Path, uid: str, template, n_seeds: int):
-    """(states, UnitState) from a checkpoint whose state has the pytree structure of
+def load(path: Path, *, uid: str, template, n_seeds: int) -> Restored | None:
+    """The unit a checkpoint holds, its algorithm state of the pytree structure of
     ``template`` (shapes only: ``jax.eval_shape`` of the algorithm's init), or None when the file
     belongs to another unit, version or algorithm state."""
     with np.load(path) as z:
@@ -75,4 +83,4 @@ def load(path: Path, uid: str, template, n_seeds: int):
             pop_metrics=[{k: z[f"pop_{k}"][i] for k in METRIC_KEYS} for i in range(n_seeds)],
             init_evals=z["init_evals"].tolist(), init_wall_s=z["init_wall_s"].tolist(),
             segments=meta.get("segments") or [{"from": -1, "to": int(meta["gen"]), "code": None, "machine": None}])
-    return jax.tree_util.tree_unflatten(treedef, leaves), us
+    return Restored(jax.tree_util.tree_unflatten(treedef, leaves), us)

@@ -54,12 +54,14 @@ def population_view(alg):
     return view
 
 
-def record(h: dict, gen: int, evals: int, wall: float, F_all: np.ndarray, valid: np.ndarray,
-           pm: dict, offspring_success: np.ndarray, ref) -> None:
-    """Append generation ``gen``'s statistics to history ``h``, over the valid population rows."""
-    F_all = np.asarray(F_all, np.float64)
+def record(h: dict, gen: int, *, evals: int, wall: float, F: np.ndarray, valid: np.ndarray, metrics: dict,
+           offspring_success: np.ndarray, ref) -> None:
+    """Append generation ``gen``'s statistics to history ``h`` (HISTORY_KEYS -> list), over the
+    valid rows of the population: ``F (N, 2)``, ``valid (N,)``, ``metrics``: METRIC_KEYS -> (N,);
+    ``evals`` and ``wall`` (s) cumulative; ``ref``: the hypervolume's reference point."""
+    F_all = np.asarray(F, np.float64)
     F = F_all[valid]
-    pm = {k: v[valid] for k, v in pm.items()}
+    pm = {k: v[valid] for k, v in metrics.items()}
     h["gen"].append(gen)
     h["evals"].append(int(evals))
     h["wall_s"].append(float(wall))

@@ -10,7 +10,8 @@ from trgo_jax.study.core import integrity, throughput
 from trgo_jax.study.run import stop
 from trgo_jax.study.core.console import say
 from trgo_jax.study.core.grid import Unit, expand, needs_source, shard
-from trgo_jax.study.run.runner import Engine, Stopped
+from trgo_jax.study.run.runner import Engine
+from trgo_jax.study.run.unit import Stopped, run_unit
 from trgo_jax.study.core.schema import ConfigError
 
 
@@ -91,7 +92,7 @@ def run_sweep(engine: Engine, k: int, n: int, rerun_mode: str = "off", progress:
             return  # not started
         err_file = run.checkpoints / f"{u.uid}.error.txt"
         try:
-            engine.run_unit(u)
+            run_unit(engine, u)
             err_file.unlink(missing_ok=True)
         except Stopped:
             stopped.append(u.uid)
