@@ -14,14 +14,14 @@ def _cell(strategy, seed, algorithm="nsga2", init=525):
 
 
 def test_budget_decided_in_both_directions_and_not_when_censored():
-    assert budget.budget_decided([525, 600], 525, [250, 300], 50, "platdata", "random") == \
+    assert budget.budget_decided([525, 600], [250, 300], floors=(525, 50), names=("platdata", "random")) == \
         "platdata >= 525 > random max 300"
-    assert budget.budget_decided([250, 300], 50, [525, 600], 525, "random", "trgo") == \
+    assert budget.budget_decided([250, 300], [525, 600], floors=(50, 525), names=("random", "trgo")) == \
         "trgo >= 525 > random max 300"
-    assert budget.budget_decided([525, 600], 525, [250, math.inf], 50) is None  # a censored seed
-    assert budget.budget_decided([525, 600], 525, [250, 525], 50) is None  # not strictly above
-    assert budget.budget_decided([525], 525, [math.nan], 50) is None  # unknown maximum
-    assert budget.budget_decided([], 525, [1.0], 0) is None
+    assert budget.budget_decided([525, 600], [250, math.inf], floors=(525, 50)) is None  # a censored seed
+    assert budget.budget_decided([525, 600], [250, 525], floors=(525, 50)) is None  # not strictly above
+    assert budget.budget_decided([525], [math.nan], floors=(525, 50)) is None  # unknown maximum
+    assert budget.budget_decided([], [1.0], floors=(525, 0)) is None
 
 
 def test_source_shares_split_each_source_run_over_its_users():

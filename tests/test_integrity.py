@@ -67,5 +67,5 @@ def test_quarantine_keeps_the_place_of_the_file(tmp_path):
     lines = []
     q = tmp_path / "cells" / "d.json"
     q.write_text("{")
-    assert integrity.repair(tmp_path, [tmp_path / "cells"], ("*.json",), lines.append) == [q]
+    assert integrity.repair(tmp_path, [tmp_path / "cells"], ("*.json",), say=lines.append) == [q]
     assert len(lines) == 1 and lines[0].startswith("cells/d.json is not a readable JSON file") and "quarantine/" in lines[0]

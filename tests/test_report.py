@@ -132,7 +132,7 @@ def test_summary_csv_and_report(tmp_path):
         cells.append(_cell("trgo", seed, [10, 8, 6, 5, 4, 4, 4], [2, 1.5, 1.0, 1, 1, 1, 1], evals0=30))
         cells.append(_cell("random", seed, [20, 15, 12, 10, 8, 7, 6], [3, 3, 2, 2, 1.2, 0.9, 0.8]))
     rows = speedup.table3(cells, 2)
-    report.write_summary_csv(tmp_path / "summary.csv", cells, rows, 100.0)
+    report.write_summary_csv(tmp_path / "summary.csv", cells, rows, penalty=100.0)
     with open(tmp_path / "summary.csv") as f:
         got = list(csv.DictReader(f))
     assert len(got) == 4
@@ -140,7 +140,7 @@ def test_summary_csv_and_report(tmp_path):
     assert float(rnd["evals_to_f1"]) == 40 and float(rnd["gens_to_f1"]) == 6
     assert float(rnd["walking_fraction"]) == pytest.approx(2 / 3)
     assert float(rnd["f1_mean_walking"]) == pytest.approx(2.5)
-    plots = report.make_plots(tmp_path, cells, 2, penalty=100.0)
+    plots = report.make_plots(tmp_path, cells, benchmark_generation=2, penalty=100.0)
     from _helpers import plot_pixels, shows_colour
     from trgo_jax.viz.plots import COLORS
 
@@ -149,7 +149,7 @@ def test_summary_csv_and_report(tmp_path):
         img = plot_pixels(path, size=(440, 1540) if kind == "curves" else (495, 605))
         assert shows_colour(img, COLORS["random"]) and shows_colour(img, COLORS["trgo"]), kind
     assert shows_colour(plot_pixels(plots["E1", "nsga2", "curves"]), "tab:blue")  # Tr-GO's benchmark
-    text = report.write_report(tmp_path, cfg, cells, [], rows, plots).read_text()
+    text = report.write_report(tmp_path, cfg, cells, sources=[], rows=rows, plots=plots).read_text()
     assert "Table III analogue" in text and "NSGA-II Tr-GO" in text
     assert "40 [40, 40]" in text  # evaluations to the velocity benchmark, both strategies
     assert "plots/E1__nsga2__curves.png" in text
@@ -177,8 +177,10 @@ def test_report_with_the_paired_analysis(tmp_path, walking):
             n = len(c.history["gen"])
             c.history.update(f1_mean_walking=np.full(n, 2.5), f2_mean_walking=np.full(n, 0.6),
                                 walking_fraction=np.full(n, 0.8))
-    study = sections.build_study(cells, 2, 100.0, sources=sources, source_algorithm=cfg.source_algorithm, n_boot=100)
-    text = report.write_report(tmp_path, cfg, cells, sources, speedup.table3(cells, 2), {}, study=study).read_text()
+    study = sections.build_study(cells, 2, penalty=100.0, sources=sources, source_algorithm=cfg.source_algorithm,
+                                 n_boot=100)
+    text = report.write_report(tmp_path, cfg, cells, sources=sources, rows=speedup.table3(cells, 2), plots={},
+                               study=study).read_text()
     terrain = text.split("## E1")[1]
     heads = [ln.split(":")[0] for ln in terrain.splitlines() if ln.startswith("### ")]
     assert heads == ["### Fixed targets", "### Fixed targets", "### Table III, paired by seed",

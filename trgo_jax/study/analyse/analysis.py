@@ -50,7 +50,7 @@ DIRECTIONS = ("paper", "reversed")
 _WALKING = {"f1_mean": "f1_mean_walking", "f2_mean": "f2_mean_walking"}
 
 
-def _cost(cell: Cell, g: int | None, view: str, shares) -> tuple[float, float, float]:
+def _cost(cell: Cell, g: int | None, view: str, *, shares) -> tuple[float, float, float]:
     """(generation, evaluations, wall s) of generation index g in `view`; inf where g is None."""
     gen, ev, wall = cost_at(cell.history, g)
     if g is None:
@@ -71,7 +71,7 @@ def _walking(cell: Cell, key: str, g: int | None) -> tuple[float, float]:
 
 # --------------------------------------------------------------------------- Table III
 
-def paired_table3(cells: Sequence[Cell], benchmark_generation: int, view: str = "charged",
+def paired_table3(cells: Sequence[Cell], benchmark_generation: int, *, view: str = "charged",
                   reference: str = "trgo", placebo: str | None = None, directions: Sequence[str] = ("paper",),
                   shares: Mapping | None = None, family: Sequence[str] = ("terrain",),
                   n_boot: int = 2000, seed: int = 0) -> list[dict]:
@@ -104,14 +104,15 @@ def paired_table3(cells: Sequence[Cell], benchmark_generation: int, view: str = 
         for obj, key in OBJECTIVES:
             for direction in directions:
                 for strategy, is_placebo in roles(by, reference, placebo):
-                    pr = pairs(by, strategy, reference, is_placebo)
+                    pr = pairs(by, strategy, reference, is_placebo=is_placebo)
                     if pr is None:
                         continue
                     owner = pr[1] if direction == "paper" else pr[0]
                     g_bench = [min(benchmark_generation, len(c.history[key]) - 1) for c in owner]
                     bench = np.array([c.history[key][g] for c, g in zip(owner, g_bench)], np.float64)
                     walk = np.array([_walking(c, key, g) for c, g in zip(owner, g_bench)], np.float64)
-                    got = np.array([[_cost(c, first_reach(c.history, key, b), view, shares) for c, b in zip(side, bench)]
+                    got = np.array([[_cost(c, first_reach(c.history, key, b), view, shares=shares)
+                                     for c, b in zip(side, bench)]
                                     for side in pr], np.float64)  # (2, S, 3): gens, evals, wall_s
                     num, den = (0, 1) if direction == "paper" else (1, 0)
                     r = dict(terrain=terrain, algorithm=alg, objective=obj, direction=direction, strategy=strategy,
@@ -150,7 +151,7 @@ def grid_of(by: dict, grid=None, n_grid: int = 101) -> np.ndarray:
     return np.linspace(0.0, top, n_grid)
 
 
-def fixed_target_runtimes(cells: Sequence[Cell], target_fn: Callable[[dict, str], float] = median_final,
+def fixed_target_runtimes(cells: Sequence[Cell], target_fn: Callable[[dict, str], float] = median_final, *,
                           grid=None, n_grid: int = 101, reference: str = "trgo", placebo: str | None = None,
                           view: str = "charged", shares: Mapping | None = None,
                           family: Sequence[str] = ("terrain",), n_boot: int = 2000, seed: int = 0) -> list[dict]:
@@ -177,15 +178,16 @@ def fixed_target_runtimes(cells: Sequence[Cell], target_fn: Callable[[dict, str]
         g = grid_of(by, grid, n_grid)
         for obj, key, sense in TARGETS:
             target = float(target_fn(by, key))
-            hit = {s: {k: first_reach(c.history, key, target, sense) for k, c in seeds.items()}
+            hit = {s: {k: first_reach(c.history, key, target, sense=sense) for k, c in seeds.items()}
                    for s, seeds in by.items()}
-            rt = {s: {k: _cost(c, hit[s][k], view, shares)[1] for k, c in seeds.items()} for s, seeds in by.items()}
+            rt = {s: {k: _cost(c, hit[s][k], view, shares=shares)[1] for k, c in seeds.items()}
+                  for s, seeds in by.items()}
             base = dict(terrain=terrain, algorithm=alg, objective=obj, sense=sense, target=target, view=view, grid=g)
             for s, seeds in by.items():
                 r = np.array([rt[s][k] for k in seeds])
                 walk = np.array([_walking(c, key, hit[s][k]) for k, c in seeds.items()], np.float64)
                 test = None
-                pr = pairs(by, s, reference, False)
+                pr = pairs(by, s, reference, is_placebo=False)
                 if pr is not None:
                     test = compare([rt[s][c.seed] for c in pr[0]], [rt[reference][c.seed] for c in pr[1]],
                                    kind="cost", names=(s, reference), n_boot=n_boot, seed=seed,
@@ -194,7 +196,7 @@ def fixed_target_runtimes(cells: Sequence[Cell], target_fn: Callable[[dict, str]
                                  censored=int(np.sum(np.isinf(r))), walking_at_target=walk[:, 0],
                                  penalised_at_target=walk[:, 1], ecdf=ecdf(r, g), test=test))
             s = placebo or reference
-            pr = pairs(by, s, reference, True)
+            pr = pairs(by, s, reference, is_placebo=True)
             if pr is not None:
                 fl = floor(pr[0], view, shares)
                 test = compare([rt[s][c.seed] for c in pr[0]], [rt[s][c.seed] for c in pr[1]], kind="cost",

@@ -88,12 +88,12 @@ def _fmt(v: float) -> str:
     return "∞" if math.isinf(v) else f"{v:,.0f}"
 
 
-def budget_decided(a, floor_a: float, b, floor_b: float, name_a: str = "strategy",
-                   name_b: str = "reference") -> str | None:
+def budget_decided(a, b, *, floors: tuple[float, float],
+                   names: tuple[str, str] = ("strategy", "reference")) -> str | None:
     """Whether the budgets decide a cost comparison before any data: one side's floor (the least
     it can cost) exceeds every cost the other side observed.
 
-    a, b: (S,) per-seed costs (inf: never reached); floor_a, floor_b: their floors (`floor`).
+    a, b: (S,) per-seed costs (inf: never reached); floors: their floors (`floor`); names: theirs.
     The other side's maximum is inf where any of its seeds is censored (then nothing is decided)
     and unknown where any is NaN. Returns None, or the reason, e.g. "platdata >= 525 > random
     max 300": then every seed of a costs more than every seed of b whatever the runs did, A12 =
@@ -101,6 +101,7 @@ def budget_decided(a, floor_a: float, b, floor_b: float, name_a: str = "strategy
     the Holm family.
     """
     a, b = np.asarray(a, np.float64), np.asarray(b, np.float64)
+    (floor_a, floor_b), (name_a, name_b) = floors, names
     if a.size == 0 or b.size == 0:
         return None
     max_a, max_b = float(np.max(a)), float(np.max(b))  # NaN if any is NaN, inf if any is inf

@@ -118,7 +118,9 @@ def _fmt(v: float) -> str:
     return f"{v:.2f}" if abs(v) >= 100 else f"{v:.3g}"
 
 
-def to_markdown(rows: list[dict], name_a: str, name_b: str, info_a: dict, info_b: dict) -> str:
+def to_markdown(rows: list[dict], *, names: tuple[str, str], infos: tuple[dict, dict]) -> str:
+    """The comparison of folders ``names`` (a, b) as Markdown; ``infos``: their `load_folder` physics."""
+    (name_a, name_b), (info_a, info_b) = names, infos
     tested = [r for r in rows if not math.isnan(r["p"])]
     low = [r for r in tested if r["p"] < ALPHA]
     held = [r for r in tested if r["p_holm"] < ALPHA]
@@ -173,7 +175,7 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, FileNotFoundError, KeyError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
-    text = to_markdown(rows, Path(args.a).name, Path(args.b).name, ia, ib)
+    text = to_markdown(rows, names=(Path(args.a).name, Path(args.b).name), infos=(ia, ib))
     if args.out is None:
         sys.stdout.write(text)
     else:

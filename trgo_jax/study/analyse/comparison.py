@@ -32,7 +32,7 @@ VERDICTS = ("faster", "slower", "better", "worse", "lower", "higher", "equivalen
 _WORDS = {"cost": ("faster", "slower"), "hv": ("worse", "better"), None: ("lower", "higher")}
 
 
-def compare(a, b, kind: str | None = None, floors: tuple[float, float] | None = None,
+def compare(a, b, kind: str | None = None, *, floors: tuple[float, float] | None = None,
             names: tuple[str, str] = ("strategy", "reference"), n_boot: int = 2000, seed: int = 0) -> dict:
     """Paired comparison of a strategy's per-seed values a (S,) with the reference's b (S,).
 
@@ -51,7 +51,7 @@ def compare(a, b, kind: str | None = None, floors: tuple[float, float] | None = 
     a, b = np.asarray(a, np.float64), np.asarray(b, np.float64)
     w = wilcoxon_paired(a, b)
     d = cliffs_delta(a, b)
-    decided = budget_decided(a, floors[0], b, floors[1], *names) if kind == "cost" and floors else None
+    decided = budget_decided(a, b, floors=floors, names=names) if kind == "cost" and floors else None
     eq = None
     if kind == "cost":
         eq = equivalence(log_ratio(a, b), COST_MARGIN, "log-ratio", n_boot=n_boot, seed=seed)
@@ -106,7 +106,7 @@ def roles(by_strategy: dict, reference: str, placebo: str | None = None) -> list
     return [(s, False) for s in by_strategy if s != reference] + [(placebo or reference, True)]
 
 
-def pairs(by_strategy: dict, strategy: str, reference: str, is_placebo: bool):
+def pairs(by_strategy: dict, strategy: str, reference: str, *, is_placebo: bool):
     """(strategy cells, reference cells) paired by seed; for the placebo, `strategy`'s seed i
     (in the strategy's role) against its seed i + 1 (in the reference's), cyclic. None when
     there is nothing to pair (the placebo needs 2 seeds)."""

@@ -67,7 +67,7 @@ def log_ratio(a, b) -> np.ndarray:
     return np.where((a == b) & ~both_inf, 0.0, np.where(both_inf, np.nan, d))
 
 
-def bootstrap_interval(d, q=(0.025, 0.975), n_boot: int = 2000, seed=0) -> tuple[float, float, float]:
+def bootstrap_interval(d, q=(0.025, 0.975), *, n_boot: int = 2000, seed=0) -> tuple[float, float, float]:
     """(median, lo, hi) of the paired differences d (S,): the median over seeds and the q
     percentiles of the medians of n_boot resamples of the seeds with replacement (percentile
     bootstrap; the pairs were reduced to d first, so they are resampled together). NaNs are
@@ -99,7 +99,7 @@ def tost(d, lower: float, upper: float) -> tuple[float, float]:
     return p_lower, p_upper
 
 
-def equivalence(d, margin: float, scale: str, n_boot: int = 2000, seed=0,
+def equivalence(d, margin: float, scale: str, *, n_boot: int = 2000, seed=0,
                 alpha: float = ALPHA) -> Equivalence:
     """`bootstrap_interval` and `tost` of the paired differences d (S,) with the symmetric
     margins (-margin, margin); scale names what d is ("log-ratio" of costs, `log_ratio`, or

@@ -73,7 +73,7 @@ def normalise(F, ideal, nadir) -> np.ndarray:
     return (F - ideal) / (nadir - ideal)
 
 
-def normalised_hypervolume(F, ideal, nadir, ref: float = 1.1) -> float:
+def normalised_hypervolume(F, ideal, nadir, *, ref: float = 1.1) -> float:
     """Hypervolume of F (N, M) after `normalise`, reference point (ref, ..., ref).
 
     In [0, ref^M] (1.21 for two objectives and 1.1): penalised and non-finite rows and points

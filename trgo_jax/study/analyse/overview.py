@@ -17,7 +17,7 @@ from trgo_jax.study.core.cell import Cell
 from trgo_jax.study.core.provenance import computed_on, host_description, provenance
 
 
-def opening(root: Path, cfg, cells: Sequence[Cell], sources: Sequence[Cell], *, penalty: float,
+def opening(root: Path, cfg, cells: Sequence[Cell], *, sources: Sequence[Cell], penalty: float,
             skipped: Sequence = (), sources_text: str = "") -> list[str]:
     """The report's lines before its analysis: title, provenance and protocol, then the files
     left out (``skipped``: (name, why)), the failed units (``checkpoints/*.error.txt``) and the

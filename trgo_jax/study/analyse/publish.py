@@ -65,7 +65,7 @@ def _check_dest(run: RunFolder, dest: Path) -> None:
                          "folder outside it")
 
 
-def publish(run_dir: Path, dest: Path, partial: bool = False, force: bool = False, then=None) -> list[Path]:
+def publish(run_dir: Path, dest: Path, *, partial: bool = False, force: bool = False, then=None) -> list[Path]:
     """Copy RUN's compact results into DEST (created; an earlier publication's results replaced).
     Returns the files copied. Raises ValueError naming what is wrong before DEST is touched.
     ``then(copied)`` runs while DEST is still locked (main rebuilds the report there)."""
@@ -135,7 +135,7 @@ def main(argv: list[str] | None = None) -> int:
         status["report"] = rebuild(Path(args.dest))
 
     try:
-        publish(Path(args.run_dir), Path(args.dest), args.partial, args.force, then=report)
+        publish(Path(args.run_dir), Path(args.dest), partial=args.partial, force=args.force, then=report)
     except ValueError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2

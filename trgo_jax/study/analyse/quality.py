@@ -35,11 +35,11 @@ def _rows(by: dict, reference: str, placebo: str | None) -> list[tuple[str, bool
     return out + ([(s, True, sorted(by[s]))] if len(by.get(s, {})) >= 2 else [])
 
 
-def _test(values: dict[str, dict[int, float]], by: dict, strategy: str, is_placebo: bool, reference: str, kind,
+def _test(values: dict[str, dict[int, float]], by: dict, strategy: str, *, is_placebo: bool, reference: str, kind,
           n_boot: int, seed: int) -> dict | None:
     """`comparison.compare` of strategy -> seed -> value against the reference by seed (the placebo:
     its seed i against its seed i + 1); None for the reference's own row or nothing to pair."""
-    pr = pairs(by, strategy, reference, is_placebo)
+    pr = pairs(by, strategy, reference, is_placebo=is_placebo)
     if pr is None:
         return None
     other = strategy if is_placebo else reference
@@ -49,7 +49,7 @@ def _test(values: dict[str, dict[int, float]], by: dict, strategy: str, is_place
 
 # --------------------------------------------------------------------------- equal budgets
 
-def hv_at_budget(cells: Sequence[Cell], reference: str = "trgo", placebo: str | None = None, key: str = "hv",
+def hv_at_budget(cells: Sequence[Cell], *, reference: str = "trgo", placebo: str | None = None, key: str = "hv",
                  budget: float | None = None, family: Sequence[str] = ("terrain",), n_boot: int = 2000,
                  seed: int = 0) -> list[dict]:
     """Hypervolume at equal charged evaluations and at the end, one row per (terrain, algorithm,
@@ -93,14 +93,15 @@ def hv_at_budget(cells: Sequence[Cell], reference: str = "trgo", placebo: str | 
                 rows.append(dict(base, strategy=s, placebo=is_placebo, seeds=seeds,
                                  values=None if is_placebo else np.array([values[s][k] for k in seeds]),
                                  evals=None if is_placebo else np.array([ev[s][k] for k in seeds]),
-                                 test=_test(values, by, s, is_placebo, reference, "hv", n_boot, seed)))
+                                 test=_test(values, by, s, is_placebo=is_placebo, reference=reference, kind="hv",
+                                            n_boot=n_boot, seed=seed)))
     holm_within(rows, family, lambda r: [r["test"]])
     return rows
 
 
 # --------------------------------------------------------------------------- anytime curves
 
-def anytime_curves(cells: Sequence[Cell], key: str = "hv", grid=None, n_grid: int = 101,
+def anytime_curves(cells: Sequence[Cell], key: str = "hv", *, grid=None, n_grid: int = 101,
                    n_boot: int = 2000, seed: int = 0) -> list[dict]:
     """Median over seeds of a per-generation metric against charged simulations, with a
     percentile-bootstrap band of the median (95 %), one row per (terrain, algorithm, strategy).
@@ -126,7 +127,7 @@ def anytime_curves(cells: Sequence[Cell], key: str = "hv", grid=None, n_grid: in
 
 # --------------------------------------------------------------------------- front quality
 
-def _quality(F: np.ndarray, ideal, nadir, front_n: np.ndarray | None, penalty: float) -> dict[str, float]:
+def _quality(F: np.ndarray, ideal, nadir, *, front_n: np.ndarray | None, penalty: float) -> dict[str, float]:
     """`QUALITY_METRICS` of one final population F (N, 2); front_n: the pooled front, normalised."""
     F = np.asarray(F, np.float64)
     ok = walking_mask(F, penalty)
@@ -142,7 +143,7 @@ def _quality(F: np.ndarray, ideal, nadir, front_n: np.ndarray | None, penalty: f
                 penalised=float(1.0 - ok.mean()))
 
 
-def front_quality(cells: Sequence[Cell], penalty: float | None = None, reference: str = "trgo",
+def front_quality(cells: Sequence[Cell], *, penalty: float | None = None, reference: str = "trgo",
                   placebo: str | None = None, tested: Sequence[str] = ("nhv", "igd_plus"),
                   family: Sequence[str] = ("terrain",), n_boot: int = 2000, seed: int = 0) -> list[dict]:
     """Quality of the final populations, one row per (terrain, algorithm, strategy) and a
@@ -175,13 +176,13 @@ def front_quality(cells: Sequence[Cell], penalty: float | None = None, reference
             front_n = normalise(pooled_front(fronts, penalty), ideal, nadir)
         else:  # nothing walks anywhere: no front to measure against
             ideal = nadir = front_n = None
-        q = {s: {k: _quality(c.F, ideal, nadir, front_n, penalty) for k, c in seeds.items()}
+        q = {s: {k: _quality(c.F, ideal, nadir, front_n=front_n, penalty=penalty) for k, c in seeds.items()}
              for s, seeds in by.items()}
         per_metric = {m: {s: {k: v[m] for k, v in per.items()} for s, per in q.items()} for m in tested}
         base = dict(terrain=terrain, algorithm=alg, ideal=ideal, nadir=nadir)
         for s, is_placebo, seeds in _rows(by, reference, placebo):
-            tests = {m: _test(per_metric[m], by, s, is_placebo, reference, "hv" if m == "nhv" else None, n_boot, seed)
-                     for m in tested}
+            tests = {m: _test(per_metric[m], by, s, is_placebo=is_placebo, reference=reference,
+                              kind="hv" if m == "nhv" else None, n_boot=n_boot, seed=seed) for m in tested}
             rows.append(dict(base, strategy=s, placebo=is_placebo, seeds=seeds,
                              values=None if is_placebo else {m: np.array([q[s][k][m] for k in seeds])
                                                              for m in QUALITY_METRICS},

@@ -60,7 +60,7 @@ def _penalised(h: dict, g: int) -> float:
     return 1.0 - float(w[min(g, len(w) - 1)]) if w is not None else math.nan
 
 
-def write_summary_csv(path: Path, cells: list[Cell], rows: list[dict], penalty: float | None) -> None:
+def write_summary_csv(path: Path, cells: list[Cell], rows: list[dict], *, penalty: float | None) -> None:
     reach = {}
     for r in rows:
         short = "f2" if r["objective"] == "stability" else "f1"
@@ -80,12 +80,13 @@ def write_summary_csv(path: Path, cells: list[Cell], rows: list[dict], penalty: 
 
 
 
-def write_report(root: Path, cfg, cells: list[Cell], sources: list[Cell], rows: list[dict],
+def write_report(root: Path, cfg, cells: list[Cell], *, sources: list[Cell], rows: list[dict],
                  plots: dict, skipped: list | None = None, study: dict | None = None) -> Path:
     root = Path(root)
     sources_text = sections.source_note(cells, sources, cfg.source_algorithm)
     penalty = penalty_of(cells + sources)
-    lines = opening(root, cfg, cells, sources, penalty=penalty, skipped=skipped or (), sources_text=sources_text)
+    lines = opening(root, cfg, cells, sources=sources, penalty=penalty, skipped=skipped or (),
+                    sources_text=sources_text)
     lines += beside_the_paper(cells, rows, penalty)
     lines += throughput_section(root)
     by_terrain: dict = {}
@@ -175,7 +176,7 @@ def write_report(root: Path, cfg, cells: list[Cell], sources: list[Cell], rows: 
     return path
 
 
-def make_plots(root: Path, cells: list[Cell], benchmark_generation: int, penalty: float) -> dict:
+def make_plots(root: Path, cells: list[Cell], *, benchmark_generation: int, penalty: float) -> dict:
     from trgo_jax.viz import plots
 
     out = {}
@@ -211,16 +212,16 @@ def write_all(root: Path, cfg) -> Path:
         print(f"report: left out {name}, which {why}", file=sys.stderr)
     penalty = penalty_of(cells + sources)
     rows = table3(cells, cfg.benchmark_generation)
-    write_summary_csv(root / "summary.csv", cells, rows, penalty)
-    plots = make_plots(root, cells, cfg.benchmark_generation, penalty) if cells else {}
+    write_summary_csv(root / "summary.csv", cells, rows, penalty=penalty)
+    plots = make_plots(root, cells, benchmark_generation=cfg.benchmark_generation, penalty=penalty) if cells else {}
     study = None
     if cells:
         from trgo_jax.viz.analysis_plots import write_analysis_plots
 
-        study = sections.build_study(cells, cfg.benchmark_generation, penalty, sources=sources,
+        study = sections.build_study(cells, cfg.benchmark_generation, penalty=penalty, sources=sources,
                                      source_algorithm=cfg.source_algorithm)
         plots.update(write_analysis_plots(root / "plots", study["runtimes"], study["curves"]))
-    return write_report(root, cfg, cells, sources, rows, plots, skipped, study)
+    return write_report(root, cfg, cells, sources=sources, rows=rows, plots=plots, skipped=skipped, study=study)
 
 
 def write_against(root: Path, cfg, reference: str) -> Path:
@@ -238,7 +239,7 @@ def write_against(root: Path, cfg, reference: str) -> Path:
     if reference not in present:
         raise ValueError(f"--reference: no finished cell of strategy {reference!r}; strategies here: "
                          f"{', '.join(present) or 'none'}")
-    study = sections.build_study(cells, cfg.benchmark_generation, penalty_of(cells + sources), reference=reference,
+    study = sections.build_study(cells, cfg.benchmark_generation, penalty=penalty_of(cells + sources), reference=reference,
                                  sources=sources, source_algorithm=cfg.source_algorithm)
     plots = write_analysis_plots(root / "plots", study["runtimes"], study["curves"])
     sources_text = sections.source_note(cells, sources, cfg.source_algorithm)

@@ -22,7 +22,7 @@ def groups(cells: Sequence[Cell]) -> dict[tuple[str, str], dict[str, dict[int, C
     return out
 
 
-def first_reach(history: dict, key: str, level: float, sense: str = "min") -> int | None:
+def first_reach(history: dict, key: str, level: float, *, sense: str = "min") -> int | None:
     """Index of the first generation whose ``history[key]`` is at or below ``level`` ("min") or
     at or above it ("max"); None if no generation of the run gets there."""
     v = np.asarray(history[key], np.float64)

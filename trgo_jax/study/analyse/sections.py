@@ -23,7 +23,7 @@ __all__ = ["PARTS", "build_study", "source_note", "terrain_section"]
 PARTS = ("runtimes", "runtimes_share", "table3", "table3_free", "table3_share", "hv_budget", "curves", "quality")
 
 
-def build_study(cells: Sequence[Cell], benchmark_generation: int, penalty: float | None = None,
+def build_study(cells: Sequence[Cell], benchmark_generation: int, *, penalty: float | None = None,
                 reference: str = "trgo", sources: Sequence[Cell] = (),
                 source_algorithm: Callable[[str], str] | None = None, n_boot: int = 2000) -> dict:
     """``PARTS`` -> rows: every table of the paired analysis against `reference`. The
@@ -67,7 +67,7 @@ def source_note(cells: Sequence[Cell], sources: Sequence[Cell],
             "views leave it out, the views 'charged with the source run's share' add each cell's share.")
 
 
-def terrain_section(terrain: str, plots: dict | None = None, level: int = 3, reference: str = "trgo",
+def terrain_section(terrain: str, *, plots: dict | None = None, level: int = 3, reference: str = "trgo",
                     sources_text: str = "", **study) -> str:
     """One terrain's analysis as a block of Markdown subsections (heading level `level`) in the
     order of ``PARTS`` (`study`: `build_study`'s keys, any subset), each table followed by the

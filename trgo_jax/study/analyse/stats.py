@@ -54,7 +54,7 @@ class WilcoxonResult(NamedTuple):
     rank_biserial: float  # (W+ - W-) / (W+ + W-) in [-1, 1]; > 0: a tends to exceed b
 
 
-def wilcoxon_paired(a, b, zero_method: str = "wilcox", alternative: str = "two-sided") -> WilcoxonResult:
+def wilcoxon_paired(a, b, *, zero_method: str = "wilcox", alternative: str = "two-sided") -> WilcoxonResult:
     """Wilcoxon signed-rank test of a - b over pairs (Wilcoxon 1945).
 
     a, b: (S,) one value per seed, same seed order (b may be a scalar: a one-sample test of a
@@ -281,7 +281,7 @@ class Band(NamedTuple):
     hi: np.ndarray  # (G,) upper percentile
 
 
-def bootstrap_band(curves, q=(0.025, 0.975), n_boot: int = 2000, seed=0) -> Band:
+def bootstrap_band(curves, q=(0.025, 0.975), *, n_boot: int = 2000, seed=0) -> Band:
     """Median curve over seeds with a percentile-bootstrap band of the median (Efron &
     Tibshirani 1993, ch. 13).
 

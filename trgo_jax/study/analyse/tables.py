@@ -126,7 +126,7 @@ def test_cells(t: dict | None, invert: bool = False) -> list[str]:
 TEST_HEADER = ["A12", "Cliff's δ", "p", "p (Holm)"]
 
 
-def tests_note(rows: Sequence[dict], reference: str, margin: str = "±25 % in cost (the ratio within [0.8, 1.25])",
+def tests_note(rows: Sequence[dict], reference: str, *, margin: str = "±25 % in cost (the ratio within [0.8, 1.25])",
                interval: str = "the paired median ratio") -> str:
     """The sentence every tested table ends with: what A12, p, Holm, the equivalence column, the
     verdict and the placebo row mean."""

@@ -242,7 +242,7 @@ def quarantine(path: Path, root: Path) -> Path:
     return dest
 
 
-def repair(root: Path, folders: list[Path], patterns: tuple[str, ...], say) -> list[Path]:
+def repair(root: Path, folders: list[Path], patterns: tuple[str, ...], *, say) -> list[Path]:
     """Verify every file matching ``patterns`` in ``folders`` of run folder ``root``; move each
     that fails into quarantine, naming it and why in one line through ``say``. Returns the
     original paths of the files moved.

@@ -152,7 +152,7 @@ class RunLock:
     excludes every other holder, as ``fresh`` does.
     """
 
-    def __init__(self, root: Path, shard: tuple[int, int] = (0, 1), fresh: bool = False, command: str = "sweep"):
+    def __init__(self, root: Path, shard: tuple[int, int] = (0, 1), *, fresh: bool = False, command: str = "sweep"):
         self.root = Path(root)
         self.shard = (int(shard[0]), int(shard[1]))
         self.fresh = bool(fresh) or command == "publish"

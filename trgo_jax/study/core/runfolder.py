@@ -55,7 +55,7 @@ class RunFolder:
     def repair(self) -> list[Path]:
         """Verify the folder's results and checkpoints; quarantine (and name) each that fails.
         Returns the paths moved."""
-        return integrity.repair(self.root, [self.source, self.cells, self.checkpoints], ("*.npz", "*.json"), say)
+        return integrity.repair(self.root, [self.source, self.cells, self.checkpoints], ("*.npz", "*.json"), say=say)
 
     def compact(self) -> None:
         for folder in (self.root, self.source, self.cells, self.checkpoints):

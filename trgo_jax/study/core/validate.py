@@ -42,7 +42,7 @@ def _fail(field_name: str, value: Any, allowed: str) -> None:
     raise ConfigError(f"config field '{field_name}': got {value!r}; allowed: {allowed}")
 
 
-def _int(raw: dict, key: str, default: int, minimum: int, prefix: str = "") -> int:
+def _int(raw: dict, key: str, default: int, *, minimum: int, prefix: str = "") -> int:
     value = raw.get(key, default)
     if isinstance(value, bool) or not isinstance(value, int):
         _fail(prefix + key, value, f"an integer >= {minimum}")
@@ -51,7 +51,7 @@ def _int(raw: dict, key: str, default: int, minimum: int, prefix: str = "") -> i
     return value
 
 
-def _choice_list(raw: dict, key: str, default: tuple[str, ...], allowed: tuple[str, ...] | None,
+def _choice_list(raw: dict, key: str, default: tuple[str, ...], *, allowed: tuple[str, ...] | None,
                  check=None) -> tuple[str, ...]:
     value = raw.get(key, list(default))
     if isinstance(value, str):
@@ -231,30 +231,30 @@ def validate(raw: dict, *, check_modules: bool = True) -> SweepConfig:
     source = SourceConfig(
         terrain=src_terrain,
         algorithm=src_alg,
-        pop_size=_int(rs, "pop_size", 200, 2, "source."),
-        generations=_int(rs, "generations", 100, 0, "source."),
-        pop_s=_int(rs, "pop_s", 100, 1, "source."),
+        pop_size=_int(rs, "pop_size", 200, minimum=2, prefix="source."),
+        generations=_int(rs, "generations", 100, minimum=0, prefix="source."),
+        pop_s=_int(rs, "pop_s", 100, minimum=1, prefix="source."),
     )
     if source.pop_s > source.pop_size:
         _fail("source.pop_s", source.pop_s,
               f"an integer <= source.pop_size ({source.pop_size}): POP_S is taken from the source population")
 
-    targets = _choice_list(raw, "targets", ("E1", "E2", "E3"), None)
+    targets = _choice_list(raw, "targets", ("E1", "E2", "E3"), allowed=None)
     stems = [terrain_name(t) for t in targets]
     if len(set(stems)) != len(stems):  # results are filed under the terrain's name
         _fail("targets", targets, "terrains with distinct names (file stems)")
-    algorithms = _choice_list(raw, "algorithms", ALGORITHMS, _algorithm_names() if check_modules else None)
-    strategies = _choice_list(raw, "strategies", PAPER_STRATEGIES, _strategy_names() if check_modules else None)
+    algorithms = _choice_list(raw, "algorithms", ALGORITHMS, allowed=_algorithm_names() if check_modules else None)
+    strategies = _choice_list(raw, "strategies", PAPER_STRATEGIES, allowed=_strategy_names() if check_modules else None)
 
-    pop_size = _int(raw, "pop_size", 200, 2)
+    pop_size = _int(raw, "pop_size", 200, minimum=2)
     if pop_size < source.pop_s:
         _fail("pop_size", pop_size,
               f"an integer >= source.pop_s ({source.pop_s}): the target population must hold POP_S")
-    generations = _int(raw, "generations", 100, 1)
-    bench = _int(raw, "benchmark_generation", min(10, generations), 0)
+    generations = _int(raw, "generations", 100, minimum=1)
+    bench = _int(raw, "benchmark_generation", min(10, generations), minimum=0)
     if bench > generations:
         _fail("benchmark_generation", bench, f"an integer in [0, generations={generations}]")
-    ckpt = _int(raw, "checkpoint_every", 5, 1)
+    ckpt = _int(raw, "checkpoint_every", 5, minimum=1)
 
     hv_raw = raw.get("hv_ref", {"default": list(DEFAULT_HV_REF)})
     if isinstance(hv_raw, list):

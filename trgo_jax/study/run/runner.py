@@ -159,7 +159,7 @@ class Engine:
         return Initial(X, np.asarray(F), records.metrics_np(m, X.shape[0]), n_evals, wall)
 
     # ---- compiled generation step
-    def step(self, unit: Unit, alg, states, keys) -> Step:
+    def step(self, unit: Unit, alg, *, states, keys) -> Step:
         """The unit's compiled generation for these states and keys (S of each): the whole of it
         where the evaluator is pure JAX and no pool batches it, else ask and tell around it."""
         jit_eval = self.jittable() and self.pool is None
@@ -167,7 +167,7 @@ class Engine:
                tuple((tuple(l.shape), str(l.dtype)) for l in jax.tree_util.tree_leaves(states)))
         with self._lock:  # units of a pool share compiled steps
             if sig not in self._compiled:
-                self._compiled[sig] = self._compile_step(unit, alg, states, keys, jit_eval=jit_eval)
+                self._compiled[sig] = self._compile_step(unit, alg, states=states, keys=keys, jit_eval=jit_eval)
             return self._compiled[sig]
 
     def init_fn(self, alg):
@@ -179,7 +179,7 @@ class Engine:
                 self._compiled[key] = jax.jit(jax.vmap(alg.init))
             return self._compiled[key]
 
-    def _compile_step(self, unit: Unit, alg, states, keys, *, jit_eval: bool) -> Step:
+    def _compile_step(self, unit: Unit, alg, *, states, keys, jit_eval: bool) -> Step:
         """trgo_jax.minimize's generation (moea.optimize.compile_generation), compiled ahead of time."""
         from trgo_jax.moea.optimize import compile_generation
 

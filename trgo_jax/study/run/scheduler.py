@@ -58,7 +58,7 @@ def open_sink(mode: str, penalty: float):
     return sink
 
 
-def run_sweep(engine: Engine, k: int, n: int, rerun_mode: str = "off", progress: bool = True,
+def run_sweep(engine: Engine, k: int, n: int, *, rerun_mode: str = "off", progress: bool = True,
               concurrent: bool = True, max_batch: int | None = None) -> dict[str, str]:
     """Run shard k of n of the engine's config into its run folder (checked and prepared:
     see main). Returns {unit id: error} of failed units (empty: all done; the key STOPPED when a

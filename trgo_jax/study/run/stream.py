@@ -26,7 +26,7 @@ def log(engine, fn, *args, **kw) -> None:
             sink.close()
 
 
-def log_generation(engine, unit: Unit, population, progress, *, terrain: bool = False) -> None:
+def log_generation(engine, unit: Unit, *, population, progress, terrain: bool = False) -> None:
     """The generation just finished: each seed's valid objectives, their first front and the
     history's last values (and, with ``terrain``, the terrain first)."""
     from trgo_jax import terrains

@@ -186,7 +186,7 @@ def _main(args: argparse.Namespace, then) -> int:
         run.repair()
         if stop.requested():
             return stopped_before_work()
-        failed = run_sweep(engine, k, n, rerun_mode, progress=not args.no_progress,
+        failed = run_sweep(engine, k, n, rerun_mode=rerun_mode, progress=not args.no_progress,
                            concurrent=not args.sequential, max_batch=args.max_batch)
         if STOPPED in failed:
             print(f"stopped: {failed[STOPPED]}; run the same command to resume (no report written)",

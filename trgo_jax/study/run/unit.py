@@ -86,17 +86,17 @@ def start(engine: Engine, unit: Unit) -> UnitRun:
     keys = jnp.stack([cell_key(unit, s) for s in unit.seeds])
     ck = engine.run.checkpoint_path(unit)
     ref = cfg.hv_reference(terrain_name(unit.terrain))
-    restored = _restore(engine, unit, alg, ck) if ck.exists() else None
+    restored = _restore(engine, unit, alg) if ck.exists() else None
     if restored is None:
-        states, progress = _initial(engine, unit, alg, keys=keys, checkpoint_path=ck, ref=ref)
+        states, progress = _initial(engine, unit, alg, keys=keys, ref=ref)
     else:
         states, progress = restored
         progress.segments.append(engine.segment(progress.gen, progress.gen))
         say(f"resumed {unit.uid} at generation {progress.gen}")
-    step = engine.step(unit, alg, states, keys)
+    step = engine.step(unit, alg, states=states, keys=keys)
     u = UnitRun(unit, alg, G, keys, step, engine.evaluator(unit.terrain), states, _population(step, states),
                 progress, ck, ref)
-    stream.log(engine, stream.log_generation, u.unit, u.population, u.progress, terrain=True)
+    stream.log(engine, stream.log_generation, u.unit, population=u.population, progress=u.progress, terrain=True)
     if engine.progress is not None:
         engine.progress.set_postfix_str(unit.uid, refresh=False)
         engine.progress.update(progress.gen)
@@ -107,7 +107,7 @@ def _population(step: Step, states) -> Population:
     return Population(*(np.asarray(a) for a in step.population(states)))
 
 
-def _initial(engine: Engine, unit: Unit, alg, *, keys, checkpoint_path: Path, ref) -> tuple[Any, UnitState]:
+def _initial(engine: Engine, unit: Unit, alg, *, keys, ref) -> tuple[Any, UnitState]:
     """(states, progress) at generation 0: every seed's initial population, evaluated, recorded
     and checkpointed."""
     t_unit = time.perf_counter()
@@ -129,7 +129,7 @@ def _initial(engine: Engine, unit: Unit, alg, *, keys, checkpoint_path: Path, re
         progress.pop_metrics.append(records.lookup_rows(pop.X[i], np.asarray(Xi[i]), x.metrics))
         records.record(progress.hist[i], 0, evals=x.evals, wall=x.wall_s, F=pop.F[i], valid=pop.valid[i],
                        metrics=progress.pop_metrics[i], offspring_success=x.metrics["success"], ref=ref)
-    _save(engine, unit, checkpoint_path, states, progress)
+    _save(engine, unit, states=states, progress=progress)
     N = engine.cfg.source.pop_size if unit.phase == "source" else engine.cfg.pop_size
     if max(progress.init_evals) > N:  # a transfer strategy's: worth a line in long logs
         say(f"{unit.uid}: initial population ready, {sum(progress.init_evals):,} simulations "
@@ -174,12 +174,12 @@ def generation(engine: Engine, u: UnitRun, g: int) -> UnitRun:
     progress.gen = g
     progress.segments[-1]["to"] = g
     u = u._replace(states=states, population=pop)
-    stream.log(engine, stream.log_generation, u.unit, pop, progress)
+    stream.log(engine, stream.log_generation, u.unit, population=pop, progress=progress)
     if engine.progress is not None:
         engine.progress.update(1)
     halt = g < u.generations and stop.requested()  # read once: a signal between two reads would skip the save
     if halt or (g < u.generations and g % engine.cfg.checkpoint_every == 0):
-        _save(engine, u.unit, u.checkpoint, states, progress)
+        _save(engine, u.unit, states=states, progress=progress)
     if halt:
         raise Stopped(u.unit.uid)
     return u
@@ -216,14 +216,14 @@ def finish(engine: Engine, u: UnitRun) -> None:
     stream.log(engine, stream.log_best_gaits, unit)
 
 
-def _save(engine: Engine, unit: Unit, path: Path, states, progress: UnitState) -> None:
-    checkpoint.save(path, uid=unit.uid, states=states, progress=progress, protocol=protocol(engine.cfg))
+def _save(engine: Engine, unit: Unit, *, states, progress: UnitState) -> None:
+    checkpoint.save(engine.run.checkpoint_path(unit), uid=unit.uid, states=states, progress=progress, protocol=protocol(engine.cfg))
 
 
-def _restore(engine: Engine, unit: Unit, alg, path: Path):
+def _restore(engine: Engine, unit: Unit, alg):
     """(states, progress) from the unit's checkpoint, or None if it belongs to something else
     (then it is quarantined, named, and the unit starts over)."""
-    S = len(unit.seeds)
+    path, S = engine.run.checkpoint_path(unit), len(unit.seeds)
     N = engine.cfg.source.pop_size if unit.phase == "source" else engine.cfg.pop_size
     # the pytree structure comes from tracing init on shapes only (no compute)
     template = jax.eval_shape(jax.vmap(alg.init), jax.ShapeDtypeStruct((S, 2), jnp.uint32),
