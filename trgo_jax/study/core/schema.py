@@ -53,6 +53,11 @@ class ConfigError(ValueError):
     """A sweep configuration is invalid; the message names the field and the allowed values."""
 
 
+def fail(field_name: str, value, allowed: str) -> None:
+    """Raise the ConfigError of a field: its name, the value it got and what is allowed."""
+    raise ConfigError(f"config field '{field_name}': got {value!r}; allowed: {allowed}")
+
+
 @dataclass(frozen=True)
 class SourceConfig:
     terrain: str = "E0"
