@@ -373,6 +373,7 @@ def test_time_limit_stops_gracefully_and_resumes_to_the_same_numbers(runs, tmp_p
 def test_throughput_records_count_every_simulation_once(runs):
     """C stopped gracefully and resumed: its two processes' records together simulated exactly
     the episodes its results charge (no resumed generation was lost, none counted twice)."""
+    from trgo_jax.study.analyse import overview
     from trgo_jax.study.core import throughput
 
     c = runs["C"]
@@ -387,7 +388,7 @@ def test_throughput_records_count_every_simulation_once(runs):
     for r in recs:
         assert r["steps_per_episode"] == 100 and r["steps"] == 100 * r["gaits"]  # 0.5 s / 5 ms
         assert r["backend"] == "native" and r["wall_s"] > 0 and r["steps_per_s"] == r["steps"] / r["wall_s"]
-    total = throughput.totals(recs)
+    total = overview.totals(recs)
     assert len(total) == 1 and total[0]["processes"] == 2 and total[0]["gaits"] == charged
     assert "## Throughput" in (runs["A"] / "report.md").read_text()
 
