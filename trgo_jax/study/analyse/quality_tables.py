@@ -24,12 +24,10 @@ def hv_budget_markdown(rows: Sequence[dict], terrain: str, reference: str = "Tr-
     rows = rows_of(rows, terrain)
     if not rows:
         return f"(no hypervolume rows for {terrain})"
-    body = []
-    for r in rows:
-        at = f"equal budget, {fmt_num(r['budget'], 'int')}" if r["at"] == "budget" else "end of run"
-        body.append([_label(r["algorithm"], ALGORITHM_LABEL), at, strategy_cell(r), str(len(r["seeds"])),
-                     "" if r["placebo"] else fmt_mid(r["evals"], "int"),
-                     "" if r["placebo"] else fmt_mid(r["values"], "4"), *test_cells(r["test"])])
+    body = [[_label(r["algorithm"], ALGORITHM_LABEL),
+             f"equal budget, {fmt_num(r['budget'], 'int')}" if r["at"] == "budget" else "end of run",
+             strategy_cell(r), str(len(r["seeds"])), "" if r["placebo"] else fmt_mid(r["evals"], "int"),
+             "" if r["placebo"] else fmt_mid(r["values"], "4"), *test_cells(r["test"])] for r in rows]
     r0 = rows[0]
     note = ("Hypervolume of the population against the fixed per-terrain reference point (the history's `hv`), "
             "rescaled by the range of every strategy, seed and generation of the algorithm: 0 is the worst "
