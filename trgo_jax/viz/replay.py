@@ -27,10 +27,9 @@ import numpy as np
 import yaml
 
 from trgo_jax.objectives import DEFAULT_PENALTY
-from trgo_jax.viz.rerun_sink import RerunSink, ViewerUnavailable, cell_path, parse_mode
-
 from trgo_jax.study.core.cell import Cell, read_cell, verified
 from trgo_jax.study.run import stop
+from trgo_jax.viz.rerun_sink import RerunSink, ViewerUnavailable, cell_path, parse_mode
 
 
 def entity_path(cell: Cell) -> str:

@@ -26,11 +26,11 @@ import statistics
 import sys
 from pathlib import Path
 
-from trgo_jax.study.core import integrity
-from trgo_jax.study.core.cell import read_cell
 from trgo_jax.study.analyse.comparison import compare as paired
 from trgo_jax.study.analyse.stats import holm
 from trgo_jax.study.analyse.tables import ALGORITHM_LABEL, STRATEGY_LABEL, md_table
+from trgo_jax.study.core import integrity
+from trgo_jax.study.core.cell import read_cell
 
 # metrics compared, with how they read; target cells come from summary.csv, source runs from
 # their JSON history (which has no walking-only means)

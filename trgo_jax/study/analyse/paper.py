@@ -12,10 +12,10 @@ from __future__ import annotations
 import math
 
 from trgo_jax.study.analyse.results import final_stats
-from trgo_jax.study.core.schema import PAPER_STRATEGIES  # the paper's, in its tables' order
 from trgo_jax.study.analyse.speedup import OBJECTIVES, summarise
 from trgo_jax.study.analyse.tables import ALGORITHM_LABEL, STRATEGY_LABEL, fmt_mid, fmt_num, md_table, order
 from trgo_jax.study.core.cell import Cell
+from trgo_jax.study.core.schema import PAPER_STRATEGIES  # the paper's, in its tables' order
 
 INF = math.inf
 

@@ -7,9 +7,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from trgo_jax.moea import hypervolume
-from trgo_jax.pareto import first_front
 from trgo_jax.objectives import BOOL_METRICS
-
+from trgo_jax.pareto import first_front
 from trgo_jax.study.core.cell import METRIC_KEYS
 
 

@@ -7,12 +7,12 @@ import sys
 import time
 
 from trgo_jax.study.core import integrity, throughput
-from trgo_jax.study.run import stop
 from trgo_jax.study.core.console import say
 from trgo_jax.study.core.grid import Unit, expand, needs_source, shard
+from trgo_jax.study.core.schema import ConfigError
+from trgo_jax.study.run import stop
 from trgo_jax.study.run.runner import Engine
 from trgo_jax.study.run.unit import Stopped, run_unit
-from trgo_jax.study.core.schema import ConfigError
 
 
 def run_concurrently(units: list[Unit], fn, pool) -> None:
