@@ -1,6 +1,7 @@
 """Table III statistics, summary CSV and report of trgo_jax.study (report, speedup, results) on hand-built histories."""
 
 import csv
+import dataclasses
 import math
 
 import numpy as np
@@ -8,9 +9,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from trgo_jax.study import paper as pt
-from trgo_jax.study import provenance, report, results, speedup, tables
-from trgo_jax.study.schema import PAPER_STRATEGIES
+from trgo_jax.study.analyse import paper as pt
+from trgo_jax.study.core import provenance
+from trgo_jax.study.analyse import report, results, speedup, tables
+from trgo_jax.study.core import cell
+from trgo_jax.study.core.cell import Cell
+from trgo_jax.study.core.schema import PAPER_STRATEGIES
 
 
 def _hist(f1, f2, evals0=10, per_gen=5, wall_per_gen=0.5):
@@ -21,13 +25,13 @@ def _hist(f1, f2, evals0=10, per_gen=5, wall_per_gen=0.5):
             "success_rate": np.zeros(n)}
 
 
-def _cell(strategy, seed, f1, f2, evals0=10, terrain="E1", alg="nsga2"):
+def _cell(strategy, seed, f1, f2, evals0=10, terrain="E1", alg="nsga2", **provenance):
     F = np.array([[3.0, 0.5], [2.0, 0.7], [100.0, 100.0]])
-    return {"terrain": terrain, "algorithm": alg, "strategy": strategy, "seed": seed,
-            "history": _hist(f1, f2, evals0), "F": F, "X": np.zeros((3, 54)),
-            "init_evals": evals0, "init_wall_s": 1.0, "backend": "native",
-            "pop": {"wv": np.array([0.3, 0.5, -1.0]), "fell": np.array([False, False, True]),
-                    "reversed": np.array([False, False, False]), "success": np.array([True, False, False])}}
+    return Cell(terrain=terrain, algorithm=alg, strategy=strategy, seed=seed,
+                history=_hist(f1, f2, evals0), F=F, X=np.zeros((3, 54)),
+                init_evals=evals0, init_wall_s=1.0, backend="native", **provenance,
+                pop={"wv": np.array([0.3, 0.5, -1.0]), "fell": np.array([False, False, True]),
+                     "reversed": np.array([False, False, False]), "success": np.array([True, False, False])})
 
 
 def test_quantile_with_infinities():
@@ -45,7 +49,7 @@ def test_quantile_with_infinities():
 @given(st.lists(st.floats(0, 50, allow_nan=False), min_size=1, max_size=30), st.floats(0, 50))
 def test_first_reach_is_first_generation_at_or_below(vals, bench):
     h = _hist(vals, vals)
-    g, ev, wall = speedup.first_reach(h, "f1_mean", bench)
+    g, ev, wall = results.cost_at(h, results.first_reach(h, "f1_mean", bench))
     below = [i for i, v in enumerate(vals) if v <= bench]
     if not below:
         assert g == ev == wall == math.inf
@@ -105,20 +109,20 @@ def test_generations_ratio_when_trgo_starts_at_the_benchmark():
 
 
 def test_computed_on_and_code_count_every_segment():
-    one = {"machine": "A", "code": "c1"}
-    moved = {"machine": "B", "code": "c2", "segments": [
+    one = _cell("trgo", 0, [1.0], [1.0], machine="A", code="c1")
+    moved = _cell("trgo", 1, [1.0], [1.0], machine="B", code="c2", segments=(
         {"from": -1, "to": 40, "code": None, "machine": None},
         {"from": 40, "to": 70, "code": "c1", "machine": "A"},
-        {"from": 70, "to": 100, "code": "c2", "machine": "B"}]}
+        {"from": 70, "to": 100, "code": "c2", "machine": "B"}))
     assert provenance.provenance(one, "machine") == ["A"]
     assert provenance.provenance(moved, "machine") == ["A", "B", "not recorded"]
     assert provenance.provenance(moved, "code") == ["c1", "c2", "not recorded"]
-    assert provenance.provenance({}, "code") == ["not recorded"]
+    assert provenance.provenance(_cell("trgo", 2, [1.0], [1.0]), "code") == ["not recorded"]
     assert provenance.computed_on([one, moved, one]) == "A (2); A + B + not recorded (1)"
 
 
 def test_summary_csv_and_report(tmp_path):
-    from trgo_jax.study.config import validate
+    from trgo_jax.study.core.config import validate
 
     cfg = validate({"name": "t", "targets": ["E1"], "algorithms": ["nsga2"], "seeds": 2, "pop_size": 4,
                     "generations": 6, "benchmark_generation": 2, "source": {"pop_size": 4, "pop_s": 2}},
@@ -128,7 +132,7 @@ def test_summary_csv_and_report(tmp_path):
         cells.append(_cell("trgo", seed, [10, 8, 6, 5, 4, 4, 4], [2, 1.5, 1.0, 1, 1, 1, 1], evals0=30))
         cells.append(_cell("random", seed, [20, 15, 12, 10, 8, 7, 6], [3, 3, 2, 2, 1.2, 0.9, 0.8]))
     rows = speedup.table3(cells, 2)
-    report.write_summary_csv(tmp_path / "summary.csv", cells, rows, 100.0)
+    report.write_summary_csv(tmp_path / "summary.csv", cells, rows, penalty=100.0)
     with open(tmp_path / "summary.csv") as f:
         got = list(csv.DictReader(f))
     assert len(got) == 4
@@ -136,7 +140,7 @@ def test_summary_csv_and_report(tmp_path):
     assert float(rnd["evals_to_f1"]) == 40 and float(rnd["gens_to_f1"]) == 6
     assert float(rnd["walking_fraction"]) == pytest.approx(2 / 3)
     assert float(rnd["f1_mean_walking"]) == pytest.approx(2.5)
-    plots = report.make_plots(tmp_path, cells, 2, penalty=100.0)
+    plots = report.make_plots(tmp_path, cells, benchmark_generation=2, penalty=100.0)
     from _helpers import plot_pixels, shows_colour
     from trgo_jax.viz.plots import COLORS
 
@@ -145,7 +149,7 @@ def test_summary_csv_and_report(tmp_path):
         img = plot_pixels(path, size=(440, 1540) if kind == "curves" else (495, 605))
         assert shows_colour(img, COLORS["random"]) and shows_colour(img, COLORS["trgo"]), kind
     assert shows_colour(plot_pixels(plots["E1", "nsga2", "curves"]), "tab:blue")  # Tr-GO's benchmark
-    text = report.write_report(tmp_path, cfg, cells, [], rows, plots).read_text()
+    text = report.write_report(tmp_path, cfg, cells, sources=[], rows=rows, plots=plots).read_text()
     assert "Table III analogue" in text and "NSGA-II Tr-GO" in text
     assert "40 [40, 40]" in text  # evaluations to the velocity benchmark, both strategies
     assert "plots/E1__nsga2__curves.png" in text
@@ -156,8 +160,8 @@ def test_report_with_the_paired_analysis(tmp_path, walking):
     """Per terrain: the fixed targets first, Table III both ways in three accountings, hypervolume at
     equal budgets, the final populations, then the per-strategy tables; the source run's cost is
     stated. Cells that predate the walking-only means report without them."""
-    from trgo_jax.study import sections
-    from trgo_jax.study.config import validate
+    from trgo_jax.study.analyse import sections
+    from trgo_jax.study.core.config import validate
 
     cfg = validate({"name": "t", "targets": ["E1"], "algorithms": ["nsga2"], "seeds": 3, "pop_size": 4,
                     "generations": 6, "benchmark_generation": 2, "source": {"pop_size": 4, "pop_s": 2}},
@@ -167,14 +171,16 @@ def test_report_with_the_paired_analysis(tmp_path, walking):
         cells.append(_cell("trgo", seed, [10, 8, 6, 5, 4, 4, 4], [2, 1.5, 1.0, 1, 1, 1, 1], evals0=30))
         cells.append(_cell("random", seed, [20, 15, 12, 10, 8, 7, 6], [3, 3, 2, 2, 1.2, 0.9, 0.8]))
         src = _cell("random", seed, [5] * 9, [1] * 9, terrain="E0")  # 10 + 8 * 5 = 50 evaluations
-        sources.append(dict(src, phase="source"))
+        sources.append(dataclasses.replace(src, phase="source"))
     if walking:
         for c in cells:
-            n = len(c["history"]["gen"])
-            c["history"].update(f1_mean_walking=np.full(n, 2.5), f2_mean_walking=np.full(n, 0.6),
+            n = len(c.history["gen"])
+            c.history.update(f1_mean_walking=np.full(n, 2.5), f2_mean_walking=np.full(n, 0.6),
                                 walking_fraction=np.full(n, 0.8))
-    study = sections.build_study(cells, 2, 100.0, sources=sources, source_algorithm=cfg.source_algorithm, n_boot=100)
-    text = report.write_report(tmp_path, cfg, cells, sources, speedup.table3(cells, 2), {}, study=study).read_text()
+    study = sections.build_study(cells, 2, penalty=100.0, sources=sources, source_algorithm=cfg.source_algorithm,
+                                 n_boot=100)
+    text = report.write_report(tmp_path, cfg, cells, sources=sources, rows=speedup.table3(cells, 2), plots={},
+                               study=study).read_text()
     terrain = text.split("## E1")[1]
     heads = [ln.split(":")[0] for ln in terrain.splitlines() if ln.startswith("### ")]
     assert heads == ["### Fixed targets", "### Fixed targets", "### Table III, paired by seed",
@@ -211,7 +217,7 @@ def test_beside_the_paper_tables():
         for s in PAPER_STRATEGIES:
             c = _cell(s, seed, [5] * 4, [1] * 4, terrain="E2_h0.8")
             if s != "random":  # PlatData's and Tr-GO's final populations all fall here
-                c["pop"] = dict(c["pop"], fell=np.ones(3, bool))
+                c = dataclasses.replace(c, pop=dict(c.pop, fell=np.ones(3, bool)))
             cells.append(c)
     rows = speedup.table3(cells, benchmark_generation=2)
     text = "\n".join(pt.beside_the_paper(cells, rows, 100.0))
@@ -221,7 +227,7 @@ def test_beside_the_paper_tables():
     assert "vs PlatData" not in text  # no PlatData cells on E1
     # the walking individuals of _cell's population: F rows (3, 0.5) and (2, 0.7)
     assert "| rocks, height 0.8 | E2_h0.8 | 43.33 / -1 / -1 | 0.6 / -1 / -1 | 4.45 / -1 / -1 | 2.5 / -1 / -1 |" in text
-    assert pt.beside_the_paper([c for c in cells if c["terrain"] == "E5"], [], 100.0) == []
+    assert pt.beside_the_paper([c for c in cells if c.terrain == "E5"], [], 100.0) == []
 
 
 @settings(max_examples=40, deadline=None)
@@ -236,7 +242,34 @@ def test_final_population_json_round_trip_is_exact(n, seed):
     if n:
         F[0, 0], wv[-1] = np.inf, np.nan
     pop = {"fell": rng.random(n) < 0.5, "reversed": rng.random(n) < 0.5, "wv": wv}
-    F2, pop2 = results.final_from_json(json.loads(json.dumps(results.final_to_json(F, pop))))
+    F2, pop2 = cell.final_from_json(json.loads(json.dumps(cell.final_to_json(F, pop))))
     assert F2.dtype == np.float32 and F2.shape == (n, 2) and np.array_equal(F2, F)
     assert pop2["wv"].dtype == np.float64 and np.array_equal(pop2["wv"], wv, equal_nan=True)
     assert all(pop2[k].dtype == bool and np.array_equal(pop2[k], pop[k]) for k in ("fell", "reversed"))
+
+
+@pytest.mark.parametrize("argv", [["trgo_jax.cli", "report", "RUN"],
+                                  ["experiments.sweep", "--out", "RUN", "--report-only"]])
+def test_a_report_never_imports_jax(tmp_path, argv):
+    """`trgo report RUN` and `python -m experiments.sweep --out RUN --report-only` rebuild a real
+    run folder's report (the committed demo study's) and end without JAX in the process."""
+    import os
+    import shutil
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    repo = Path(__file__).resolve().parents[1]
+    run = tmp_path / "demo"
+    shutil.copytree(repo / "experiments" / "results" / "demo", run)
+    (run / "report.md").unlink()
+    code = ("import runpy, sys\nsys.argv = sys.argv[1:]\n"
+            "try:\n    runpy.run_module(sys.argv[0], run_name='__main__')\nexcept SystemExit as end:\n    rc = end.code\n"
+            "print(sorted(m for m in sys.modules if m.split('.')[0] in ('jax', 'jaxlib', 'mujoco')))\nsys.exit(rc)")
+    env = dict(os.environ, PYTHONPATH=str(repo))
+    out = subprocess.run([sys.executable, "-c", code, *[str(run) if a == "RUN" else a for a in argv]], cwd=repo,
+                         env=env, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert out.stdout.splitlines()[-1] == "[]", out.stdout  # no module of JAX (or MuJoCo) was imported
+    assert f"report: {run / 'report.md'}" in out.stdout
+    assert (run / "report.md").read_text().startswith("# Sweep report: demo")

@@ -10,7 +10,9 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from trgo_jax.study import config, grid, records, runfolder, schema, sweep
+from trgo_jax.study.core import config, grid, runfolder, schema
+from trgo_jax import cli
+from trgo_jax.study.run import records
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -59,7 +61,7 @@ def test_bad_config_fails_before_compute(tmp_path, capsys, changes, needle):
     path = tmp_path / "bad.yaml"
     path.write_text(yaml.safe_dump(_with(**changes)))
     out = tmp_path / "run"
-    rc = sweep.main(["--config", str(path), "--out", str(out), "--no-progress"])
+    rc = cli.sweep(["--config", str(path), "--out", str(out), "--no-progress"])
     err = capsys.readouterr().err
     assert rc == 2
     assert needle in err, err
@@ -74,7 +76,7 @@ def test_an_algorithm_registered_by_the_user_runs_in_a_sweep_by_name(tmp_path, c
     path.write_text(yaml.safe_dump(_with(algorithms=["test-nsga2-copy"], strategies=["random"],
                                          algorithm_params={"test-nsga2-copy": {"eta_c": 15.0}})))
     out = tmp_path / "run"
-    rc = sweep.main(["--config", str(path), "--out", str(out), "--no-progress"])
+    rc = cli.sweep(["--config", str(path), "--out", str(out), "--no-progress"])
     assert rc == 0, capsys.readouterr().err
     assert (out / "cells" / "E1__test-nsga2-copy__random__s0.npz").is_file()
     assert "test-nsga2-copy" in (out / "report.md").read_text()
@@ -85,15 +87,15 @@ def test_unwritable_output_and_bad_cli(tmp_path, capsys):
     path.write_text(yaml.safe_dump(BASE))
     blocker = tmp_path / "a_file"
     blocker.write_text("not a folder")
-    rc = sweep.main(["--config", str(path), "--out", str(blocker / "run"), "--no-progress"])
+    rc = cli.sweep(["--config", str(path), "--out", str(blocker / "run"), "--no-progress"])
     assert rc == 2 and "is not writable" in capsys.readouterr().err
-    rc = sweep.main(["--config", str(path), "--out", str(tmp_path / "r"), "--shard", "2/2"])
+    rc = cli.sweep(["--config", str(path), "--out", str(tmp_path / "r"), "--shard", "2/2"])
     assert rc == 2 and "--shard: got '2/2'" in capsys.readouterr().err
-    rc = sweep.main(["--config", str(path), "--out", str(tmp_path / "r"), "--rerun", "save:"])
+    rc = cli.sweep(["--config", str(path), "--out", str(tmp_path / "r"), "--rerun", "save:"])
     assert rc == 2 and "--rerun" in capsys.readouterr().err
-    rc = sweep.main(["--config", str(path), "--out", str(tmp_path / "r"), "--fresh", "--shard", "0/2"])
+    rc = cli.sweep(["--config", str(path), "--out", str(tmp_path / "r"), "--fresh", "--shard", "0/2"])
     assert rc == 2 and "would delete the other shards" in capsys.readouterr().err
-    rc = sweep.main(["--config", str(tmp_path / "missing.yaml")])
+    rc = cli.sweep(["--config", str(tmp_path / "missing.yaml")])
     assert rc == 2 and "built-in configs: " in capsys.readouterr().err
 
 
@@ -157,11 +159,13 @@ def test_shards_partition_the_grid(n_t, n_a, n_s, n_seeds, n_shards, batch, same
 
 
 def test_keys_depend_on_cell_identity_only():
-    k = grid.cell_key(3, "target", "E1", "nsga2", "trgo")
-    assert np.array_equal(k, grid.cell_key(3, "target", "terrains/E1.yaml", "nsga2", "trgo"))
-    others = [grid.cell_key(4, "target", "E1", "nsga2", "trgo"), grid.cell_key(3, "target", "E2", "nsga2", "trgo"),
-              grid.cell_key(3, "target", "E1", "mopso", "trgo"), grid.cell_key(3, "target", "E1", "nsga2", "random"),
-              grid.cell_key(3, "source", "E1", "nsga2", "trgo")]
+    key = lambda seed, *identity: grid.cell_key(grid.Unit(*identity, (seed,)), seed)  # noqa: E731
+    k = key(3, "target", "E1", "nsga2", "trgo")
+    assert np.array_equal(k, key(3, "target", "terrains/E1.yaml", "nsga2", "trgo"))
+    assert np.array_equal(k, grid.cell_key(grid.Unit("target", "E1", "nsga2", "trgo", (1, 3)), 3))  # seeds batched
+    others = [key(4, "target", "E1", "nsga2", "trgo"), key(3, "target", "E2", "nsga2", "trgo"),
+              key(3, "target", "E1", "mopso", "trgo"), key(3, "target", "E1", "nsga2", "random"),
+              key(3, "source", "E1", "nsga2", "trgo")]
     assert all(not np.array_equal(k, o) for o in others)
     assert grid.stable_hash("target", "E1") == 0x7FFFFFFF & __import__("zlib").crc32(b"target|E1")
     assert np.array_equal(jax.random.key_data(jax.random.wrap_key_data(k)), k)

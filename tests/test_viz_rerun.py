@@ -10,13 +10,12 @@ import numpy as np
 import pytest
 import rerun as rr
 import yaml
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
+from test_pareto import brute_first_front as first_front
 from trgo_jax import terrains
 from trgo_jax.robots import hexapod
-from trgo_jax.moea import indicators
-from trgo_jax.study import replay
+from trgo_jax.study.core.cell import read_cell
+from trgo_jax.viz import replay
 from trgo_jax.viz.rerun_sink import RerunSink, cell_path, parse_mode
 
 PENALTY = 100.0
@@ -80,20 +79,6 @@ def read_blueprint(path):
 
     root = uuid.UUID(bytes=bytes(parts["/viewport"]["root_container"][0]))
     return node(f"container/{root}"), parts["/time_panel"]["timeline"][0]
-
-
-def first_front(F):
-    """Brute-force first non-dominated front of (N, 2) minimised objectives."""
-    F = np.asarray(F)
-    dom = (F[None, :, :] <= F[:, None, :]).all(-1) & (F[None, :, :] < F[:, None, :]).any(-1)
-    return ~dom.any(axis=1)
-
-
-@settings(max_examples=200, deadline=None)
-@given(st.lists(st.tuples(st.integers(0, 6), st.integers(0, 6)), min_size=1, max_size=40))
-def test_first_front_matches_brute_force(points):
-    F = np.array(points, np.float64)  # small integers: many ties and duplicates
-    assert np.array_equal(indicators.first_front(F), first_front(F))
 
 
 # --------------------------------------------------------------------------- modes
@@ -284,7 +269,7 @@ def test_a_generation_logs_each_row_once_and_compiles_nothing(tmp_path):
 
 def write_run(root, episode_s=0.3):
     """A run folder as experiments.sweep writes it: config.yaml and cells/ID.npz with info,
-    final X/F, hist_* per generation and pop_* metrics (runner.Engine._write_results)."""
+    final X/F, hist_* per generation and pop_* metrics (trgo_jax.study.core.cell.write_cell)."""
     rng = np.random.default_rng(2)
     (root / "cells").mkdir(parents=True)
     (root / "source").mkdir()
@@ -373,45 +358,46 @@ TINY_SWEEP = {
 
 
 def test_sweep_streams_to_a_recording_that_matches_its_result_files(tmp_path):
-    from trgo_jax.study import sweep
+    from trgo_jax import cli
 
     cfg = tmp_path / "tiny.yaml"
     cfg.write_text(yaml.safe_dump(TINY_SWEEP))
     run, rrd = tmp_path / "run", tmp_path / "live.rrd"
-    assert sweep.main(["--config", str(cfg), "--out", str(run), "--rerun", f"save:{rrd}",
+    assert cli.sweep(["--config", str(cfg), "--out", str(run), "--rerun", f"save:{rrd}",
                        "--no-progress"]) == 0
     data = read_rrd(rrd)
     files = sorted((run / "cells").glob("*.npz")) + sorted((run / "source").glob("*.npz"))
     assert len(files) == 3  # the source run and two target cells
     walked = 0
     for f in files:
-        cell = replay.read_cell(f)
-        src = cell.info["phase"] == "source"
+        cell = read_cell(f)
+        path = replay.entity_path(cell)
+        src = cell.phase == "source"
         G = TINY_SWEEP["source"]["generations"] if src else TINY_SWEEP["generations"]
         hist = json.loads(f.with_suffix(".json").read_text())["history"]
         for m in ("f1_mean", "f2_mean", "hv", "success_rate", "evals"):
-            d = data[f"/curves/{m}/{cell.path}"]
+            d = data[f"/curves/{m}/{path}"]
             assert d["generation"] == list(range(G + 1)) == hist["gen"]
             assert np.allclose([v[0] for v in d["Scalars:scalars"]], hist[m])
-        front = data[f"/fronts/{cell.path}/front"]
+        front = data[f"/fronts/{path}/front"]
         assert front["generation"] == list(range(G + 1))
-        F = np.asarray(cell.arrays["F"], np.float64)
-        ok = (F < cell.info["penalty"]).all(axis=1)
+        F = np.asarray(cell.F, np.float64)
+        ok = (F < cell.penalty).all(axis=1)
         assert np.allclose(front["Points2D:positions"][-1], F[first_front(F) & ok][:, ::-1], rtol=1e-6)
-        hist_F = cell.arrays["hist_F"]
+        hist_F = cell.hist_F
         for g in range(G + 1):
             Fg = np.asarray(hist_F[g], np.float64)
-            okg = (Fg < cell.info["penalty"]).all(axis=1)
+            okg = (Fg < cell.penalty).all(axis=1)
             assert np.allclose(front["Points2D:positions"][g], Fg[first_front(Fg) & okg][:, ::-1],
                                rtol=1e-6)
         # The best gait's torso path: re-simulated from the result file, it is what was logged.
         best = replay.best_index(cell)
         if best is not None:
-            strip = np.asarray(data[f"/world/{cell.path}/trajectory:static"]["LineStrips3D:strips"][0][0])
-            pos, _, _ = replay.gait_trajectory(terrains.load(cell.info["terrain"]), cell.arrays["X"][best],
+            strip = np.asarray(data[f"/world/{path}/trajectory:static"]["LineStrips3D:strips"][0][0])
+            pos, _, _ = replay.gait_trajectory(terrains.load(cell.terrain), cell.X[best],
                                                **TINY_SWEEP.get("simulation", {}))
             assert np.allclose(strip, pos, atol=1e-5)
-            assert f"/world/{cell.path}/torso" in data
+            assert f"/world/{path}/torso" in data
             walked += 1
     assert walked >= 1
     assert {"/world/E0/terrain:static", "/world/E1/terrain:static"} <= set(data)

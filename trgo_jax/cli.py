@@ -8,7 +8,11 @@
     trgo publish runs/demo docs/results/demo   # the compact results a repository keeps
 
 ``trgo COMMAND --help`` lists each command's options. Signal handlers are installed before JAX is
-imported (trgo_jax.study.stop), so Ctrl-C stops gracefully from the first line on.
+imported (trgo_jax.study.run.stop), so Ctrl-C stops gracefully from the first line on.
+
+This is the layer that both runs and analyses: ``trgo sweep`` computes (trgo_jax.study.run.sweep)
+and then writes the report (trgo_jax.study.analyse.report) while the run folder is still locked;
+``trgo report`` and ``trgo sweep --report-only`` rebuild a report alike, without JAX.
 """
 
 from __future__ import annotations
@@ -31,7 +35,7 @@ def _usage() -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from trgo_jax.study import stop
+    from trgo_jax.study.run import stop
 
     argv = sys.argv[1:] if argv is None else list(argv)
     if not argv or argv[0] in ("-h", "--help"):
@@ -44,16 +48,52 @@ def main(argv: list[str] | None = None) -> int:
     # the handlers go in before the command imports JAX (and come out after it, for callers in-process)
     with stop.handling("stopping after the current cell" if command == "replay" else None):
         if command == "sweep":
-            from trgo_jax.study.sweep import main as run
+            run = sweep
         elif command == "report":
-            from trgo_jax.study.sweep import report_main as run
+            run = report
         elif command == "replay":
-            from trgo_jax.study.replay import main as run
+            from trgo_jax.viz.replay import main as run
         elif command == "publish":
-            from trgo_jax.study.publish import main as run
+            from trgo_jax.study.analyse.publish import main as run
         else:
-            from trgo_jax.study.compare import main as run
+            from trgo_jax.study.analyse.compare import main as run
         return run(rest)
+
+
+def sweep(argv: list[str] | None = None) -> int:
+    """``trgo sweep``: the study computed into its run folder, then its report written there;
+    ``--report-only``: the report alone, as ``trgo report`` writes it."""
+    from trgo_jax.study.analyse import report as study_report
+    from trgo_jax.study.core.schema import ConfigError
+    from trgo_jax.study.run import sweep as study_sweep
+
+    args = study_sweep.build_parser().parse_args(argv)
+    if not args.report_only:
+        return study_sweep.main(argv, then=lambda run, cfg: study_report.write_and_say(run.root, cfg))
+    try:
+        study_sweep.check_flags(args)
+        if args.seeds is not None:
+            raise ConfigError(study_sweep.SEEDS_ALONE)
+    except ConfigError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    return _report(study_report.rebuild, args.out, args.config)
+
+
+def report(argv: list[str] | None = None) -> int:
+    """``trgo report RUN``: the run folder's report rebuilt from its finished cells, without JAX."""
+    from trgo_jax.study.analyse import report as study_report
+
+    return _report(study_report.main, argv)
+
+
+def _report(fn, *args) -> int:
+    """A report command under the report's stop message: a first signal lets the report finish."""
+    from trgo_jax.study.run import stop
+    from trgo_jax.study.run.sweep import REPORT_MESSAGE, stopped_before_work
+
+    with stop.handling(REPORT_MESSAGE):
+        return stopped_before_work() if stop.requested() else fn(*args)
 
 
 if __name__ == "__main__":
