@@ -115,10 +115,10 @@ def read_cell(path: Path) -> Cell:
                           history={k[5:]: v for k, v in a.items() if k.startswith("hist_") and k != "hist_F"},
                           pop={k[4:]: v for k, v in a.items() if k.startswith("pop_") and not k.startswith("pop_s_")})
     raw = json.loads(path.read_text())
-    if not isinstance(raw, dict):
-        return _from_info(raw, path)
+    if not (isinstance(raw, dict) and isinstance(raw.get("history", {}), dict)):
+        raise ValueError(f"{path} records no cell (not a mapping of its fields and history)")
     raw = dict(raw)
-    history = {k: np.asarray(v) for k, v in (raw.pop("history", None) or {}).items()}
+    history = {k: np.asarray(v) for k, v in raw.pop("history", {}).items()}
     final = raw.pop("final", None)
     F, pop = final_from_json(final) if final is not None else (None, {})
     return _from_info(raw, path, history=history, F=F, pop=pop)
