@@ -16,9 +16,10 @@ processes started together, the limit for ``native``: its target is 0.9 x that a
 ``native`` row also times its own gaits split over as many one-thread ``mujoco.rollout``
 processes (the same work with nothing shared between threads) and gives the ratio to that.
 Measure on an idle machine: other load lowers both sides differently. Each row also gives steps
-per CPU-second of this process (all its threads, the best call): on a CPU backend, a cost that
-other load on the machine barely moves, so two variants' ratio of it holds where their wall-clock
-rates were measured under different load (on a GPU it counts only the host's share).
+per CPU-second of this process (all its threads, the best call): on a CPU backend, the work a
+step costs, which other load moves less than the wall-clock rate. It is a different ratio: a
+variant that keeps more threads busy has a better wall-clock rate than its CPU cost says (on a
+GPU it counts only the host's share).
 
 ``--fidelity N``: for each reduced solver setting, Spearman rank correlation of f1 and f2 over
 N random gaits against MuJoCo's default solver (100 iterations, 50 line-search), same backend.
