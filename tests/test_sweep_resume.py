@@ -312,7 +312,8 @@ def test_report_from_the_json_alone(runs, tmp_path):
     report rebuilds to the same summary and report from the JSON (histories and the final
     population's F and metrics)."""
     f = tmp_path / "json_only"
-    publish = [sys.executable, "-m", "trgo_jax.cli", "publish", str(runs["A"]), str(f)]
+    publish = [sys.executable, "-m", "trgo_jax.cli", "publish", str(runs["A"]), str(f),
+               "--keep-plot", "*__fronts.png"]
     out = subprocess.run(publish, cwd=REPO, env=_env(tmp_path / "cache"), capture_output=True, text=True, timeout=240)
     assert out.returncode == 0, out.stderr[-2000:]
     assert not list(f.rglob("*.npz")) and len(list((f / "cells").glob("*.json"))) == 3
@@ -324,6 +325,7 @@ def test_report_from_the_json_alone(runs, tmp_path):
     from _helpers import plot_pixels, shows_colour
     from trgo_jax.viz.plots import COLORS
 
+    assert sorted(p.name for p in (f / "plots").iterdir()) == ["E1__nsga2__fronts.png"]  # only the kept plot
     fronts = plot_pixels(f / "plots" / "E1__nsga2__fronts.png")  # drawn again from the JSON
     assert shows_colour(fronts, COLORS["random"]) and shows_colour(fronts, COLORS["trgo"])
     # a JSON written before it kept the final population (and before the folder kept checksums):

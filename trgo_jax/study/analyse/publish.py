@@ -3,8 +3,9 @@
 DEST receives what the report needs and nothing else: ``config.yaml``, the JSON twin of every
 finished cell and source run (``cells/*.json``, ``source/*.json``: histories, identity, costs
 and the final population's objectives, about a twentieth of the ``.npz``), the throughput records,
-and the report rebuilt there (``report.md``, ``summary.csv``, ``plots/``). ``trgo report DEST``
-rebuilds the same report from DEST alone. Every file is verified before it is copied; a run
+and the report rebuilt there (``report.md``, ``summary.csv``). Of its ``plots/`` only those named
+by ``--keep-plot`` stay (the ones a results page shows); ``trgo report DEST`` rebuilds the same
+report and every plot from DEST alone. Every file is verified before it is copied; a run
 folder with unfinished units is refused unless ``--partial`` is given (the report then says how
 many cells it holds).
 
@@ -19,6 +20,7 @@ publication, even with ``--force``, and no sweep starts there until the report i
 from __future__ import annotations
 
 import argparse
+import fnmatch
 import shutil
 import sys
 from pathlib import Path
@@ -111,6 +113,21 @@ def publish(run_dir: Path, dest: Path, *, partial: bool = False, force: bool = F
     return copied
 
 
+def keep_plots(dest: Path, patterns: list[str]) -> list[Path]:
+    """Delete the plots of ``dest/plots`` that match none of ``patterns`` (file-name globs), and the
+    folder if none is left. Returns the plots kept."""
+    folder = dest / "plots"
+    kept = []
+    for f in sorted(folder.glob("*")) if folder.is_dir() else []:
+        if any(fnmatch.fnmatch(f.name, p) for p in patterns):
+            kept.append(f)
+        else:
+            f.unlink()
+    if folder.is_dir() and not kept:
+        folder.rmdir()
+    return kept
+
+
 def _refuse_a_run_folder(dest: Path, force: bool, own: Path | None = None) -> None:
     parts = run_folder_parts(dest, own)
     if parts and not force:
@@ -124,6 +141,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("run_dir", help="a run folder written by trgo sweep")
     p.add_argument("dest", help="the folder to write (e.g. docs/results/NAME)")
     p.add_argument("--partial", action="store_true", help="publish the finished cells of an unfinished study")
+    p.add_argument("--keep-plot", action="append", default=[], metavar="GLOB",
+                   help="keep the report's plots whose file name matches GLOB (repeatable; e.g. "
+                        "'E1__nsga2__curves.png'); the others are left out, and trgo report DEST draws them")
     p.add_argument("--force", action="store_true",
                    help="publish into a DEST that holds a run folder, removing every result of it (never into "
                         "one a live sweep holds)")
@@ -133,6 +153,7 @@ def main(argv: list[str] | None = None) -> int:
     def report(copied: list[Path]) -> None:
         print(f"copied {len(copied)} files into {args.dest}")
         status["report"] = rebuild(Path(args.dest))
+        keep_plots(Path(args.dest), args.keep_plot)
 
     try:
         publish(Path(args.run_dir), Path(args.dest), partial=args.partial, force=args.force, then=report)
