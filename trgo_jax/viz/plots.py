@@ -48,13 +48,14 @@ def save_figure(fig, path, dpi: int = 110) -> Path:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi)
     plt.close(fig)
-    rgb = np.asarray(Image.open(buf).convert("RGB"), np.float32).reshape(-1, 3) / 255.0
+    drawn = np.asarray(Image.open(buf).convert("RGB"), np.float32) / 255.0
+    h, w = drawn.shape[:2]
+    rgb = drawn.reshape(-1, 3)
     palette = _palette().astype(np.float32)
     index = np.empty(len(rgb), np.uint8)
     for i in range(0, len(rgb), 1 << 16):  # nearest entry, a block of pixels at a time
         block = rgb[i:i + (1 << 16)]
         index[i:i + len(block)] = ((block[:, None, :] - palette[None]) ** 2).sum(-1).argmin(1)
-    h, w = Image.open(buf).size[::-1]
     img = Image.fromarray(index.reshape(h, w), "P")
     img.putpalette(np.round(palette * 255).astype(np.uint8).ravel().tolist())
     path = Path(path)
