@@ -317,7 +317,7 @@ def test_package_exports_and_import_stays_light():
 def test_compile_generation_runs_minimizes_generations(pure):
     """A loop over compile_generation's programs (the study runner's) continues a state exactly as
     minimize does, for a pure function and around a host evaluation, over a batch of seeds."""
-    from trgo_jax.moea.optimize import compile_generation
+    from trgo_jax.moea.compiled import compile_generation
 
     keys = jax.random.split(jax.random.key(5), 2)
     host = lambda X: np.asarray(SMALL.fn(X))  # noqa: E731 - the host evaluator of both loops

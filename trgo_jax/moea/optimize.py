@@ -12,6 +12,8 @@ What it runs on depends on what it is given:
   (ask -> evaluate -> tell), dispatched asynchronously from a host loop;
 - a host evaluator `X -> (F, metrics)` on numpy arrays, such as `trgo_jax.sim.make_evaluator`'s:
   compiled ask and tell around one host call per generation.
+The compiled pieces, and `compile_generation` for a caller with its own loop, are
+`trgo_jax.moea.compiled`'s.
 `evaluation="auto"` tells them apart by tracing the function once on abstract shapes (no data):
 a function that raises there (it converts its input to numpy, branches on values, checks its
 type) is a host evaluator. Pass `evaluation="host"` for one that must never see a tracer.
@@ -40,14 +42,12 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from trgo_jax.moea import registry
+from trgo_jax.moea import compiled, registry
 from trgo_jax.moea.base import check_algorithm
 from trgo_jax.moea.callbacks import GenerationInfo, call_callbacks, check_callbacks
-from trgo_jax.moea.driver import generation, split_output
-from trgo_jax.moea.indicators import hypervolume
 from trgo_jax.moea.operators import non_dominated_mask
 
-__all__ = ["minimize", "compile_generation", "MinimizeResult", "GenerationInfo", "EVALUATIONS"]
+__all__ = ["minimize", "MinimizeResult", "GenerationInfo", "EVALUATIONS"]
 
 EVALUATIONS = ("auto", "jit", "host")
 DEFAULT_POP_SIZE = 100
@@ -109,7 +109,7 @@ def minimize(problem_or_evaluator: Callable, algorithm, *, key, generations: int
     returning True stops the run after that generation.
     ref_point: (M,) reference point for the `hv` history. evaluation: "auto", "jit" or "host".
     """
-    batch = _check_key(key)
+    batch = compiled.check_key(key)
     batched = batch is not None
     if isinstance(generations, bool) or not isinstance(generations, (int, np.integer)) or generations < 1:
         raise ValueError(f"generations must be a positive int, got {generations!r}")
@@ -120,21 +120,21 @@ def minimize(problem_or_evaluator: Callable, algorithm, *, key, generations: int
     if not callable(problem_or_evaluator):
         raise TypeError(f"problem_or_evaluator must be a callable X -> F or X -> (F, metrics), "
                         f"got {problem_or_evaluator!r}")
-    fn = _static(problem_or_evaluator)
+    fn = compiled.static(problem_or_evaluator)
     g0, n0 = _counters(state, batch, X0=X0, F0=F0, pop_size=pop_size)
-    algo = _static(_algorithm(algorithm, g0 + generations))
+    algo = compiled.static(_algorithm(algorithm, g0 + generations))
     mode = None
     if state is None:
         X0 = _initial_population(problem_or_evaluator, key, batch, X0, pop_size, n_var)
         mode = _evaluation_mode(fn, X0, evaluation)
         if F0 is None:
-            F0, _ = _evaluate_jit(fn, X0, batched) if mode == "jit" else _evaluate_host(fn, X0)
+            F0, _ = compiled.evaluate_jit(fn, X0, batched) if mode == "jit" else compiled.evaluate_host(fn, X0)
         F0 = jnp.asarray(F0)
         if F0.ndim != X0.ndim or F0.shape[:-1] != X0.shape[:-1]:
             raise ValueError(f"F0 must have one row per row of X0 {X0.shape}, got shape {F0.shape}")
-        state = _init(algo, _split(key, batched, 1), X0, F0.astype(X0.dtype), batched)
+        state = compiled.init(algo, _split(key, batched, 1), X0, F0.astype(X0.dtype), batched)
         g0, n0 = 0, X0.shape[-2]
-    X_new = jax.eval_shape(partial(_ask, algo, batched=batched), _fold(key, g0 + 1, batched), state)[0]
+    X_new = jax.eval_shape(partial(compiled.ask, algo, batched=batched), _fold(key, g0 + 1, batched), state)[0]
     n_new = X_new.shape[-2]  # offspring per generation (shapes are fixed)
     mode = mode or _evaluation_mode(fn, X_new, evaluation)
     ref = _reference(ref_point, algo, state, batched)
@@ -143,39 +143,28 @@ def minimize(problem_or_evaluator: Callable, algorithm, *, key, generations: int
     for g in range(g0 + 1, g0 + generations + 1):
         k = _fold(key, g, batched)
         if mode == "jit":  # dispatched asynchronously: nothing waits for it without callbacks
-            state, (stats, X_new, F_new, metrics) = _step(algo, fn, state, k, ref, batched)
+            state, (stats, X_new, F_new, metrics) = compiled.step(algo, fn, state, k, ref, batched)
         else:
-            X_new, asked = _ask(algo, k, state, batched)
-            F_new, metrics = _evaluate_host(fn, X_new)
+            X_new, asked = compiled.ask(algo, k, state, batched)
+            F_new, metrics = compiled.evaluate_host(fn, X_new)
             F_new = jnp.asarray(F_new, X_new.dtype)
-            state = _tell(algo, asked, X_new, F_new, batched)
-            stats = _stats(algo, state, ref, batched)
+            state = compiled.tell(algo, asked, X_new, F_new, batched)
+            stats = compiled.stats(algo, state, ref, batched)
         n_evals, done = n_evals + n_new, done + 1
         hist.append(stats)
         if callbacks:
-            X, F = _population(algo, state, batched)
+            X, F = compiled.population(algo, state, batched)
             info = GenerationInfo(g, n_evals, X, F, state, X_new, F_new, metrics, stats)
             stopped = call_callbacks(callbacks, info)
             if stopped:
                 break
     hist = {"generation": np.arange(g0 + 1, g0 + done + 1), "n_evals": n0 + n_new * np.arange(1, done + 1),
             **{k: np.stack([np.asarray(h[k]) for h in hist], axis=1 if batched else 0) for k in hist[0]}}
-    X, F = _population(algo, state, batched)
-    return MinimizeResult(X, F, state, _unwrap(algo), hist, g0 + done, int(n_evals), stopped)
+    X, F = compiled.population(algo, state, batched)
+    return MinimizeResult(X, F, state, compiled.unwrap(algo), hist, g0 + done, int(n_evals), stopped)
 
 
 # ---------------------------------------------------------------- argument checks
-
-
-def _check_key(key) -> int | None:
-    """None for one key, S for a batch of S keys; raise for anything else."""
-    if isinstance(key, (jax.Array, np.ndarray)):
-        if jax.dtypes.issubdtype(key.dtype, jax.dtypes.prng_key) and key.ndim <= 1:
-            return None if key.ndim == 0 else key.shape[0]
-        if key.dtype == np.uint32 and key.ndim in (1, 2) and key.shape[-1] == 2:  # jax.random.PRNGKey
-            return None if key.ndim == 1 else key.shape[0]
-    raise TypeError(f"key must be a JAX PRNG key such as jax.random.key(0), or a batch of S keys "
-                    f"(shape (S,)), got {key!r}")
 
 
 def _counters(state, batch, **exclusive) -> tuple[int, int]:
@@ -199,7 +188,7 @@ def _reference(ref_point, algo, state, batched):
     """ref_point as an (M,) float32 array, or None."""
     if ref_point is None:
         return None
-    m = jax.eval_shape(partial(_population, algo, batched=batched), state)[1].shape[-1]
+    m = jax.eval_shape(partial(compiled.population, algo, batched=batched), state)[1].shape[-1]
     ref = np.asarray(ref_point, np.float32)
     if ref.shape != (m,) or not np.all(np.isfinite(ref)):
         raise ValueError(f"ref_point must be {m} finite numbers (one per objective), got {ref_point!r}")
@@ -271,128 +260,3 @@ def _split(key, batched: bool, which: int):
     """One of the two keys of split(fold_in(key, 0)): 0 samples X0, 1 initialises the algorithm."""
     k = _fold(key, 0, batched)
     return (jax.vmap(jax.random.split)(k)[:, which]) if batched else jax.random.split(k)[which]
-
-
-# ---------------------------------------------------------------- compiled pieces
-# Algorithms and problems are static arguments: a run compiles once per (algorithm config,
-# problem, shapes), and a second run of the same kind reuses the program.
-
-
-class _ById:
-    """Hashes an unhashable algorithm or function by identity, so that it can be static."""
-
-    def __init__(self, obj):
-        self.obj = obj
-
-    def __getattr__(self, name):
-        return getattr(self.obj, name)
-
-    def __call__(self, *args, **kwargs):
-        return self.obj(*args, **kwargs)
-
-
-def _static(obj):
-    try:
-        hash(obj)
-    except TypeError:
-        return _ById(obj)
-    return obj
-
-
-def _unwrap(obj):
-    return obj.obj if isinstance(obj, _ById) else obj
-
-
-def _vmap_if(f, batched: bool):
-    return jax.vmap(f) if batched else f
-
-
-def _checked(fn, X):
-    F, metrics = split_output(fn(X))
-    if getattr(F, "ndim", None) != 2 or F.shape[0] != X.shape[0]:
-        raise ValueError(f"problem_or_evaluator must return F of shape ({X.shape[0]}, M) for X of shape "
-                         f"{tuple(X.shape)}, or (F, metrics); got F of shape {getattr(F, 'shape', None)}")
-    return F, metrics
-
-
-@partial(jax.jit, static_argnames=("fn", "batched"))
-def _evaluate_jit(fn, X, batched):
-    return _vmap_if(partial(_checked, fn), batched)(X)
-
-
-def _evaluate_host(fn, X):
-    """One host call for every row of X (..., D): F (..., M) as numpy, metrics reshaped alike."""
-    X = np.asarray(X)
-    lead = X.shape[:-1]
-    F, metrics = _checked(fn, X.reshape(-1, X.shape[-1]))
-    F = np.asarray(F)
-    return F.reshape(lead + F.shape[1:]), {k: np.asarray(v).reshape(lead + np.shape(v)[1:])
-                                           for k, v in metrics.items()}
-
-
-@partial(jax.jit, static_argnames=("algo", "batched"))
-def _init(algo, key, X0, F0, batched):
-    return _vmap_if(algo.init, batched)(key, X0, F0)
-
-
-@partial(jax.jit, static_argnames=("algo", "batched"))
-def _ask(algo, key, state, batched):
-    return _vmap_if(algo.ask, batched)(key, state)
-
-
-@partial(jax.jit, static_argnames=("algo", "batched"))
-def _tell(algo, state, X, F, batched):
-    return _vmap_if(algo.tell, batched)(state, X, F)
-
-
-@partial(jax.jit, static_argnames=("algo", "batched"))
-def _population(algo, state, batched):
-    return _vmap_if(algo.population, batched)(state)
-
-
-def _stats_one(algo, state, ref):
-    _, F = algo.population(state)
-    out = {"f_min": jnp.min(F, axis=0), "f_mean": jnp.mean(F, axis=0)}
-    if ref is not None:
-        out["hv"] = hypervolume(F, ref)
-    return out
-
-
-@partial(jax.jit, static_argnames=("algo", "batched"))
-def _stats(algo, state, ref, batched):
-    return _vmap_if(lambda s: _stats_one(algo, s, ref), batched)(state)
-
-
-@partial(jax.jit, static_argnames=("algo", "fn", "batched"))
-def _step(algo, fn, state, key, ref, batched):
-    """One generation, ask -> evaluate -> tell, as one program: (state, (stats, X_new, F_new,
-    metrics)). A batch of seeds is evaluated as one call on all S x N rows, as a host evaluator
-    sees it (a simulator batches rows, not seeds)."""
-    if not batched:
-        step = generation(algo, lambda X: _checked(fn, X), lambda a, s: _stats_one(a, s, ref), offspring=True)
-        return step(state, key)
-    X, state = jax.vmap(algo.ask)(key, state)
-    F, metrics = _checked(fn, X.reshape((-1, X.shape[-1])))
-    lead = X.shape[:-1]
-    F, metrics = F.reshape(lead + F.shape[1:]), {k: v.reshape(lead + v.shape[1:]) for k, v in metrics.items()}
-    state = jax.vmap(algo.tell)(state, X, F)
-    return state, (jax.vmap(lambda s: _stats_one(algo, s, ref))(state), X, F, metrics)
-
-
-def compile_generation(algorithm, state, key, fn=None):
-    """:func:`minimize`'s generation, compiled ahead of time for a state and key (or S keys) of
-    these shapes, for a caller with its own loop (``trgo_jax.study.run.runner``: checkpoints, pooled
-    evaluation, wall times without compilation). fn, pure JAX ``X -> F`` or ``(F, metrics)``:
-    ``step(state, key) -> (state, (stats, X_new, F_new, metrics))``. fn None (a host evaluator):
-    ``(ask(key, state) -> (X_new, asked), tell(asked, X_new, F_new) -> state)``."""
-    batched = _check_key(key) is not None
-    algo = _static(check_algorithm(algorithm, "algorithm must be an algorithm object; got"))
-    if fn is not None:
-        compiled = _step.lower(algo, _static(fn), state, key, None, batched).compile()
-        return lambda state, key: compiled(state, key, None)
-    X_new, asked = jax.eval_shape(partial(_ask, algo, batched=batched), key, state)
-    n_obj = jax.eval_shape(partial(_population, algo, batched=batched), state)[1].shape[-1]
-    F_new = jax.ShapeDtypeStruct(X_new.shape[:-1] + (n_obj,), X_new.dtype)
-    ask = _ask.lower(algo, key, state, batched).compile()
-    tell = _tell.lower(algo, asked, X_new, F_new, batched).compile()
-    return (lambda key, state: ask(key, state)), (lambda asked, X, F: tell(asked, X, F))

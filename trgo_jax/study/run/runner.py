@@ -180,8 +180,8 @@ class Engine:
             return self._compiled[key]
 
     def _compile_step(self, unit: Unit, alg, *, states, keys, jit_eval: bool) -> Step:
-        """trgo_jax.minimize's generation (moea.optimize.compile_generation), compiled ahead of time."""
-        from trgo_jax.moea.optimize import compile_generation
+        """trgo_jax.minimize's generation (moea.compiled.compile_generation), compiled ahead of time."""
+        from trgo_jax.moea.compiled import compile_generation
 
         pop = jax.jit(jax.vmap(records.population_view(alg))).lower(states).compile()
         if jit_eval:
