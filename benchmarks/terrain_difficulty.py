@@ -39,7 +39,7 @@ import jax
 import numpy as np
 
 from benchmarks.machine import device_name
-from trgo_jax import terrains
+from trgo_jax import terrain_config, terrains
 from trgo_jax.robots import hexapod
 from trgo_jax.sim import make_evaluator
 
@@ -224,7 +224,7 @@ def main(argv=None) -> dict:
     p.add_argument("--impl", default="auto", help="mjx implementation: auto, jax or warp")
     p.add_argument("--gaits", type=int, default=128)
     p.add_argument("--episode", type=float, default=5.0, help="seconds")
-    p.add_argument("--height-scale", type=float, default=terrains.ROCK_HEIGHT_SCALE,
+    p.add_argument("--height-scale", type=float, default=terrain_config.ROCK_HEIGHT_SCALE,
                    help="metres per paper rock-height unit")
     p.add_argument("--rock-heights", default="0.2,0.5,0.8,1.0", help="paper units")
     p.add_argument("--boulder-heights", default="", help="paper units: wide, sparse rocks (the falling regime)")

@@ -5,7 +5,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from trgo_jax import terrains
+from trgo_jax import terrain_config, terrains
 from trgo_jax.robots import arena, hexapod
 
 
@@ -51,7 +51,7 @@ def test_every_robot_geom_touches_the_terrain_and_none_another(model):
     feet = hexapod.build_model(terrains.load("E0"), contact="feet")
     assert sorted(mujoco.mj_id2name(feet, mujoco.mjtObj.mjOBJ_GEOM, g) for g in range(feet.ngeom)
                   if feet.geom_contype[g]) == sorted(f"leg{leg}_foot" for leg in range(1, 7))
-    cell = 2 * terrains.HALF_SIZE / (terrains.GRID - 1)
+    cell = 2 * terrain_config.HALF_SIZE / (terrains.GRID - 1)
     assert hexapod.FOOT_RADIUS <= cell
 
 

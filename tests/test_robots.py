@@ -9,7 +9,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from trgo_jax import robots, sim, terrains
+from trgo_jax import robots, sim, terrain_config, terrains
 from trgo_jax.objectives import Evaluation
 from trgo_jax.robots import SensorLayout, get_robot, hexapod, quadruped, register_robot, robot_names
 
@@ -91,7 +91,7 @@ def test_every_quadruped_geom_touches_the_terrain_and_none_another():
     feet = quadruped.build_model(terrains.load("E0"), contact="feet")
     assert sorted(mujoco.mj_id2name(feet, mujoco.mjtObj.mjOBJ_GEOM, g) for g in range(feet.ngeom)
                   if feet.geom_contype[g]) == [f"leg{leg}_foot" for leg in range(1, 5)]
-    assert quadruped.FOOT_RADIUS <= 2 * terrains.HALF_SIZE / (terrains.GRID - 1)
+    assert quadruped.FOOT_RADIUS <= 2 * terrain_config.HALF_SIZE / (terrains.GRID - 1)
     with pytest.raises(ValueError, match="foot_radius"):  # the hexapod's option, not the quadruped's
         sim.make_evaluator("E0", backend="native", robot="quadruped", physics={"foot_radius": 0.02})
 

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from scipy.stats import spearmanr
 
-from trgo_jax import objectives, terrains
+from trgo_jax import objectives, terrain_config, terrains
 from trgo_jax.robots import hexapod
 from trgo_jax.sim import make_evaluator, mjx_jax, mjx_rollout
 
@@ -170,7 +170,7 @@ def test_bad_decision_vectors_get_clear_errors():
         ev(bad)
     with pytest.raises(ValueError, match="backend"):
         make_evaluator("E0", backend="cuda")
-    with pytest.raises(terrains.TerrainConfigError, match="unknown terrain 'E9'"):
+    with pytest.raises(terrain_config.TerrainConfigError, match="unknown terrain 'E9'"):
         make_evaluator("E9", backend="native")
     with pytest.raises(ValueError, match=r"episode_s must be at least 0.02 seconds .*got 0.005"):
         make_evaluator("E0", backend="native", episode_s=0.005)

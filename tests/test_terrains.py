@@ -7,6 +7,7 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from trgo_jax import terrain_config as TC
 from trgo_jax import terrains as T
 
 EXPECTED = {"E0", "E1", "E2", "E3", "E1_oct6", "E1_oct8", "E1_oct11", "E3_oct6", "E3_oct8",
@@ -36,7 +37,7 @@ def test_named_terrains_share_one_grid_and_start_at_zero():
         t = T.load(name)
         assert t.name == name
         assert t.heights.shape == (T.GRID, T.GRID) and t.heights.dtype == np.float32
-        assert t.half_size == T.HALF_SIZE
+        assert t.half_size == TC.HALF_SIZE
         assert t.heights.min() == 0.0 and np.isfinite(t.heights).all()
         assert t.max_height >= T.MIN_HFIELD_HEIGHT
         assert t.max_height == pytest.approx(max(t.heights.max(), T.MIN_HFIELD_HEIGHT))
@@ -91,8 +92,8 @@ def test_rocks_heights_footprints_and_clear_zone():
     for name, h in (("E2", 0.5), ("E2_h0.6", 0.6), ("E2_h1.0", 1.0)):
         t = T.load(name)
         r = t.config["rocks"]
-        hmax = h * T.ROCK_HEIGHT_SCALE
-        assert r["height"] == h and r["height_scale"] == T.ROCK_HEIGHT_SCALE
+        hmax = h * TC.ROCK_HEIGHT_SCALE
+        assert r["height"] == h and r["height_scale"] == TC.ROCK_HEIGHT_SCALE
         assert 0.9 * hmax < t.heights.max() <= hmax + 1e-6
         g = np.linspace(-t.half_size, t.half_size, T.GRID)
         X, Y = np.meshgrid(g, g)
@@ -149,7 +150,7 @@ def test_height_at_is_bilinear_within_cell(x, y):
 
 
 def test_unknown_name_lists_available():
-    with pytest.raises(T.TerrainConfigError, match=r"unknown terrain 'E9'.*E0.*E1.*E2"):
+    with pytest.raises(TC.TerrainConfigError, match=r"unknown terrain 'E9'.*E0.*E1.*E2"):
         T.load("E9")
     with pytest.raises(FileNotFoundError):
         T.load("/nonexistent/E1.yaml")
@@ -179,7 +180,7 @@ def test_unknown_name_lists_available():
     ({"octaves": 3}, "octaves"),
 ])
 def test_bad_fields_are_named(tmp_path, cfg, field):
-    with pytest.raises(T.TerrainConfigError) as e:
+    with pytest.raises(TC.TerrainConfigError) as e:
         T.load(write(tmp_path, cfg))
     assert f"'{field}'" in str(e.value) or field in str(e.value).split("allowed")[0]
     assert isinstance(e.value, ValueError)
@@ -188,10 +189,10 @@ def test_bad_fields_are_named(tmp_path, cfg, field):
 def test_malformed_yaml(tmp_path):
     p = tmp_path / "bad.yaml"
     p.write_text("hills: {octaves: 3\n")
-    with pytest.raises(T.TerrainConfigError, match="not valid YAML"):
+    with pytest.raises(TC.TerrainConfigError, match="not valid YAML"):
         T.load(p)
     p.write_text("- 1\n- 2\n")
-    with pytest.raises(T.TerrainConfigError, match="mapping"):
+    with pytest.raises(TC.TerrainConfigError, match="mapping"):
         T.load(p)
 
 
@@ -202,13 +203,13 @@ def test_terrain_from_an_array_and_from_a_mapping():
     assert t.name == "wave" and t.heights.min() == 0.0
     np.testing.assert_allclose(t.heights, h - h.min(), atol=1e-6)
     assert float(t.height_at(g[10], 0.0)) == pytest.approx(float(h[0, 10] - h.min()), abs=1e-6)
-    with pytest.raises(T.TerrainConfigError, match="shape"):
+    with pytest.raises(TC.TerrainConfigError, match="shape"):
         T.from_array(np.zeros((10, 10)))
-    with pytest.raises(T.TerrainConfigError, match="model's heightfield"):
+    with pytest.raises(TC.TerrainConfigError, match="model's heightfield"):
         T.from_array(np.linspace(0, 2, T.GRID)[None, :] * np.ones((T.GRID, 1)))
     same = T.from_config(T.load("E2").config, name="E2copy")
     np.testing.assert_array_equal(same.heights, T.load("E2").heights)
-    with pytest.raises(T.TerrainConfigError, match="mine.yaml: .*hills.octaves"):
+    with pytest.raises(TC.TerrainConfigError, match="mine.yaml: .*hills.octaves"):
         T.from_config({"hills": {"octaves": 0, "amplitude": 0.2}}, src="mine.yaml")
 
 

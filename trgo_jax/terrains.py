@@ -2,7 +2,8 @@
 
 Every terrain is one ``GRID x GRID`` heightfield spanning ``[-half_size, half_size]^2`` metres,
 so that swapping terrains never changes an array shape (MJX never recompiles). Terrains are data:
-one YAML file per named terrain under ``terrains/`` (see ``docs/terrains.md`` for the fields).
+one YAML file per named terrain under ``terrains/`` (see ``docs/terrains.md`` for the fields,
+``trgo_jax.terrain_config`` for their checks and defaults).
 
 Grid convention (MuJoCo ``hfield``): ``heights[r, c]`` is the elevation at
 ``x = -half + c * cell``, ``y = -half + r * cell`` with ``cell = 2 * half / (GRID - 1)``: the column
@@ -34,36 +35,29 @@ they are accepted up to 12 and mean exactly the sum above).
 
 Rocks: half-ellipsoid domes ``z = H * sqrt(1 - (d / R)^2)`` with footprint radius ``R`` uniform
 in ``rocks.radius`` (metres) and height ``H`` uniform in ``[0, rocks.height * height_scale]``
-(paper units times metres per unit; ``ROCK_HEIGHT_SCALE`` by default). Overlapping rocks merge
-(maximum, not sum), so the field never exceeds the largest rock height. No rock footprint enters
-the clear disc of radius ``rocks.clear_radius`` around the start, so the robot starts on flat
-ground.
+(paper units times metres per unit; ``terrain_config.ROCK_HEIGHT_SCALE`` by default).
+Overlapping rocks merge (maximum, not sum), so the field never exceeds the largest rock height.
+No rock footprint enters the clear disc of radius ``rocks.clear_radius`` around the start, so
+the robot starts on flat ground.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import functools
-import math
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import yaml
 
+from trgo_jax.terrain_config import HALF_SIZE, MAX_HEIGHT, TerrainConfigError, check_range, validate
+
 GRID = 128
 """Rows = columns of every terrain's heightfield."""
-HALF_SIZE = 3.0
-"""Default half-size of the field, metres (the field spans [-3, 3]^2; cell 6/127 = 4.7 cm)."""
-ROCK_HEIGHT_SCALE = 0.25
-"""Metres per paper rock-height unit: 0.5 -> rocks up to 0.125 m (about the torso's 0.12 m
-ground clearance, within the legs' ~0.2 m reach below the hips: hard but passable); 1.0 -> up
-to 0.25 m, beyond the reach. A starting value, to be tuned against the robot."""
-MAX_HEIGHT = 1.0
-"""The most relief (m above the terrain's lowest point) a terrain may have: the elevation range
-above z = 0 of the model's fixed heightfield (``trgo_jax.robots.arena.HFIELD_Z - HFIELD_OFFSET``)."""
 MIN_HFIELD_HEIGHT = 1e-3
 """Floor for ``Terrain.max_height`` (m): MuJoCo needs a positive hfield z-size even when flat."""
+
+
 def _terrain_dir() -> Path:
     """The folder of the named terrains' YAML files: the repository's ``terrains/``, installed
     as the package ``trgo_jax.terrain_data`` (setup.py; in an editable install, the checkout's
@@ -78,12 +72,6 @@ def _terrain_dir() -> Path:
 
 TERRAIN_DIR = _terrain_dir()
 """Where ``load(name)`` looks for ``NAME.yaml``."""
-
-_ROCK_DEFAULTS = {"count": 400, "radius": [0.05, 0.15], "clear_radius": 0.4}
-
-
-class TerrainConfigError(ValueError):
-    """A terrain name, YAML file or field is invalid; the message names the field."""
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -172,9 +160,9 @@ def from_config(raw: dict, name: str = "custom", src: str | None = None) -> Terr
     """A terrain from the mapping a terrain YAML holds (fields in ``docs/terrains.md``); errors
     name ``src`` (default: ``name``) and the field."""
     src = src or name
-    cfg = _validate(raw, src)
+    cfg = validate(raw, src)
     heights = generate(cfg)
-    _check_range(heights, cfg, src)
+    check_range(heights, cfg, src)
     heights.setflags(write=False)
     return Terrain(name=name, half_size=cfg["half_size"], heights=heights, config=cfg)
 
@@ -278,104 +266,3 @@ def rock_field(rocks: np.ndarray, half: float) -> np.ndarray:
         dome = H * np.sqrt(np.clip(1.0 - d2 / (R * R), 0.0, None))
         np.maximum(field[r0:r1, c0:c1], dome, out=field[r0:r1, c0:c1])
     return field
-
-
-# --- validation -------------------------------------------------------------------------------
-
-def _validate(raw: Any, src: str) -> dict:
-    if not isinstance(raw, dict):
-        raise TerrainConfigError(f"{src}: a terrain YAML must be a mapping, got {type(raw).__name__}")
-    _no_unknown(raw, {"description", "seed", "half_size", "hills", "rocks"}, "", src)
-    cfg: dict = {
-        "description": str(raw.get("description", "")),
-        "seed": _int(raw, "seed", 0, 2**31 - 1, src, default=0),
-        "half_size": _float(raw, "half_size", 0.5, 20.0, src, default=HALF_SIZE),
-    }
-    if raw.get("hills") is not None:
-        hills = _section(raw, "hills", src)
-        if "height" in hills:
-            raise TerrainConfigError(
-                f"{src}: field 'hills.height' is now 'hills.amplitude': metres multiplying the "
-                "fractal sum (Webots' scaling, no re-normalisation to a peak-to-peak height)")
-        _no_unknown(hills, {"octaves", "amplitude"}, "hills.", src)
-        cfg["hills"] = {
-            "octaves": _int(hills, "octaves", 1, 12, src, prefix="hills."),
-            "amplitude": _float(hills, "amplitude", 0.0, MAX_HEIGHT, src, prefix="hills.", open_low=True),
-        }
-    if raw.get("rocks") is not None:
-        rocks = _section(raw, "rocks", src)
-        _no_unknown(rocks, {"height", "height_scale", "count", "radius", "clear_radius"},
-                    "rocks.", src)
-        p = "rocks."
-        cfg["rocks"] = {
-            "height": _float(rocks, "height", 0.0, 10.0, src, prefix=p),
-            "height_scale": _float(rocks, "height_scale", 0.0, 2.0, src, prefix=p,
-                                   default=ROCK_HEIGHT_SCALE, open_low=True),
-            "count": _int(rocks, "count", 0, 20000, src, prefix=p,
-                          default=_ROCK_DEFAULTS["count"]),
-            "radius": _radius(rocks, src),
-            "clear_radius": _float(rocks, "clear_radius", 0.0, cfg["half_size"], src, prefix=p,
-                                   default=_ROCK_DEFAULTS["clear_radius"]),
-        }
-    return cfg
-
-
-def _check_range(heights: np.ndarray, cfg: dict, src: str) -> None:
-    """The generated relief must fit the model's heightfield (``MAX_HEIGHT`` above its lowest
-    point); the error names the fields that set it."""
-    top = float(heights.max())
-    if top > MAX_HEIGHT:
-        fields = [f for f, k in (("hills.amplitude", "hills"), ("rocks.height x rocks.height_scale", "rocks"))
-                  if k in cfg]
-        raise TerrainConfigError(
-            f"{src}: the terrain rises {top:.3f} m above its lowest point, more than the "
-            f"{MAX_HEIGHT} m the model's heightfield holds; lower {' or '.join(fields)}")
-
-
-def _no_unknown(d: dict, allowed: set, prefix: str, src: str) -> None:
-    extra = sorted(str(k) for k in d if k not in allowed)
-    if extra:
-        raise TerrainConfigError(
-            f"{src}: unknown field(s) {', '.join(prefix + k for k in extra)}; "
-            f"allowed: {', '.join(prefix + k for k in sorted(allowed))}")
-
-
-def _section(raw: dict, key: str, src: str) -> dict:
-    v = raw[key]
-    if not isinstance(v, dict):
-        raise TerrainConfigError(f"{src}: field '{key}' must be a mapping, got {v!r}")
-    return v
-
-
-def _int(d, key, lo, hi, src, prefix="", default=None) -> int:
-    v = d.get(key, default)
-    if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
-        req = "required; " if v is None else ""
-        raise TerrainConfigError(
-            f"{src}: field '{prefix}{key}' {req}must be an integer in [{lo}, {hi}], got {v!r}")
-    return v
-
-
-def _float(d, key, lo, hi, src, prefix="", default=None, open_low=False) -> float:
-    v = d.get(key, default)
-    ok = (not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v)
-          and (lo < v if open_low else lo <= v) and v <= hi)
-    if not ok:
-        req = "required; " if v is None else ""
-        rng = f"{'(' if open_low else '['}{lo}, {hi}]"
-        raise TerrainConfigError(
-            f"{src}: field '{prefix}{key}' {req}must be a number in {rng} metres"
-            f"{' (paper units)' if prefix + key == 'rocks.height' else ''}, got {v!r}")
-    return float(v)
-
-
-def _radius(rocks: dict, src: str) -> list[float]:
-    v = rocks.get("radius", _ROCK_DEFAULTS["radius"])
-    ok = (isinstance(v, (list, tuple)) and len(v) == 2
-          and all(isinstance(a, (int, float)) and not isinstance(a, bool) for a in v)
-          and 0.01 <= v[0] <= v[1] <= 1.0)
-    if not ok:
-        raise TerrainConfigError(
-            f"{src}: field 'rocks.radius' must be [min, max] metres with "
-            f"0.01 <= min <= max <= 1.0, got {v!r}")
-    return [float(v[0]), float(v[1])]
