@@ -16,7 +16,8 @@ from trgo_jax import terrains
 from trgo_jax.robots import hexapod
 from trgo_jax.study.core.cell import read_cell
 from trgo_jax.viz import replay
-from trgo_jax.viz.rerun_sink import RerunSink, cell_path, parse_mode
+from trgo_jax.viz.rerun_mode import parse_mode
+from trgo_jax.viz.rerun_sink import RerunSink, cell_path
 
 PENALTY = 100.0
 REPO = Path(__file__).resolve().parents[1]

@@ -1,10 +1,11 @@
-"""Visualisation at the edges: the Rerun sink (``rerun_sink``) and static plots (``plots``).
+"""Visualisation at the edges: the Rerun sink (``rerun_sink``, its modes in ``rerun_mode``) and
+static plots (``plots``).
 
 Submodules import their heavy dependencies (rerun, matplotlib) only when used:
 ``from trgo_jax.viz.rerun_sink import RerunSink`` or ``trgo_jax.viz.RerunSink``.
 """
 
-_LAZY = {"RerunSink": "rerun_sink", "cell_path": "rerun_sink", "parse_mode": "rerun_sink"}
+_LAZY = {"RerunSink": "rerun_sink", "cell_path": "rerun_sink", "parse_mode": "rerun_mode"}
 
 
 def __getattr__(name):

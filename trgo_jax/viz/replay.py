@@ -29,7 +29,8 @@ import yaml
 from trgo_jax.objectives import DEFAULT_PENALTY
 from trgo_jax.study.core.cell import Cell, read_cell, verified
 from trgo_jax.study.run import stop
-from trgo_jax.viz.rerun_sink import RerunSink, ViewerUnavailable, cell_path, parse_mode
+from trgo_jax.viz.rerun_mode import ViewerUnavailable, parse_mode
+from trgo_jax.viz.rerun_sink import RerunSink, cell_path
 
 
 def entity_path(cell: Cell) -> str:

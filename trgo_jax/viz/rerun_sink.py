@@ -28,7 +28,6 @@ the blueprint has one front tab and one 3-D tab per key.
 from __future__ import annotations
 
 import math
-import os
 import sys
 import threading
 import uuid
@@ -39,11 +38,11 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from trgo_jax.pareto import first_front
 from trgo_jax.objectives import DEFAULT_PENALTY
+from trgo_jax.pareto import first_front
+from trgo_jax.viz.rerun_mode import ViewerUnavailable, display_missing, parse_mode
 
 APPLICATION_ID = "trgo_jax"
-MODES = "off | spawn | save:PATH | connect[:URL]"
 CURVES = ("f1_mean", "f2_mean", "hv", "hypervolume", "success_rate")
 """Metrics that get a time-series view in the blueprint, when logged (others are logged too)."""
 TORSO_HALF_SIZES = (0.36, 0.21, 0.05)
@@ -54,44 +53,10 @@ CLOSE_TIMEOUT_S = 10.0
 """Longest wait for a viewer or server to take what is still buffered when the sink closes."""
 
 
-class ViewerUnavailable(RuntimeError):
-    """No viewer can be spawned here (no display, or no viewer executable); the message says
-    what to use instead."""
-
-
-def display_missing() -> str | None:
-    """Why a native viewer window cannot open on this machine (None: it may). Linux needs an X11
-    or Wayland display; other systems are assumed to have one."""
-    if sys.platform.startswith("linux") and not any(
-            os.environ.get(v) for v in ("DISPLAY", "WAYLAND_DISPLAY", "WAYLAND_SOCKET")):
-        return "no display here (neither DISPLAY nor WAYLAND_DISPLAY is set)"
-    return None
-
-
 def cell_path(terrain: str, algorithm: str, strategy: str, seed: int) -> str:
     """Entity sub-path of one sweep cell: ``TERRAIN/ALGORITHM/STRATEGY/sSEED`` (the sweep's
     cell id with ``/`` for ``__``; source runs use strategy ``source``)."""
     return f"{terrain}/{algorithm}/{strategy}/s{int(seed)}"
-
-
-def parse_mode(mode: str) -> tuple[str, str | None]:
-    """``off | spawn | save:PATH | connect[:URL]`` -> (kind, argument). Raises ValueError."""
-    if not isinstance(mode, str):
-        raise ValueError(f"rerun mode must be a string ({MODES}), got {mode!r}")
-    kind, sep, arg = mode.partition(":")
-    if kind in ("off", "spawn") and not sep:
-        return kind, None
-    if kind == "save":
-        if not arg:
-            raise ValueError(f"rerun mode 'save' needs a file: save:PATH (e.g. save:run.rrd); "
-                             f"allowed: {MODES}")
-        return kind, arg
-    if kind == "connect":
-        if sep and not arg.startswith(("rerun://", "rerun+http://", "rerun+https://")):
-            raise ValueError(f"rerun mode connect:URL needs a rerun://, rerun+http:// or "
-                             f"rerun+https:// URL ending in /proxy, got {arg!r}")
-        return kind, arg or None
-    raise ValueError(f"unknown rerun mode {mode!r}; allowed: {MODES}")
 
 
 def _color(path: str) -> tuple[int, int, int]:

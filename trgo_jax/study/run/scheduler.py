@@ -47,7 +47,8 @@ def open_sink(mode: str, penalty: float):
     """The Rerun sink for --rerun MODE, or None (said in one line) where no viewer can open:
     the sweep's results and report never wait on the viewer. ``penalty``: the evaluators' (the
     sink leaves gaits at the penalty out of its fronts)."""
-    from trgo_jax.viz.rerun_sink import RerunSink, ViewerUnavailable
+    from trgo_jax.viz.rerun_mode import ViewerUnavailable
+    from trgo_jax.viz.rerun_sink import RerunSink
 
     try:
         sink = RerunSink(penalty=penalty).open(mode)

@@ -103,7 +103,7 @@ def check_flags(args: argparse.Namespace) -> tuple[int, int]:
 def _check_rerun(mode: str) -> str:
     if mode == "off":
         return mode
-    from trgo_jax.viz.rerun_sink import parse_mode
+    from trgo_jax.viz.rerun_mode import parse_mode
 
     try:
         parse_mode(mode)
