@@ -5,7 +5,8 @@ docs/transfer.md."""
 
 from .gigp import MAPS, GIGPConfig, GIGPResult, tr_gigp
 from .identity import IdentityMap, identity_map
-from .inner import SOLVERS, ESConfig, SurrogateConfig
+from .inner import SOLVERS, SurrogateConfig
+from .inner_es import ESConfig
 from .population import InitialPopulation, best_by_nds
 from .strategies import (REGISTRY, STRATEGIES, Strategy, initial_population, resolve_strategy,
                          simulation_budget)

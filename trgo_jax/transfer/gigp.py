@@ -18,7 +18,7 @@ MAPS = ("tca", "identity")
 @dataclasses.dataclass(frozen=True)
 class GIGPConfig:
     """Tr-GIGP settings: the inner ``solver`` (``inner.SOLVERS``) and its ``solver_options``
-    (``inner.ESConfig`` / ``inner.SurrogateConfig`` fields; none for ``nearest``), the latent
+    (``inner_es.ESConfig`` / ``inner.SurrogateConfig`` fields; none for ``nearest``), the latent
     ``map`` (``"tca"``, or ``"identity"``: plain matching of the scaled objectives, the ablation
     without TCA; see ``identity.py``), and TCA's ``dim``, ``mu``, ``gamma`` (unused by the identity
     map) and objective ``scale`` (both maps). ``gamma`` defaults to 0.3 (kernel width 1.3 pooled
@@ -48,7 +48,7 @@ class GIGPConfig:
 
     @property
     def solver_config(self):
-        """The inner solver's config (``inner.ESConfig``, ``inner.SurrogateConfig`` or None)."""
+        """The inner solver's config (``inner_es.ESConfig``, ``inner.SurrogateConfig`` or None)."""
         return inner.make_config(self.solver, self.solver_options)
 
     def fit(self, F_source, F_target, kept) -> LatentMap:
