@@ -5,11 +5,13 @@ source, those inside functions included:
 - the study's three parts import one way: ``core`` imports neither ``run`` nor ``analyse``, and
   neither of those two reaches the other, directly or through any other module;
 - the library never imports the study scripts, the benchmarks or the offline tooling;
-- no module of the study is over 350 lines (no other over 400), and no function of the study
-  takes more than three positional parameters.
+- no module of the package, the entry points (``experiments/``), the benchmarks or the tools is
+  over ``MAX_LINES`` (350) lines, and no function of the study takes more than three positional
+  parameters.
 
-``python -m tests.test_architecture`` prints the layout: every package with its modules and
-their lines, then the imports between the study's parts.
+``python -m tests.test_architecture`` prints the layout: every folder of the package, the entry
+points, the benchmarks and the tools with its modules and their lines, the modules over
+``MAX_LINES``, then the imports between the study's parts.
 """
 
 import ast
@@ -20,7 +22,7 @@ STUDY = "trgo_jax.study"
 PARTS = ("core", "run", "analyse")
 # the parts of the study each part may import
 ALLOWED = {"core": set(), "run": {"core"}, "analyse": {"core"}}
-MAX_LINES = {"study": 350, "other": 400}
+MAX_LINES = 350
 
 
 def _module(path: Path) -> str:
@@ -154,12 +156,17 @@ def test_the_library_imports_no_script_benchmark_or_tool():
         assert not bad, (path.name, bad)
 
 
-def test_no_module_is_over_its_line_limit():
-    """One concern per module: the study's at most 350 lines, every other at most 400."""
+def over_limit() -> dict[str, int]:
+    """The modules over ``MAX_LINES`` lines, with their lines."""
+    return {p: n for p, n in module_sizes().items() if n > MAX_LINES}
+
+
+def test_no_module_is_over_the_line_limit():
+    """One concern per module: every module of the package, the entry points, the benchmarks and
+    the tools at most ``MAX_LINES`` lines."""
     sizes = module_sizes()
-    assert len(sizes) > 60
-    limit = lambda p: MAX_LINES["study" if p.startswith("trgo_jax/study/") else "other"]  # noqa: E731
-    assert not {p: n for p, n in sizes.items() if n > limit(p)}
+    assert len(sizes) > 60 and {p.split("/")[0] for p in sizes} >= {"trgo_jax", "experiments", "benchmarks"}
+    assert not over_limit()
 
 
 def test_no_study_function_takes_more_than_three_positional_parameters():
@@ -176,8 +183,9 @@ def test_no_study_function_takes_more_than_three_positional_parameters():
 
 
 def layout() -> str:
-    """Every package of trgo_jax with its modules and their lines, then the study's part edges."""
-    sizes = {p: n for p, n in module_sizes().items() if p.startswith("trgo_jax/")}
+    """Every folder of the package, the entry points, the benchmarks and the tools with its modules
+    and their lines, the modules over ``MAX_LINES``, then the study's part edges."""
+    sizes = module_sizes()
     packages: dict[str, list[str]] = {}
     for p in sizes:
         packages.setdefault(str(Path(p).parent), []).append(p)
@@ -186,6 +194,8 @@ def layout() -> str:
         files = sorted(packages[pkg])
         lines.append(f"{pkg}/  ({len(files)} modules, {sum(sizes[f] for f in files)} lines)")
         lines += [f"  {sizes[f]:5d}  {Path(f).name}" for f in files]
+    over = over_limit()
+    lines += ["", f"modules over {MAX_LINES} lines: " + (", ".join(f"{p} ({n})" for p, n in over.items()) or "none")]
     lines += ["", "imports between the study's parts (importer -> imported: module pairs):"]
     for (a, b), pairs in sorted(part_edges(graph()).items()):
         lines.append(f"  {a} -> {b}: {len(pairs)}")
