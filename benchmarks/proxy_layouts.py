@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import json
 import re
 import sys
@@ -31,7 +32,7 @@ from scipy.stats import spearmanr
 
 from benchmarks.machine import device_name
 from trgo_jax import terrains
-from trgo_jax.robots import arena, hexapod, proxies
+from trgo_jax.robots import Robot, hexapod, proxies
 from trgo_jax.sim import make_evaluator
 
 
@@ -51,13 +52,15 @@ def parse_layout(text: str) -> proxies.ProxyLayout:
 
 def _model(terrain, layout: proxies.ProxyLayout | None, solver=(100, 50)):
     """The hexapod on ``terrain`` with ``layout``'s proxies (None: feet only), solver ``solver``."""
-    heights, half = arena.terrain_heights(terrain)
-    xml = hexapod.mjcf(half, heights.shape[0], torso_z=hexapod.standing_height(half, heights.shape[0]),
-                       solver_iterations=solver[0], ls_iterations=solver[1], contact="feet" if layout is None else "body",
-                       max_contacts=None if layout is None else 24)
-    m = arena.compile_model(xml, "exact" if layout is None else "proxies", layout or hexapod.PROXIES)
-    arena.fill_heights(m, heights)
-    return m
+    if layout is None:
+        return hexapod.build_model(terrain, solver_iterations=solver[0], ls_iterations=solver[1], contact="feet")
+    return hexapod.build_model(terrain, solver_iterations=solver[0], ls_iterations=solver[1], max_contacts=24,
+                               collider="proxies", proxy_layout=layout)
+
+
+def _robot(layout: proxies.ProxyLayout) -> Robot:
+    """The hexapod whose model lays its proxies out by ``layout``."""
+    return dataclasses.replace(hexapod.ROBOT, build_model=functools.partial(hexapod.build_model, proxy_layout=layout))
 
 
 def _spheres(m) -> int:
@@ -70,14 +73,10 @@ def ranks(name: str, X: np.ndarray, layouts: dict) -> list[dict]:
     rho = lambda F: [float(spearmanr(ref[:, k], F[:, k]).statistic) for k in (0, 1)]
     rows = [{"terrain": name, "layout": "feet only", "spheres": 6,
              "rho": rho(make_evaluator(name, backend="native", episode_s=5.0, physics={"contact": "feet"})(X)[0])}]
-    default = hexapod.PROXIES
-    try:
-        for label, layout in layouts.items():
-            hexapod.PROXIES = layout  # the layout the robot's build_model lays proxies out by
-            ev = make_evaluator(name, backend="native", episode_s=5.0, physics={"collider": "proxies"})
-            rows.append({"terrain": name, "layout": label, "spheres": _spheres(ev.model), "rho": rho(ev(X)[0])})
-    finally:
-        hexapod.PROXIES = default
+    for label, layout in layouts.items():
+        ev = make_evaluator(name, backend="native", episode_s=5.0, robot=_robot(layout),
+                            physics={"collider": "proxies"})
+        rows.append({"terrain": name, "layout": label, "spheres": _spheres(ev.model), "rho": rho(ev(X)[0])})
     return rows
 
 

@@ -42,6 +42,21 @@ def test_proxies_replace_the_torso_and_leg_segments_and_keep_the_masses():
     assert len(radii) == 67 and radii.max() <= cell / 2  # one 2 x 2 subgrid each in MJX-JAX
 
 
+def test_build_model_lays_proxies_out_by_the_layout_it_is_given():
+    """proxy_layout=None is hexapod.PROXIES; another layout gives its own spheres, with nothing
+    global changed."""
+    ter = terrains.load("E2")
+    dense = proxies.ProxyLayout(capsule_pitch=0.06, box_radius=0.02, box_edge_pitch=0.06, box_interior_pitch=0.12)
+    default = hexapod.build_model(ter, collider="proxies")
+    given = hexapod.build_model(ter, collider="proxies", proxy_layout=hexapod.PROXIES)
+    other = hexapod.build_model(ter, collider="proxies", proxy_layout=dense)
+    np.testing.assert_array_equal(given.geom_size, default.geom_size)
+    np.testing.assert_array_equal(given.geom_pos, default.geom_pos)
+    colliding = lambda m: int(((m.geom_contype > 0) & (m.geom_bodyid > 0)).sum())  # noqa: E731
+    assert colliding(default) == 67 < colliding(other)
+    assert colliding(hexapod.build_model(ter, collider="proxies")) == 67
+
+
 def test_each_proxy_lies_inside_its_geom_and_touches_its_surface():
     exact = hexapod.build_model(terrains.load("E0"))
     spheres, replaced = proxies.proxy_spheres(exact, hexapod.PROXIES)

@@ -250,7 +250,8 @@ def build_model(terrain, solver_iterations: int = 100, ls_iterations: int = 50,
                 timestep: float = TIMESTEP, solver: str = "Newton", cone: str = "pyramidal",
                 joint_limits: bool = True, foot_radius: float = FOOT_RADIUS,
                 max_contacts: int | None = None, terrains: int = 1, contact: str = "body",
-                collider: str = "exact") -> mujoco.MjModel:
+                collider: str = "exact",
+                proxy_layout: proxies.ProxyLayout | None = None) -> mujoco.MjModel:
     """The hexapod on ``terrain`` (a :class:`trgo_jax.terrains.Terrain` or anything with
     ``heights (R, C)`` in metres and ``half_size``), as a compiled ``mujoco.MjModel``.
 
@@ -265,8 +266,10 @@ def build_model(terrain, solver_iterations: int = 100, ls_iterations: int = 50,
     (:func:`mjcf`; fill the others with :func:`set_slot_heights`).
 
     ``collider``: ``"exact"`` (the geoms above collide) or ``"proxies"`` (spheres laid out by
-    :data:`PROXIES` collide in place of the torso box and the leg capsules:
-    :mod:`trgo_jax.robots.proxies`).
+    ``proxy_layout``, default :data:`PROXIES`, collide in place of the torso box and the leg
+    capsules: :mod:`trgo_jax.robots.proxies`). ``proxy_layout`` is for layout studies and not
+    among ``ROBOT.physics_options`` (no config sets it): a study binds it into a robot of its own,
+    ``dataclasses.replace(ROBOT, build_model=functools.partial(build_model, proxy_layout=L))``.
     """
     heights, half = arena.terrain_heights(terrain)
     grid = heights.shape[0]
@@ -277,7 +280,7 @@ def build_model(terrain, solver_iterations: int = 100, ls_iterations: int = 50,
         mjcf(half, grid, torso_z=z0, solver_iterations=solver_iterations, ls_iterations=ls_iterations,
              timestep=timestep, solver=solver, cone=cone, joint_limits=joint_limits,
              foot_radius=foot_radius, max_contacts=max_contacts, terrains=terrains, contact=contact),
-        collider, PROXIES)
+        collider, PROXIES if proxy_layout is None else proxy_layout)
     arena.fill_heights(m, heights)
     return m
 
