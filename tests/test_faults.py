@@ -15,6 +15,7 @@ publication over a run folder, a full disk (a small tmpfs), a repair beside a sh
 units, a closed terminal and a signal while the report is written.
 """
 
+import gzip
 import os
 import re
 import shutil
@@ -440,9 +441,12 @@ def test_publish_never_deletes_a_run_folders_results(base, tmp_path, capsys):
     published = {str(p.relative_to(dest)) for p in copied}
     assert kept - published == {"NOTES.md", "SHA256SUMS", "cells/SHA256SUMS", "source/SHA256SUMS",
                                 "throughput/SHA256SUMS"}, kept
-    assert {f"cells/{CELL.format(s)}.json" for s in ("random", "platdata", "trgo")} | {"config.yaml"} <= published
-    for name in published:
-        assert (dest / name).read_bytes() == (base["run"] / name).read_bytes(), name
+    assert {f"cells/{CELL.format(s)}.json.gz" for s in ("random", "platdata", "trgo")} | {"config.yaml"} <= published
+    for name in published:  # the cells' JSON compressed, every other file as it is
+        if name.endswith(".gz"):
+            assert gzip.decompress((dest / name).read_bytes()) == (base["run"] / name[:-3]).read_bytes(), name
+        else:
+            assert (dest / name).read_bytes() == (base["run"] / name).read_bytes(), name
     assert not (dest / "checkpoints").exists() and not (dest / "locks").exists()
 
 

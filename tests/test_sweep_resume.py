@@ -9,6 +9,7 @@ numbers.
 The processes share a fresh JAX persistent compilation cache (compile once, not four times).
 """
 
+import gzip
 import json
 import os
 import re
@@ -316,10 +317,10 @@ def test_report_from_the_json_alone(runs, tmp_path):
                "--keep-plot", "*__fronts.png"]
     out = subprocess.run(publish, cwd=REPO, env=_env(tmp_path / "cache"), capture_output=True, text=True, timeout=240)
     assert out.returncode == 0, out.stderr[-2000:]
-    assert not list(f.rglob("*.npz")) and len(list((f / "cells").glob("*.json"))) == 3
+    assert not list(f.rglob("*.npz")) and len(list((f / "cells").glob("*.json.gz"))) == 3
     assert (f / "config.yaml").read_bytes() == (runs["A"] / "config.yaml").read_bytes()
     assert (f / "summary.csv").read_text() == (runs["A"] / "summary.csv").read_text()
-    drop = ("- written ", "- report written on: ")  # when and where the report was written
+    drop = ("- written ",)  # when and where the report was written
     body = lambda p: [l for l in p.read_text().splitlines() if not l.startswith(drop)]
     assert body(f / "report.md") == body(runs["A"] / "report.md")
     from _helpers import plot_pixels, shows_colour
@@ -328,10 +329,20 @@ def test_report_from_the_json_alone(runs, tmp_path):
     assert sorted(p.name for p in (f / "plots").iterdir()) == ["E1__nsga2__fronts.png"]  # only the kept plot
     fronts = plot_pixels(f / "plots" / "E1__nsga2__fronts.png")  # drawn again from the JSON
     assert shows_colour(fronts, COLORS["random"]) and shows_colour(fronts, COLORS["trgo"])
+    # a publication published again: the same files, byte for byte
+    from trgo_jax.study.analyse.publish import publish as publish_folder
+
+    again = {p.relative_to(tmp_path / "again") for p in publish_folder(f, tmp_path / "again")}
+    assert again == {p.relative_to(f) for p in [f / "config.yaml", *f.glob("cells/*.json.gz"),
+                                                *f.glob("source/*.json.gz"), *f.glob("throughput/*.json")]}
+    assert all((tmp_path / "again" / p).read_bytes() == (f / p).read_bytes() for p in again)
     # a JSON written before it kept the final population (and before the folder kept checksums):
     # refused, and the report is kept
-    cell = f / "cells" / f"{CELLS[0]}.json"
-    cell.write_text(json.dumps({k: v for k, v in json.loads(cell.read_text()).items() if k != "final"}))
+    packed = f / "cells" / f"{CELLS[0]}.json.gz"
+    cell = packed.with_suffix("")
+    cell.write_text(json.dumps({k: v for k, v in json.loads(gzip.decompress(packed.read_bytes())).items()
+                                if k != "final"}))
+    packed.unlink()
     (f / "cells" / "SHA256SUMS").unlink()
     before = (f / "report.md").read_text()
     out = subprocess.run([sys.executable, "-m", "experiments.sweep", "--out", str(f), "--report-only"],

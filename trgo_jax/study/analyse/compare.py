@@ -3,7 +3,7 @@ machine) change the results?
 
 ``trgo compare A B [--out FILE.md]`` (``python -m experiments.compare``) reads each folder's target cells from its
 ``summary.csv`` (written by the sweep and by ``--report-only``) and its source runs from
-``source/*.json`` (the last generation of their histories), pairs the groups (phase, terrain,
+``source/*.json[.gz]`` (the last generation of their histories), pairs the groups (phase, terrain,
 algorithm, strategy) that both folders hold, and for every metric gives both medians over seeds
 and a paired comparison over the seeds both hold (seed i of one folder against seed i of the
 other: they start from the same keys): the two-sided Wilcoxon signed-rank p (exact), its
@@ -30,7 +30,7 @@ from trgo_jax.study.analyse.comparison import compare as paired
 from trgo_jax.study.analyse.stats import holm
 from trgo_jax.study.analyse.tables import ALGORITHM_LABEL, STRATEGY_LABEL, md_table
 from trgo_jax.study.core import integrity
-from trgo_jax.study.core.cell import read_cell
+from trgo_jax.study.core.cell import json_files, read_cell
 
 # metrics compared, with how they read; target cells come from summary.csv, source runs from
 # their JSON history (which has no walking-only means)
@@ -68,7 +68,7 @@ def load_folder(root: Path) -> tuple[dict, dict]:
         raise ValueError(f"{summary} cannot be read ({type(err).__name__}: {err}); rebuild it with "
                          f"`trgo report {root}`") from None
     physics = set()
-    for path in sorted((root / "source").glob("*.json")):
+    for path in json_files(root / "source"):
         problem = integrity.verify(path, record=False)
         if problem is None:
             try:

@@ -31,10 +31,10 @@ def opening(root: Path, cfg, cells: Sequence[Cell], *, sources: Sequence[Cell], 
     backends = sorted({(c.backend or "?") + ("" if c.impl == "jax" else f" ({c.impl})") for c in every})
     codes = sorted({v for c in every for v in provenance(c, "code")})
     lines += [
-        f"- written {_dt.datetime.now(_dt.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')} from the files in "
-        f"`{root.name}/` ({len(cells)} of {expected} target cells finished, {len(sources)} source runs)",
+        f"- written {_dt.datetime.now(_dt.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')} on {host_description()}, "
+        f"from the files in `{root.name}/`",
+        f"- {len(cells)} of {expected} target cells finished, {len(sources)} source runs",
         f"- computed on: {computed_on(every)}; simulation backend: {', '.join(backends)}",
-        f"- report written on: {host_description()}",
         f"- code: {', '.join(codes)}" + (" (**mixed: cells were computed by different code versions**)"
                                          if len(codes) > 1 else ""),
         f"- source: {cfg.source.terrain}, population {cfg.source.pop_size}, {cfg.source.generations} generations, "

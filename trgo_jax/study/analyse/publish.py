@@ -1,8 +1,9 @@
 """``trgo publish RUN DEST``: a run folder's results in the compact form a repository keeps.
 
 DEST receives what the report needs and nothing else: ``config.yaml``, the JSON twin of every
-finished cell and source run (``cells/*.json``, ``source/*.json``: histories, identity, costs
-and the final population's objectives, about a twentieth of the ``.npz``), the throughput records,
+finished cell and source run, gzip-compressed (``cells/*.json.gz``, ``source/*.json.gz``:
+histories, identity, costs and the final population's objectives, about a fifth of the
+``.npz``; ``zcat`` reads them), the throughput records,
 and the report rebuilt there (``report.md``, ``summary.csv``). Of its ``plots/`` only those named
 by ``--keep-plot`` stay (the ones a results page shows); ``trgo report DEST`` rebuilds the same
 report and every plot from DEST alone. Every file is verified before it is copied; a run
@@ -27,6 +28,7 @@ from pathlib import Path
 
 from trgo_jax.study.analyse.report import rebuild
 from trgo_jax.study.core import integrity
+from trgo_jax.study.core.cell import json_files
 from trgo_jax.study.core.lock import FOLDER as LOCKS
 from trgo_jax.study.core.lock import RunFolderLocked, RunLock
 from trgo_jax.study.core.runfolder import RunFolder
@@ -81,8 +83,9 @@ def publish(run_dir: Path, dest: Path, *, partial: bool = False, force: bool = F
         raise ValueError(f"{run.root}: {len(pending)} unit(s) unfinished (checkpoints/); finish the study, "
                          "or pass --partial to publish the finished cells")
     files = [run.root / RunFolder.CONFIG]
-    for folder in (run.cells, run.source, run.root / THROUGHPUT):
-        files += sorted(folder.glob("*.json")) if folder.is_dir() else []
+    for folder in (run.cells, run.source):
+        files += json_files(folder) if folder.is_dir() else []
+    files += sorted((run.root / THROUGHPUT).glob("*.json")) if (run.root / THROUGHPUT).is_dir() else []
     for f in files:
         why = integrity.verify(f)
         if why is not None:
@@ -102,15 +105,22 @@ def publish(run_dir: Path, dest: Path, *, partial: bool = False, force: bool = F
             shutil.rmtree(dest / sub, ignore_errors=True)
         for name in RUN_FILES if force else ():
             (dest / name).unlink(missing_ok=True)
-        copied = []
-        for f in files:
-            target = dest / f.relative_to(run.root)
-            target.parent.mkdir(parents=True, exist_ok=True)
-            integrity.write_bytes(target, f.read_bytes())
-            copied.append(target)
+        copied = [_copy(f, dest / f.relative_to(run.root), compress=f.parent in (run.cells, run.source))
+                  for f in files]
         if then is not None:
             then(copied)
     return copied
+
+
+def _copy(f: Path, target: Path, compress: bool) -> Path:
+    """Write ``f`` to ``target``; a cell's JSON (``compress``) as ``.json.gz``. Returns the path
+    written."""
+    data = f.read_bytes()
+    if compress and f.suffix == ".json":
+        target, data = target.with_name(target.name + ".gz"), integrity.gzip_bytes(data)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    integrity.write_bytes(target, data)
+    return target
 
 
 def keep_plots(dest: Path, patterns: list[str]) -> list[Path]:

@@ -10,7 +10,8 @@ Its two files, in ``cells/`` (a source run's in ``source/``):
   ``pop_s_F``); ``info``, the JSON of the cell's identity and provenance (``INFO_FIELDS``);
 - ``ID.json``: the same identity and provenance, the history but ``F``, and the final
   population's objectives with the metrics the report needs (``final``, ``FINAL_METRICS``):
-  enough to rebuild the report, so a published folder keeps these alone.
+  enough to rebuild the report, so a published folder keeps these alone, gzip-compressed
+  (``ID.json.gz``, :func:`json_files`).
 
 The .npz is written last: with the JSON, it marks the cell finished. Nothing here imports JAX.
 """
@@ -102,8 +103,15 @@ def _from_info(info: dict, file: Path, **arrays) -> Cell:
         raise ValueError(f"{file} is not a cell's record ({err})") from None
 
 
+def json_files(folder: Path) -> list[Path]:
+    """The cells' JSON files of ``folder``, ``ID.json`` or ``ID.json.gz``, sorted by cell name."""
+    folder = Path(folder)
+    files = list(folder.glob("*.json")) + list(folder.glob("*.json.gz"))
+    return sorted(files, key=lambda p: p.name.removesuffix(".gz"))
+
+
 def read_cell(path: Path) -> Cell:
-    """The cell of one ``.npz`` or ``.json`` file (not verified: :func:`load_cells` verifies).
+    """The cell of one ``.npz``, ``.json`` or ``.json.gz`` file (not verified: :func:`load_cells` verifies).
     Raises ValueError where the file records no cell. A JSON without the final population
     (written before it was kept) gives ``F`` None."""
     path = Path(path)
@@ -114,7 +122,7 @@ def read_cell(path: Path) -> Cell:
         return _from_info(json.loads(str(a["info"])), path, X=a["X"], F=a["F"], hist_F=a.get("hist_F"), pop_s=pop_s,
                           history={k[5:]: v for k, v in a.items() if k.startswith("hist_") and k != "hist_F"},
                           pop={k[4:]: v for k, v in a.items() if k.startswith("pop_") and not k.startswith("pop_s_")})
-    raw = json.loads(path.read_text())
+    raw = integrity.read_json(path)
     if not (isinstance(raw, dict) and isinstance(raw.get("history", {}), dict)):
         raise ValueError(f"{path} records no cell (not a mapping of its fields and history)")
     raw = dict(raw)
@@ -176,7 +184,7 @@ def verified(root: Path, paths, skipped: list) -> list[Path]:
 def load_cells(root: Path, phase: str = "target", skipped: list | None = None) -> list[Cell]:
     """The finished cells of a run folder's phase, sorted by name.
 
-    A folder without any ``.npz`` (a published folder keeps only the ``.json``) is read from
+    A folder without any ``.npz`` (a published folder keeps only the ``.json.gz``) is read from
     the JSON files, with ``X`` None. Where ``.npz`` files exist, a JSON without one is a cell
     whose writing was cut off (the ``.npz`` comes last and marks it finished) and is left out.
     Every file read is verified first; one that fails is left out, and (path relative to
@@ -185,7 +193,7 @@ def load_cells(root: Path, phase: str = "target", skipped: list | None = None) -
     root = Path(root)
     folder = root / ("source" if phase == "source" else "cells")
     skipped = [] if skipped is None else skipped
-    files = sorted(folder.glob("*.npz")) or sorted(folder.glob("*.json"))
+    files = sorted(folder.glob("*.npz")) or json_files(folder)
     cells = [read_cell(p) for p in verified(root, files, skipped)]
     old = [c.file.name for c in cells if c.F is None]
     if old:

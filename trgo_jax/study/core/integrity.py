@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import errno
 import fcntl
+import gzip
 import hashlib
 import io
 import json
@@ -186,23 +187,37 @@ def _one_line(err: BaseException) -> str:
     return f"{type(err).__name__}: {text[0][:160]}" if text else type(err).__name__
 
 
+def read_json(path: Path):
+    """The JSON value of ``path``: a ``.json`` file, or a gzip-compressed ``.json.gz`` (the form
+    a published folder keeps its cells in)."""
+    path = Path(path)
+    raw = path.read_bytes()
+    return json.loads(gzip.decompress(raw) if path.name.endswith(".gz") else raw)
+
+
+def gzip_bytes(data: bytes) -> bytes:
+    """``data`` gzip-compressed the same way every time (no timestamp or name in the header), so
+    that the same JSON always gives the same ``.json.gz`` bytes and digest."""
+    return gzip.compress(data, compresslevel=9, mtime=0)
+
+
 def readable(path: Path) -> str | None:
     """Why ``path`` cannot be read whole as its suffix says, as a predicate ("is not a readable
     NPZ file (...)"; None: it can). ``.npz``: every
-    member is read (zip checks each one's CRC-32), never unpickled; ``.json`` and ``.yaml``:
-    parsed. Other suffixes are not checked."""
+    member is read (zip checks each one's CRC-32), never unpickled; ``.json``, ``.json.gz`` and
+    ``.yaml``: parsed. Other suffixes are not checked."""
     path = Path(path)
     try:
         if path.suffix == ".npz":
             with np.load(path, allow_pickle=False) as z:
                 for k in z.files:
                     z[k]
-        elif path.suffix == ".json":
-            json.loads(path.read_text())
+        elif path.suffix == ".json" or path.name.endswith(".json.gz"):
+            read_json(path)
         elif path.suffix in (".yaml", ".yml"):
             yaml.safe_load(path.read_text())
     except Exception as err:  # noqa: BLE001 - any failure to read is the answer
-        kind = path.suffix.lstrip(".").upper() or "file"
+        kind = "JSON" if path.name.endswith(".json.gz") else path.suffix.lstrip(".").upper() or "file"
         return f"is not a readable {kind} file ({_one_line(err)})"
     return None
 
