@@ -273,3 +273,15 @@ def test_a_report_never_imports_jax(tmp_path, argv):
     assert out.stdout.splitlines()[-1] == "[]", out.stdout  # no module of JAX (or MuJoCo) was imported
     assert f"report: {run / 'report.md'}" in out.stdout
     assert (run / "report.md").read_text().startswith("# Sweep report: demo")
+
+
+def test_report_only_refuses_the_flags_that_only_change_computing(tmp_path, capsys):
+    """--report-only computes nothing: --backend, --rerun and the other computing flags are an
+    error naming them, before anything is read or written."""
+    from trgo_jax import cli
+
+    argv = ["--out", str(tmp_path / "none"), "--report-only", "--backend", "mjx", "--rerun", "spawn"]
+    assert cli.sweep(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: --report-only rebuilds the report") and "--backend, --rerun would have no effect" in err
+    assert err.count("\n") == 1 and not (tmp_path / "none").exists()

@@ -74,6 +74,11 @@ def sweep(argv: list[str] | None = None) -> int:
         study_sweep.check_flags(args)
         if args.seeds is not None:
             raise ConfigError(study_sweep.SEEDS_ALONE)
+        ignored = study_sweep.computing_flags(args)
+        if ignored:
+            raise ConfigError(f"--report-only rebuilds the report from the finished cells and computes nothing, so "
+                              f"{', '.join(ignored)} would have no effect; leave {'it' if len(ignored) == 1 else 'them'} "
+                              "out (trgo replay RUN --rerun MODE streams a finished run to Rerun)")
     except ConfigError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2

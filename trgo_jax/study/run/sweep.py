@@ -212,6 +212,16 @@ SEEDS_ALONE = ("--seeds runs some of the config's seeds into a folder that keeps
                "with --fresh (which would delete them) or --report-only")
 
 
+def computing_flags(args: argparse.Namespace) -> list[str]:
+    """The flags given that only change how cells are computed (--backend, --rerun, --fresh,
+    --shard, --time-limit, --sequential, --max-batch), which --report-only has nothing to apply
+    to."""
+    given = {"--backend": args.backend is not None, "--rerun": args.rerun != "off", "--fresh": args.fresh,
+             "--shard": args.shard != "0/1", "--time-limit": args.time_limit is not None,
+             "--sequential": args.sequential, "--max-batch": args.max_batch is not None}
+    return [flag for flag, on in given.items() if on]
+
+
 TIME_LIMIT_STATUS = 3  # stopped at --time-limit: resumable, not an error
 
 
