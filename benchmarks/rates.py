@@ -57,7 +57,8 @@ def _rollout_worker(name, X, episode_s, solver, contact, barrier, out):
     steps = int(round(episode_s / m.opt.timestep))
     ctrl = native.controls(X, omega=2 * np.pi, steps=steps, dt=m.opt.timestep)
     with mj_rollout.Rollout(nthread=0) as pool:
-        pool.rollout(m, mujoco.MjData(m), s0[None], ctrl[:1, :50], nstep=50)  # warm up
+        warm = min(50, steps)
+        pool.rollout(m, mujoco.MjData(m), s0[None], ctrl[:1, :warm], nstep=warm)  # warm up
         barrier.wait()
         t0 = time.perf_counter()
         pool.rollout(m, mujoco.MjData(m), np.tile(s0, (len(X), 1)), ctrl, nstep=steps)
@@ -80,10 +81,36 @@ def rollout_processes_rate(terrain_name: str, X: np.ndarray, episode_s: float, p
         return float("nan")
     for pr in procs:
         pr.start()
-    res = [out.get(timeout=1800) for _ in procs]
-    for pr in procs:
-        pr.join()
+    res = _collect(procs, out, timeout_s=1800)
     return sum(n for n, _ in res) / max(t for _, t in res)
+
+
+def _collect(procs, out, timeout_s: float) -> list:
+    """One result from each of ``procs`` (started) through ``out``, then join them. Raises
+    RuntimeError as soon as one of them has died without its result (the others are stopped),
+    TimeoutError after ``timeout_s``."""
+    import queue
+
+    res, t_end = [], time.monotonic() + timeout_s
+    try:
+        while len(res) < len(procs):
+            try:
+                res.append(out.get(timeout=1.0))
+                continue
+            except queue.Empty:
+                pass
+            dead = [pr for pr in procs if pr.exitcode not in (None, 0)]
+            if dead:
+                raise RuntimeError(f"a benchmark process exited with status {dead[0].exitcode} before its result "
+                                   "(its traceback is above)")
+            if time.monotonic() > t_end:
+                raise TimeoutError(f"no result from {len(procs) - len(res)} benchmark process(es) in {timeout_s:.0f} s")
+    finally:
+        for pr in procs:
+            if pr.exitcode is None and len(res) < len(procs):
+                pr.terminate()
+            pr.join()
+    return res
 
 
 def _bare_worker(name, steps, contact, barrier, out):
@@ -107,7 +134,5 @@ def bare_processes_rate(terrain_name: str, processes: int, steps: int = 20000, c
              for _ in range(processes)]
     for pr in procs:
         pr.start()
-    times = [out.get(timeout=600) for _ in procs]
-    for pr in procs:
-        pr.join()
+    times = _collect(procs, out, timeout_s=600)
     return processes * steps / max(times)

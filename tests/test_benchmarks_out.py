@@ -46,3 +46,24 @@ def test_throughput_rows_give_the_cpu_cost_beside_the_wall_clock_rate():
     text = throughput.markdown({"device": "d", "command": "c", "date": "t", "cores": 2, "reference": {},
                                 "rows": [row]})
     assert "steps per CPU-s" in text and f"{row['steps_per_cpu_s']:,.0f} |" in text
+
+
+def test_process_rates_say_when_a_worker_dies_and_run_short_episodes():
+    """benchmarks.rates: an episode shorter than the workers' warm-up still runs (it used to
+    leave the caller waiting on a dead worker), and a worker that dies is an error at once."""
+    import numpy as np
+
+    from benchmarks import rates
+    from trgo_jax.robots import hexapod
+
+    X = np.stack([hexapod.tripod()] * 2)
+    assert rates.rollout_processes_rate("E0", X, 0.1, 2) > 0  # 20 steps, below the 50-step warm-up
+    with pytest.raises(RuntimeError, match="exited with status"):
+        rates.rollout_processes_rate("no_such_terrain", X, 0.1, 2)
+
+
+def test_sweep_rate_names_the_allowed_targets():
+    from benchmarks import sweep_rate
+
+    with pytest.raises(SystemExit, match=r"--targets E9: not targets of paper_cpu \(allowed: E1, E2, E3\)"):
+        sweep_rate.main(["--targets", "E9", "--out", "never-written"])

@@ -89,6 +89,12 @@ def resolve(p: Path, _seen: tuple = ()) -> dict:
     return merge(resolve(q, _seen + (p.resolve(),)), raw)
 
 
+def read(path: str | os.PathLike) -> dict:
+    """A config's fields (a built-in name or a file) with its ``extends:`` chain applied, not yet
+    validated."""
+    return resolve(_find(path))
+
+
 def load(path: str | os.PathLike | None, *, check_modules: bool = True) -> SweepConfig:
     """Load and validate a YAML config; None loads the built-in demo (configs/demo.yaml).
 

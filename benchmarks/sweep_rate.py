@@ -1,0 +1,142 @@
+"""How much of the physics' speed a CPU sweep keeps: its sustained rate against ``native``'s
+saturated rate, measured in the same run.
+
+    python -m benchmarks.sweep_rate --config paper_cpu --targets E1 --seeds 0
+
+The sweep is CONFIG restricted to ``--targets`` and ``--seeds``, with every algorithm and strategy
+and every size of the config unchanged; it runs in a fresh folder, in a child process, as
+``python -m experiments.sweep`` would. Its sustained rate is what the sweep's throughput record
+says (trgo_jax.study.core.throughput: physics steps over the wall time from its first unit to its
+last, compilation, Tr-GIGP and every wait included). The saturated rate is ``native``'s steps/s
+on the same terrains, episode length and solver at batch ``--batch`` (random gaits, the best of
+``--repeat`` calls, benchmarks.throughput), measured before and after the sweep; the share is the
+sustained rate over their mean. Both are also given per CPU-second (the sweep's child process
+from its rusage): a share per CPU-second below the wall-clock share says other work on the
+machine took cores from the sweep, one above it says the sweep left cores idle.
+
+Writes OUT.json and OUT.md (default ``runs/benchmarks/sweep_rate-<device>``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import jax
+import numpy as np
+import yaml
+
+from benchmarks._out import Results, out_path
+from benchmarks.machine import device_name
+from benchmarks.throughput import time_backend
+from trgo_jax import terrains
+from trgo_jax.study.core import config as config_mod
+from trgo_jax.study.core import throughput
+
+
+def saturated(targets: list[str], episode_s: float, batch: int, repeat: int) -> dict:
+    """``native``'s best steps/s (and steps per CPU-second) on each terrain, and their mean."""
+    rows = {t: time_backend("native", terrains.load(t), batch, episode_s, (100, 50), repeat, jax.random.PRNGKey(0))
+            for t in targets}
+    return {"per_terrain": {t: {"steps_per_s": r["steps_per_s"], "steps_per_cpu_s": r["steps_per_cpu_s"]}
+                            for t, r in rows.items()},
+            "steps_per_s": float(np.mean([r["steps_per_s"] for r in rows.values()])),
+            "steps_per_cpu_s": float(np.mean([r["steps_per_cpu_s"] for r in rows.values()]))}
+
+
+def sweep_config(name: str, targets: list[str]) -> dict:
+    """CONFIG's raw fields with only ``targets`` (each must be one of the config's)."""
+    cfg = config_mod.load(name, check_modules=False)
+    unknown = [t for t in targets if t not in cfg.targets]
+    if unknown:
+        sys.exit(f"error: --targets {','.join(unknown)}: not targets of {name} (allowed: {', '.join(cfg.targets)})")
+    return {**config_mod.read(name), "targets": targets}
+
+
+def run_sweep(raw: dict, seeds: str, folder: Path) -> dict:
+    """Run the sweep of ``raw`` (seeds ``seeds``) into ``folder`` in a child process: its
+    throughput record, the child's wall and CPU seconds."""
+    cfg_file = folder / "config_in.yaml"
+    cfg_file.write_text(yaml.safe_dump(raw, sort_keys=False))
+    cmd = [sys.executable, "-m", "experiments.sweep", "--config", str(cfg_file), "--out", str(folder / "run"),
+           "--seeds", seeds, "--no-progress"]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    out = subprocess.run(cmd, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if out.returncode != 0:
+        sys.exit(f"error: the sweep failed (status {out.returncode}):\n{out.stderr[-3000:]}")
+    recs = throughput.load(folder / "run")
+    if len(recs) != 1:
+        sys.exit(f"error: expected one throughput record in {folder / 'run'}, found {len(recs)}")
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    rec = recs[0]
+    return {"units": rec["units"], "gaits": rec["gaits"], "steps": rec["steps"], "wall_s": rec["wall_s"],
+            "steps_per_s": rec["steps_per_s"], "process_wall_s": wall, "process_cpu_s": cpu,
+            "steps_per_cpu_s": rec["steps"] / cpu, "log_tail": out.stderr.strip().splitlines()[-4:]}
+
+
+def markdown(r: dict) -> str:
+    s = r["sweep"]
+    sat = [r["saturated_before"], r["saturated_after"]]
+    lines = [f"# Sweep rate against native's saturated rate ({r['device']})", "",
+             f"`{r['command']}` (code `{r['code']}`, {r['date']}, {r['cores']} cores, load average "
+             f"{r['load_before']:.2f} before, {r['load_after']:.2f} after)", "",
+             f"Sweep: {r['config']} on {', '.join(r['targets'])}, seeds {r['seeds']}: {s['units']} units, "
+             f"{s['gaits']:,} gaits, {s['steps']:,} physics steps in {s['wall_s']:.0f} s "
+             f"({s['process_wall_s']:.0f} s for the whole process, {s['process_cpu_s']:.0f} CPU-seconds).", "",
+             "| | steps/s | steps per CPU-second |", "| --- | ---: | ---: |",
+             f"| native saturated, before (batch {r['batch']}) | {sat[0]['steps_per_s']:,.0f} | "
+             f"{sat[0]['steps_per_cpu_s']:,.0f} |",
+             f"| native saturated, after | {sat[1]['steps_per_s']:,.0f} | {sat[1]['steps_per_cpu_s']:,.0f} |",
+             f"| sweep sustained | {s['steps_per_s']:,.0f} | {s['steps_per_cpu_s']:,.0f} |",
+             f"| **share** | **{r['share']:.2f}** | {r['share_cpu']:.2f} |", ""]
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> dict:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--config", default="paper_cpu", help="a built-in config name or a file (default paper_cpu)")
+    p.add_argument("--targets", default="E1", help="comma-separated targets of the config (default E1)")
+    p.add_argument("--seeds", default="0", help="comma-separated seeds of the config (default 0)")
+    p.add_argument("--batch", type=int, default=256, help="gaits per call of the saturated benchmark")
+    p.add_argument("--repeat", type=int, default=3)
+    p.add_argument("--out", default=None, help="results path without suffix (default runs/benchmarks/sweep_rate-<device>)")
+    args = p.parse_args(argv)
+    targets = [t.strip() for t in args.targets.split(",") if t.strip()]
+    raw = sweep_config(args.config, targets)
+    episode_s = float((raw.get("simulation") or {}).get("episode_s", 5.0))
+    if (raw.get("backend") or "auto") not in ("native", "auto"):
+        sys.exit(f"error: config field 'backend' is {raw['backend']!r}: this benchmark measures the native backend")
+    from trgo_jax.study.core.provenance import code_version
+
+    record = {"device": device_name(), "cores": os.cpu_count(), "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+              "code": code_version(),
+              "command": "python -m benchmarks.sweep_rate " + " ".join(argv if argv is not None else sys.argv[1:]),
+              "config": args.config, "targets": targets, "seeds": args.seeds, "batch": args.batch,
+              "episode_s": episode_s, "load_before": os.getloadavg()[0]}
+    res = Results(out_path(args.out, "sweep_rate-" + record["device"].replace(" ", "_")), record, markdown)
+    record["saturated_before"] = saturated(targets, episode_s, args.batch, args.repeat)
+    print(f"saturated before: {record['saturated_before']['steps_per_s']:,.0f} steps/s", flush=True)
+    with tempfile.TemporaryDirectory(prefix="sweep_rate-") as tmp:
+        record["sweep"] = run_sweep(raw, args.seeds, Path(tmp))
+    print(f"sweep: {record['sweep']['steps_per_s']:,.0f} steps/s over {record['sweep']['wall_s']:.0f} s", flush=True)
+    record["saturated_after"] = saturated(targets, episode_s, args.batch, args.repeat)
+    record["load_after"] = os.getloadavg()[0]
+    sat = [record["saturated_before"], record["saturated_after"]]
+    record["share"] = record["sweep"]["steps_per_s"] / float(np.mean([s["steps_per_s"] for s in sat]))
+    record["share_cpu"] = record["sweep"]["steps_per_cpu_s"] / float(np.mean([s["steps_per_cpu_s"] for s in sat]))
+    res.done()
+    return record
+
+
+if __name__ == "__main__":
+    main()
