@@ -41,12 +41,10 @@ CELL = "E1__nsga2__{}__s0"
 TIMEOUT = 300  # s: a sweep that hangs fails the test instead of the suite
 
 
-def _env(cache: Path) -> dict:
+def _env() -> dict:
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "WAYLAND_SOCKET")}
     env["PYTHONPATH"] = str(REPO) + os.pathsep + env.get("PYTHONPATH", "")
     env["PATH"] = str(Path(sys.executable).parent) + os.pathsep + env.get("PATH", "")  # the viewer executable
-    env["JAX_COMPILATION_CACHE_DIR"] = str(cache)
-    env["JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS"] = "0"
     return env
 
 
@@ -90,7 +88,7 @@ def base(tmp_path_factory):
     root = tmp_path_factory.mktemp("faults")
     cfg = root / "tiny.yaml"
     cfg.write_text(yaml.safe_dump({"extends": "demo", **CFG}))
-    env = _env(root / "jax-cache")
+    env = _env()
     bare = {k: v for k, v in env.items() if k != "PYTHONPATH"}
     out = subprocess.run([trgo(), "sweep", "--config", "tiny.yaml", "--no-progress"], cwd=root, env=bare,
                          capture_output=True, text=True, timeout=TIMEOUT)

@@ -45,11 +45,9 @@ def _cmd(cfg_path, out, *extra):
             "--no-progress", *extra]
 
 
-def _env(cache):
+def _env():
     env = dict(os.environ)
     env["PYTHONPATH"] = str(REPO) + os.pathsep + env.get("PYTHONPATH", "")
-    env["JAX_COMPILATION_CACHE_DIR"] = str(cache)
-    env["JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS"] = "0"
     return env
 
 
@@ -71,7 +69,7 @@ def runs(tmp_path_factory):
     cfg_c = root / "tiny_c.yaml"
     cfg_c.write_text(yaml.safe_dump(CFG_C))
     a, b, c = root / "A", root / "B", root / "C"
-    kw = dict(cwd=REPO, env=_env(root / "jax-cache"), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    kw = dict(cwd=REPO, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     stopped = subprocess.Popen(_cmd(cfg_c, c), **kw)
     victim = subprocess.Popen(_cmd(cfg_path, a), **kw)
     killed_with, interrupted = None, False
@@ -203,7 +201,7 @@ def test_external_cells_are_skipped(runs, tmp_path):
     for f in (runs["A"] / "source").iterdir():
         shutil.copy(f, d / "source" / f.name)
     (d / "external_cells.txt").write_text(f"{CELLS[0]}\n{CELLS[2]}\n")  # PlatData is left: no TCA to compile
-    out = subprocess.run(_cmd(d / "config.yaml", d), cwd=REPO, env=_env(runs["A"].parent / "jax-cache"),
+    out = subprocess.run(_cmd(d / "config.yaml", d), cwd=REPO, env=_env(),
                          capture_output=True, text=True, timeout=240)
     assert out.returncode == 0, out.stderr[-3000:]
     assert "1 of 1 unit(s) finished" in out.stderr and "3 done before" in out.stderr  # + the source
@@ -298,7 +296,7 @@ def test_report_only_uses_the_folders_own_config(runs, tmp_path):
     f = tmp_path / "copy"
     shutil.copytree(runs["A"], f)
     (f / "report.md").unlink()
-    env = _env(tmp_path / "cache")
+    env = _env()
     out = subprocess.run([sys.executable, "-m", "experiments.sweep", "--out", str(f), "--report-only"],
                          cwd=REPO, env=env, capture_output=True, text=True, timeout=240)
     assert out.returncode == 0, out.stderr[-2000:]
@@ -315,7 +313,7 @@ def test_report_from_the_json_alone(runs, tmp_path):
     f = tmp_path / "json_only"
     publish = [sys.executable, "-m", "trgo_jax.cli", "publish", str(runs["A"]), str(f),
                "--keep-plot", "*__fronts.png"]
-    out = subprocess.run(publish, cwd=REPO, env=_env(tmp_path / "cache"), capture_output=True, text=True, timeout=240)
+    out = subprocess.run(publish, cwd=REPO, env=_env(), capture_output=True, text=True, timeout=240)
     assert out.returncode == 0, out.stderr[-2000:]
     assert not list(f.rglob("*.npz")) and len(list((f / "cells").glob("*.json.gz"))) == 3
     assert (f / "config.yaml").read_bytes() == (runs["A"] / "config.yaml").read_bytes()
@@ -346,7 +344,7 @@ def test_report_from_the_json_alone(runs, tmp_path):
     (f / "cells" / "SHA256SUMS").unlink()
     before = (f / "report.md").read_text()
     out = subprocess.run([sys.executable, "-m", "experiments.sweep", "--out", str(f), "--report-only"],
-                         cwd=REPO, env=_env(tmp_path / "cache"), capture_output=True, text=True, timeout=240)
+                         cwd=REPO, env=_env(), capture_output=True, text=True, timeout=240)
     assert out.returncode == 2 and f"{CELLS[0]}.json, ...) have neither their .npz nor the final" in out.stderr
     assert (f / "report.md").read_text() == before
 
@@ -368,7 +366,7 @@ def test_time_limit_stops_gracefully_and_resumes_to_the_same_numbers(runs, tmp_p
     cfg_path = tmp_path / "tiny.yaml"
     cfg_path.write_text(yaml.safe_dump(CFG))
     d = tmp_path / "D"
-    kw = dict(cwd=REPO, env=_env(runs["A"].parent / "jax-cache"), capture_output=True, text=True, timeout=240)
+    kw = dict(cwd=REPO, env=_env(), capture_output=True, text=True, timeout=240)
     bad = subprocess.run(_cmd(cfg_path, d, "--time-limit", "0"), **kw)
     assert bad.returncode == 2 and "--time-limit" in bad.stderr and not d.exists()
     first = subprocess.run(_cmd(cfg_path, d, "--time-limit", "0.5"), **kw)

@@ -48,15 +48,15 @@ def save_figure(fig, path, dpi: int = 110) -> Path:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi)
     plt.close(fig)
-    drawn = np.asarray(Image.open(buf).convert("RGB"), np.float32) / 255.0
+    drawn = np.asarray(Image.open(buf).convert("RGB")).astype(np.uint32)
     h, w = drawn.shape[:2]
-    rgb = drawn.reshape(-1, 3)
+    # the nearest entry of each distinct colour drawn (a few thousand), then of each pixel
+    colours, pixels = np.unique((drawn[..., 0] << 16 | drawn[..., 1] << 8 | drawn[..., 2]).ravel(),
+                                return_inverse=True)
+    rgb = np.stack([colours >> 16, (colours >> 8) & 255, colours & 255], -1).astype(np.float32) / 255.0
     palette = _palette().astype(np.float32)
-    index = np.empty(len(rgb), np.uint8)
-    for i in range(0, len(rgb), 1 << 16):  # nearest entry, a block of pixels at a time
-        block = rgb[i:i + (1 << 16)]
-        index[i:i + len(block)] = ((block[:, None, :] - palette[None]) ** 2).sum(-1).argmin(1)
-    img = Image.fromarray(index.reshape(h, w), "P")
+    nearest = ((rgb[:, None, :] - palette[None]) ** 2).sum(-1).argmin(1).astype(np.uint8)
+    img = Image.fromarray(nearest[pixels].reshape(h, w), "P")
     img.putpalette(np.round(palette * 255).astype(np.uint8).ravel().tolist())
     path = Path(path)
     img.save(path, optimize=True)
