@@ -4,15 +4,20 @@ saturated rate, measured in the same run.
     python -m benchmarks.sweep_rate --config paper_cpu --targets E1 --seeds 0
 
 The sweep is CONFIG restricted to ``--targets`` and ``--seeds``, with every algorithm and strategy
-and every size of the config unchanged; it runs in a fresh folder, in a child process, as
-``python -m experiments.sweep`` would. Its sustained rate is what the sweep's throughput record
-says (trgo_jax.study.core.throughput: physics steps over the wall time from its first unit to its
-last, compilation, Tr-GIGP and every wait included). The saturated rate is ``native``'s steps/s
-on the same terrains, episode length and solver at batch ``--batch`` (random gaits, the best of
-``--repeat`` calls, benchmarks.throughput), measured before and after the sweep; the share is the
-sustained rate over their mean. Both are also given per CPU-second (the sweep's child process
-from its rusage): a share per CPU-second below the wall-clock share says other work on the
-machine took cores from the sweep, one above it says the sweep left cores idle.
+and every size of the config unchanged; it runs twice, each time in a fresh folder and a child
+process as ``python -m experiments.sweep`` would: first with an empty persistent XLA cache
+(trgo_jax.study.run.xla_cache; a first run on a machine), then with the cache the first run
+filled (a resumed or chunked study, or the next one). Its sustained rate is what the sweep's
+throughput record says (trgo_jax.study.core.throughput: physics steps over the wall time from its
+first unit to its last, compilation, Tr-GIGP and every wait included).
+
+The saturated rate is ``native``'s steps/s on the same terrains, episode length and solver at
+batch ``--batch``, the best of ``--repeat`` calls: on random gaits (benchmarks.throughput),
+measured before and after the sweeps, and on the gaits the sweep evolved (its target cells' final
+populations), whose walking bodies touch the terrain more than random gaits do. The shares are
+the sustained rates over these. Steps per CPU-second of the sweep's process (its rusage) are
+given too: a share per CPU-second below the wall-clock share says other work on the machine took
+cores from the sweep, one above it says the sweep left cores idle.
 
 Writes OUT.json and OUT.md (default ``runs/benchmarks/sweep_rate-<device>``).
 """
@@ -20,7 +25,6 @@ Writes OUT.json and OUT.md (default ``runs/benchmarks/sweep_rate-<device>``).
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import resource
 import subprocess
@@ -60,16 +64,41 @@ def sweep_config(name: str, targets: list[str]) -> dict:
     return {**config_mod.read(name), "targets": targets}
 
 
-def run_sweep(raw: dict, seeds: str, folder: Path) -> dict:
-    """Run the sweep of ``raw`` (seeds ``seeds``) into ``folder`` in a child process: its
-    throughput record, the child's wall and CPU seconds."""
+def evolved_saturated(run: Path, targets: list[str], episode_s: float, batch: int, repeat: int) -> dict:
+    """``native``'s best steps/s on ``batch`` of the final populations' gaits of the sweep in
+    ``run`` (its target cells' ``X``), on each terrain, and their mean."""
+    from trgo_jax.sim import make_evaluator
+
+    rates = {}
+    for t in targets:
+        X = np.concatenate([np.load(p)["X"] for p in sorted((run / "cells").glob(f"{t}__*.npz"))])
+        X = X[np.random.default_rng(0).permutation(len(X))[:batch]]
+        ev = make_evaluator(terrains.load(t), backend="native", episode_s=episode_s, solver_iterations=100,
+                            ls_iterations=50)
+        ev(X)
+        best = min(_timed(ev, X) for _ in range(repeat))
+        rates[t] = {"gaits": len(X), "steps_per_s": len(X) * ev.steps_per_episode / best}
+    return {"per_terrain": rates, "steps_per_s": float(np.mean([r["steps_per_s"] for r in rates.values()]))}
+
+
+def _timed(ev, X) -> float:
+    t0 = time.perf_counter()
+    ev(X)
+    return time.perf_counter() - t0
+
+
+def run_sweep(raw: dict, seeds: str, folder: Path, cache: Path) -> dict:
+    """Run the sweep of ``raw`` (seeds ``seeds``) into ``folder``/run in a child process whose
+    persistent XLA cache is ``cache``: its throughput record, the child's wall and CPU seconds."""
+    folder.mkdir(parents=True, exist_ok=True)
     cfg_file = folder / "config_in.yaml"
     cfg_file.write_text(yaml.safe_dump(raw, sort_keys=False))
     cmd = [sys.executable, "-m", "experiments.sweep", "--config", str(cfg_file), "--out", str(folder / "run"),
            "--seeds", seeds, "--no-progress"]
+    env = dict(os.environ, JAX_COMPILATION_CACHE_DIR=str(cache))
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    out = subprocess.run(cmd, capture_output=True, text=True)
+    out = subprocess.run(cmd, capture_output=True, text=True, env=env)
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if out.returncode != 0:
@@ -85,21 +114,31 @@ def run_sweep(raw: dict, seeds: str, folder: Path) -> dict:
 
 
 def markdown(r: dict) -> str:
-    s = r["sweep"]
-    sat = [r["saturated_before"], r["saturated_after"]]
+    sat = [r["saturated_before"], r.get("saturated_after")]
     lines = [f"# Sweep rate against native's saturated rate ({r['device']})", "",
              f"`{r['command']}` (code `{r['code']}`, {r['date']}, {r['cores']} cores, load average "
-             f"{r['load_before']:.2f} before, {r['load_after']:.2f} after)", "",
-             f"Sweep: {r['config']} on {', '.join(r['targets'])}, seeds {r['seeds']}: {s['units']} units, "
-             f"{s['gaits']:,} gaits, {s['steps']:,} physics steps in {s['wall_s']:.0f} s "
-             f"({s['process_wall_s']:.0f} s for the whole process, {s['process_cpu_s']:.0f} CPU-seconds).", "",
-             "| | steps/s | steps per CPU-second |", "| --- | ---: | ---: |",
-             f"| native saturated, before (batch {r['batch']}) | {sat[0]['steps_per_s']:,.0f} | "
-             f"{sat[0]['steps_per_cpu_s']:,.0f} |",
-             f"| native saturated, after | {sat[1]['steps_per_s']:,.0f} | {sat[1]['steps_per_cpu_s']:,.0f} |",
-             f"| sweep sustained | {s['steps_per_s']:,.0f} | {s['steps_per_cpu_s']:,.0f} |",
-             f"| **share** | **{r['share']:.2f}** | {r['share_cpu']:.2f} |", ""]
-    return "\n".join(lines)
+             f"{r['load_before']:.2f} before, {r.get('load_after', float('nan')):.2f} after)", "",
+             f"Sweep: {r['config']} on {', '.join(r['targets'])}, seeds {r['seeds']}.", "",
+             "| | steps/s | steps per CPU-second | share of random gaits' saturated rate | share of the evolved "
+             "gaits' saturated rate |", "| --- | ---: | ---: | ---: | ---: |",
+             f"| native saturated, random gaits, before (batch {r['batch']}) | {sat[0]['steps_per_s']:,.0f} | "
+             f"{sat[0]['steps_per_cpu_s']:,.0f} | | |"]
+    if sat[1]:
+        lines.append(f"| native saturated, random gaits, after | {sat[1]['steps_per_s']:,.0f} | "
+                     f"{sat[1]['steps_per_cpu_s']:,.0f} | | |")
+    if "saturated_evolved" in r:
+        lines.append(f"| native saturated, the sweep's evolved gaits | {r['saturated_evolved']['steps_per_s']:,.0f} "
+                     "| | | |")
+    for name in ("cold", "warm"):
+        s = r.get(f"sweep_{name}")
+        if s and "share" in s:
+            lines.append(f"| sweep sustained, {name} XLA cache ({s['wall_s']:.0f} s, {s['process_cpu_s']:.0f} "
+                         f"CPU-s) | {s['steps_per_s']:,.0f} | {s['steps_per_cpu_s']:,.0f} | **{s['share']:.2f}** "
+                         f"({s['share_cpu']:.2f} per CPU-s) | {s['share_evolved']:.2f} |")
+    s = r.get("sweep_cold")
+    if s:
+        lines += ["", f"Each sweep: {s['units']} units, {s['gaits']:,} gaits, {s['steps']:,} physics steps."]
+    return "\n".join(lines) + "\n"
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -125,15 +164,26 @@ def main(argv: list[str] | None = None) -> dict:
               "episode_s": episode_s, "load_before": os.getloadavg()[0]}
     res = Results(out_path(args.out, "sweep_rate-" + record["device"].replace(" ", "_")), record, markdown)
     record["saturated_before"] = saturated(targets, episode_s, args.batch, args.repeat)
+    res.save()
     print(f"saturated before: {record['saturated_before']['steps_per_s']:,.0f} steps/s", flush=True)
     with tempfile.TemporaryDirectory(prefix="sweep_rate-") as tmp:
-        record["sweep"] = run_sweep(raw, args.seeds, Path(tmp))
-    print(f"sweep: {record['sweep']['steps_per_s']:,.0f} steps/s over {record['sweep']['wall_s']:.0f} s", flush=True)
+        cache = Path(tmp) / "xla-cache"
+        for name in ("cold", "warm"):
+            record[f"sweep_{name}"] = run_sweep(raw, args.seeds, Path(tmp) / name, cache)
+            res.save()
+            print(f"sweep, {name} cache: {record[f'sweep_{name}']['steps_per_s']:,.0f} steps/s over "
+                  f"{record[f'sweep_{name}']['wall_s']:.0f} s", flush=True)
+        record["saturated_evolved"] = evolved_saturated(Path(tmp) / "cold" / "run", targets, episode_s, args.batch,
+                                                        args.repeat)
     record["saturated_after"] = saturated(targets, episode_s, args.batch, args.repeat)
     record["load_after"] = os.getloadavg()[0]
     sat = [record["saturated_before"], record["saturated_after"]]
-    record["share"] = record["sweep"]["steps_per_s"] / float(np.mean([s["steps_per_s"] for s in sat]))
-    record["share_cpu"] = record["sweep"]["steps_per_cpu_s"] / float(np.mean([s["steps_per_cpu_s"] for s in sat]))
+    random_rate = float(np.mean([s["steps_per_s"] for s in sat]))
+    random_cpu = float(np.mean([s["steps_per_cpu_s"] for s in sat]))
+    for name in ("cold", "warm"):
+        s = record[f"sweep_{name}"]
+        s.update(share=s["steps_per_s"] / random_rate, share_cpu=s["steps_per_cpu_s"] / random_cpu,
+                 share_evolved=s["steps_per_s"] / record["saturated_evolved"]["steps_per_s"])
     res.done()
     return record
 

@@ -1,9 +1,8 @@
 """Sharded runs equal unsharded ones on 4 forced host devices, and trgo_jax.parallel.
 
-The device count is fixed before JAX starts, so the checks run in subprocesses, started together
-(compiling dominates, and one process mostly keeps one core busy): with 4 forced host devices,
-one runs the algorithm checks and, beside it, one the mjx check; then one with a single device
-evaluates the mjx reference.
+The device count is fixed before JAX starts, so the checks run in subprocesses: with 4 forced
+host devices, one runs the algorithm checks; with ``-m slow``, one more runs the mjx check beside
+one with a single device that evaluates its reference.
 
 - populations of NSGA-II, MOPSO and RM-MEDA sharded along the population axis: bit-identical;
 - 4 seeds of NSGA-II vmapped, sharded along the seed axis, and seed x population on a 2 x 2
@@ -110,37 +109,37 @@ def _finish(proc):
     return [w for line in out.splitlines() if line.startswith("= ") for w in line.split()[1:]]
 
 
+KW = dict(stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+FOUR_ENV = f"--xla_force_host_platform_device_count=4 {SCHEDULER}"
+
+
+def test_sharded_and_unsharded_algorithm_runs_give_bit_identical_populations():
+    four = subprocess.Popen([sys.executable, "-c", FOUR, "nsga2,mopso", "seeds"], env=_env(FOUR_ENV), **KW)
+    assert _finish(four) == ["nsga2", "True", "mopso", "True", "seeds", "True"]
+
+
 @pytest.fixture(scope="module")
-def results(tmp_path_factory):
+def mjx_results(tmp_path_factory):
     root = tmp_path_factory.mktemp("sharding")
-    kw = dict(stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    four_env = _env(f"--xla_force_host_platform_device_count=4 {SCHEDULER}")
-    four = subprocess.Popen([sys.executable, "-c", FOUR, "nsga2,mopso", "seeds"], env=four_env, **kw)
-    four_mjx = subprocess.Popen([sys.executable, "-c", FOUR_MJX, str(root / "four.npz")], env=four_env, **kw)
-    four_mjx_out = _finish(four_mjx)  # one of the two cores goes on to the one-device reference
-    one = subprocess.Popen([sys.executable, "-c", ONE, str(root / "one.npz")], env=_env(SCHEDULER), **kw)
-    out4 = _finish(four) + four_mjx_out
+    four_mjx = subprocess.Popen([sys.executable, "-c", FOUR_MJX, str(root / "four.npz")], env=_env(FOUR_ENV), **KW)
+    one = subprocess.Popen([sys.executable, "-c", ONE, str(root / "one.npz")], env=_env(SCHEDULER), **KW)
+    out = _finish(four_mjx)
     _finish(one)
-    return out4, root
-
-
-def test_sharded_and_unsharded_algorithm_runs_give_bit_identical_populations(results):
-    out, _ = results
-    assert out[:6] == ["nsga2", "True", "mopso", "True", "seeds", "True"], out
+    return out, root
 
 
 @pytest.mark.slow
 def test_rmmeda_and_a_seeds_by_population_grid_are_bit_identical_sharded():
     """The rest of the 4-device checks (a minute more on 2 cores: run with -m slow)."""
     env = _env(f"--xla_force_host_platform_device_count=4 {SCHEDULER}")
-    proc = subprocess.Popen([sys.executable, "-c", FOUR, "rmmeda", "grid"], env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen([sys.executable, "-c", FOUR, "rmmeda", "grid"], env=env, **KW)
     assert _finish(proc) == ["rmmeda", "True", "seeds_x_pop", "True"]
 
 
-def test_mjx_objectives_on_4_devices_equal_one_device(results):
-    out, root = results
-    assert out[6] == "mjx_saved", out[6:]
+@pytest.mark.slow  # two MJX compilations of their own, about two minutes on 2 cores: run with -m slow
+def test_mjx_objectives_on_4_devices_equal_one_device(mjx_results):
+    out, root = mjx_results
+    assert out == ["mjx_saved"], out
     four, one = np.load(root / "four.npz"), np.load(root / "one.npz")
     assert sorted(four.files) == sorted(one.files)
     assert not np.array_equal(one["F"][0], one["F"][1])  # distinct gaits, not a degenerate batch

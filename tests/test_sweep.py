@@ -195,3 +195,24 @@ def test_the_sweep_sets_xlas_cpu_flag_before_jax_starts():
                          timeout=120)
     assert out.returncode == 0, out.stderr[-2000:]
     assert "--xla_cpu_enable_concurrency_optimized_scheduler=false" in out.stdout
+
+
+def test_sweeps_keep_a_persistent_xla_cache_but_not_for_warp(tmp_path, monkeypatch):
+    """trgo_jax.study.run.xla_cache: the user's JAX_COMPILATION_CACHE_DIR wins (empty: none);
+    else a folder under XDG_CACHE_HOME, set in JAX's config; none for MuJoCo Warp."""
+    from trgo_jax.study.run import xla_cache
+
+    before = jax.config.jax_compilation_cache_dir
+    monkeypatch.setenv("JAX_COMPILATION_CACHE_DIR", "")
+    assert xla_cache.enable("native", "jax") is None
+    monkeypatch.setenv("JAX_COMPILATION_CACHE_DIR", str(tmp_path / "mine"))
+    assert xla_cache.enable("native", "jax") == str(tmp_path / "mine")
+    monkeypatch.delenv("JAX_COMPILATION_CACHE_DIR")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    try:
+        assert xla_cache.enable("mjx", "warp") is None and jax.config.jax_compilation_cache_dir == before
+        folder = tmp_path / "xdg" / "trgo_jax" / "xla"
+        assert xla_cache.enable("mjx", "jax") == str(folder) and folder.is_dir()
+        assert jax.config.jax_compilation_cache_dir == str(folder)
+    finally:
+        jax.config.update("jax_compilation_cache_dir", before)

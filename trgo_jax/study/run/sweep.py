@@ -112,6 +112,20 @@ def _check_rerun(mode: str) -> str:
     return mode
 
 
+def _compile_cache(cfg: SweepConfig) -> None:
+    """The persistent XLA cache (trgo_jax.study.run.xla_cache) for the config's physics, set
+    before anything compiles; an invalid backend or impl is left to the config's checks."""
+    from trgo_jax.sim.evaluator import pick_backend, pick_impl
+    from trgo_jax.study.run import xla_cache
+
+    try:
+        backend = pick_backend(cfg.backend)
+        impl = pick_impl((cfg.simulation or {}).get("impl", "auto"), backend)
+    except (TypeError, ValueError):
+        return
+    xla_cache.enable(backend, impl)
+
+
 def stopped_before_work() -> int:
     print("stopped before any work; run the same command to start", file=sys.stderr)
     return stop.EXIT_STATUS
@@ -143,6 +157,7 @@ def _main(args: argparse.Namespace, then) -> int:
         cfg = config_mod.load(args.config)
         if args.backend is not None:
             cfg = dataclasses.replace(cfg, backend=args.backend)
+        _compile_cache(cfg)
         k, n = check_flags(args)
         if distributed and args.shard == "0/1":
             k, n = jax.process_index(), jax.process_count()
