@@ -203,6 +203,7 @@ def test_sweeps_keep_a_persistent_xla_cache_but_not_for_warp(tmp_path, monkeypat
     from trgo_jax.study.run import xla_cache
 
     before = jax.config.jax_compilation_cache_dir
+    min_time = jax.config.jax_persistent_cache_min_compile_time_secs
     monkeypatch.setenv("JAX_COMPILATION_CACHE_DIR", "")
     assert xla_cache.enable("native", "jax") is None
     monkeypatch.setenv("JAX_COMPILATION_CACHE_DIR", str(tmp_path / "mine"))
@@ -214,5 +215,6 @@ def test_sweeps_keep_a_persistent_xla_cache_but_not_for_warp(tmp_path, monkeypat
         folder = tmp_path / "xdg" / "trgo_jax" / "xla"
         assert xla_cache.enable("mjx", "jax") == str(folder) and folder.is_dir()
         assert jax.config.jax_compilation_cache_dir == str(folder)
-    finally:
+    finally:  # this process's JAX as it was
         jax.config.update("jax_compilation_cache_dir", before)
+        jax.config.update("jax_persistent_cache_min_compile_time_secs", min_time)
