@@ -208,3 +208,59 @@ def test_sweep_grows_by_seeds_with_the_same_numbers(tmp_path):
             for k in ("X", "F", "hist_evals"):
                 np.testing.assert_array_equal(a[k], b[k], err_msg=f"{name}: {k}")
     assert "2 of 2 target cells finished" in (apart / "report.md").read_text()
+
+
+def test_native_calls_of_many_threads_are_one_rollout_with_the_numbers_of_each_alone():
+    """C MuJoCo in a pool: concurrent callers on two terrains are one batch, a model per row,
+    and each caller gets exactly what its own evaluator gives it alone (rows are independent)."""
+    evs = {t: sim.make_evaluator(t, backend="native", episode_s=0.2) for t in ("E1", "E2")}
+    pool = EvaluationPool(evs)
+    assert pool.native and pool.max_batch > 10_000
+    X = np.asarray(hexapod.sample(jax.random.PRNGKey(5), 11))
+    calls = [("E1", X[:4]), ("E2", X[4:9]), ("E1", X[9:])]
+    results = [None] * len(calls)
+    start = threading.Barrier(len(calls))
+
+    def work(i, name, x):
+        with pool.worker():
+            start.wait()
+            results[i] = pool.evaluator(name)(x)
+
+    threads = [threading.Thread(target=work, args=(i, *c), name=f"u{i}") for i, c in enumerate(calls)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(timeout=300)
+    assert pool.batches == 1 and pool.rows == 11 and pool.padded_rows == 11
+    for (name, x), (F, m) in zip(calls, results):
+        F0, m0 = evs[name](x)
+        np.testing.assert_array_equal(F, F0)
+        assert set(m) == set(m0) and all(np.array_equal(m[k], m0[k]) for k in m0)
+    with pytest.raises(ValueError, match="one backend, mjx or native"):
+        EvaluationPool({"E1": evs["E1"], "E2": sim.make_evaluator("E2", backend="mjx", episode_s=0.05,
+                                                                  physics=FEET)})
+
+
+def test_sweep_on_native_runs_units_concurrently_with_the_numbers_of_one_after_another(tmp_path):
+    """On C MuJoCo the sweep runs the units of a phase in threads whose simulations are pooled
+    (two terrains and a Tr-GO unit here); every cell equals, array for array, the same config
+    run with --sequential."""
+    import yaml
+
+    from trgo_jax import cli
+
+    cfg_path = tiny_config(tmp_path, "nat", seeds=[0, 1], strategies=["random", "platdata", "trgo"])
+    raw = yaml.safe_load(cfg_path.read_text())
+    raw.update(backend="native", targets=["E1", "E2"], simulation={"episode_s": 0.5},
+               transfer={"solver": "es", "dim": 2, "solver_options": {"population_size": 2, "generations": 1}})
+    cfg_path.write_text(yaml.safe_dump(raw))
+    base = ["--config", str(cfg_path), "--no-progress"]
+    assert cli.sweep(base + ["--out", str(tmp_path / "pooled")]) == 0
+    assert cli.sweep(base + ["--out", str(tmp_path / "one_by_one"), "--sequential"]) == 0
+    cells = sorted(p.name for p in (tmp_path / "pooled" / "cells").glob("*.npz"))
+    assert len(cells) == 2 * 3 * 2
+    for name in cells:
+        with np.load(tmp_path / "pooled" / "cells" / name) as a, np.load(tmp_path / "one_by_one" / "cells" / name) as b:
+            for k in a.files:
+                if k != "info" and k != "hist_wall_s":
+                    np.testing.assert_array_equal(a[k], b[k], err_msg=f"{name}: {k}")

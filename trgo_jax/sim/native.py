@@ -7,7 +7,9 @@ during step ``k``), and rolled out in chunks by a persistent thread pool.
 
 from __future__ import annotations
 
+import dataclasses
 import os
+from typing import Callable
 
 import jax.numpy as jnp
 import mujoco
@@ -79,4 +81,53 @@ def make_backend(terrain, *, episode: Episode, solver: tuple[int, int], timestep
     def run(X: np.ndarray):
         return to_metrics(sensors(X).astype(np.float32), p0j)
 
-    return Backend(model=m, episode=episode, run=run, sensors=sensors)
+    scene = NativeScene(model=m, state0=s0, to_metrics=lambda sens: to_metrics(sens, p0j))
+    return Backend(model=m, episode=episode, run=run, sensors=sensors, scene=scene)
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class NativeScene:
+    """What :func:`stack_native` needs of one terrain's backend: its model, the robot's initial
+    state on it and its sensors-to-objectives map."""
+
+    model: mujoco.MjModel
+    state0: np.ndarray
+    to_metrics: Callable
+
+
+def stack_native(backends: list[Backend], *, nthread: int | None = None, chunk: int = 256) -> Callable:
+    """Several terrains' C MuJoCo backends (one robot and episode, terrains of one heightfield
+    size) as one rollout: ``run(parts) -> [Evaluation]`` for ``parts`` a list of (backend index,
+    X (N_i, D)). Every row rolls out with its own terrain's model in ``mujoco.rollout`` calls of
+    up to ``chunk`` rows whatever their terrain, so that many small calls fill the threads as one
+    large one does; rows are independent, so each gets the numbers it gets alone."""
+    scenes = [b.scene for b in backends]
+    episode = backends[0].episode
+    robot, samples, sub = episode.robot, episode.samples, episode.sub
+    steps = samples * sub
+    m0 = scenes[0].model
+    nthread = nthread or os.cpu_count() or 1
+    datas = [mujoco.MjData(m0) for _ in range(nthread)]
+    pool = mj_rollout.Rollout(nthread=nthread)
+    nstate = mujoco.mj_stateSize(m0, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    state_buf = np.empty((chunk, steps, nstate))
+    sens_buf = np.empty((chunk, steps, robot.sensors.n_sensor))
+
+    def run(parts: list[tuple[int, np.ndarray]]) -> list:
+        X = np.concatenate([np.asarray(x) for _, x in parts])
+        which = np.concatenate([np.full(len(x), i) for i, x in parts])
+        sens = np.empty((len(X), samples, robot.sensors.n_sensor))
+        for lo in range(0, len(X), chunk):
+            xb, wb = X[lo:lo + chunk], which[lo:lo + chunk]
+            n = len(xb)
+            ctrl = controls(xb, omega=episode.omega, steps=steps, dt=m0.opt.timestep, robot=robot)
+            _, sd = pool.rollout([scenes[i].model for i in wb], datas, np.stack([scenes[i].state0 for i in wb]),
+                                 ctrl, nstep=steps, state=state_buf[:n], sensordata=sens_buf[:n])
+            sens[lo:lo + n] = sd[:, sub - 1::sub, :]
+        out, lo = [], 0
+        for i, x in parts:
+            out.append(scenes[i].to_metrics(sens[lo:lo + len(x)].astype(np.float32)))
+            lo += len(x)
+        return out
+
+    return run

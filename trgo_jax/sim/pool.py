@@ -1,4 +1,4 @@
-"""Batch the simulations of many concurrent runs into one GPU program.
+"""Batch the simulations of many concurrent runs into one GPU program, or one C MuJoCo rollout.
 
 A study is many small runs (cells x seeds, population 200). One run's generation fills a
 fraction of a GPU, so an :class:`EvaluationPool` lets every run proceed in its own thread with
@@ -18,6 +18,11 @@ by every pool of the same physics and shapes (the terrains are arguments). Calls
 larger than ``max_batch`` gaits are split (default: :func:`default_max_batch`, less on MuJoCo Warp).
 A batch that fails for want of device memory (:func:`out_of_memory`) is run again with half the
 ``max_batch``, down to ``min_rows`` a terrain, and the pool keeps the lower cap (``shrunk``).
+
+On C MuJoCo (``native`` evaluators) a batch is one ``mujoco.rollout`` over every pending row,
+each with its own terrain's model (:func:`trgo_jax.sim.native.stack_native`): the threads of a
+rollout fill up as they do for one large call, nothing is padded or compiled, and each caller
+gets exactly the numbers it gets alone.
 
 Time accounting: each caller is charged its share of a batch's simulation time, in proportion
 to its rows, not the time it waited (``excess_s()`` per thread: waited minus charged seconds).
@@ -47,6 +52,9 @@ def bucket(n: int, minimum: int = 64, multiple: int = 1) -> int:
     step = max(1, 2 ** (int(math.floor(math.log2(n))) - 2))
     n = -(-n // step) * step
     return -(-n // multiple) * multiple
+
+
+NATIVE_MAX_BATCH = 1 << 20  # C MuJoCo rolls a batch out in chunks of its own: no cap needed
 
 
 def default_max_batch(impl: str) -> int:
@@ -81,15 +89,23 @@ class EvaluationPool:
     ``with pool.worker(): ... pool.evaluator(name)(X) ...``."""
 
     def __init__(self, evaluators: dict, *, max_batch: int | None = None, min_rows: int = 64):
+        self.native = False
         if not evaluators:
             raise ValueError("EvaluationPool needs at least one evaluator")
-        bad = [n for n, ev in evaluators.items() if getattr(ev, "backend", None) != "mjx"]
-        if bad:
-            raise ValueError(f"EvaluationPool batches the mjx backend only; not mjx: {bad}")
+        kinds = {getattr(ev, "backend", None) for ev in evaluators.values()}
+        if not (kinds <= {"mjx"} or kinds <= {"native"}):
+            raise ValueError(f"EvaluationPool batches one backend, mjx or native; got {sorted(map(str, kinds))}")
         self.names = list(evaluators)
         self._evs = dict(evaluators)
         self._index = {n: i for i, n in enumerate(self.names)}
-        self._fn = stack_terrains([ev.simulator for ev in evaluators.values()])
+        self.native = kinds == {"native"}
+        if self.native:  # C MuJoCo: one rollout over every row, each with its terrain's model
+            from trgo_jax.sim.native import stack_native
+
+            self._native = stack_native([ev.simulator for ev in evaluators.values()])
+            max_batch = max_batch or NATIVE_MAX_BATCH
+        else:
+            self._fn = stack_terrains([ev.simulator for ev in evaluators.values()])
         if max_batch is None:
             # stack_terrains has checked that every evaluator has the same implementation
             max_batch = default_max_batch(str(getattr(next(iter(evaluators.values())), "impl", "jax")))
@@ -193,7 +209,7 @@ class EvaluationPool:
             with self.worker():  # a lone caller is a batch of its own
                 return self.submit(name, X)
         t0 = time.perf_counter()
-        req = _Request(self._index[name], np.asarray(X, np.float32))
+        req = _Request(self._index[name], np.asarray(X))  # as the caller gave it (MJX casts to float32)
         batch = None
         with self._cond:
             self._pending.append(req)
@@ -240,6 +256,8 @@ class EvaluationPool:
                               RuntimeWarning, stacklevel=2)
 
     def _run(self, batch: list[_Request]) -> None:
+        if self.native:
+            return self._run_native(batch)
         t0 = time.perf_counter()
         terrains = sorted({r.terrain for r in batch})
         # rows in the order of the callers' thread names, not of arrival: each batch holds one
@@ -285,6 +303,22 @@ class EvaluationPool:
                 lo += n
         self.batches += 1
         self.rows += total
+        self.sim_seconds += dt
+
+    def _run_native(self, batch: list[_Request]) -> None:
+        """C MuJoCo: every row of the batch in rollouts of mixed terrains, callers in the order
+        of their thread names; nothing to pad or compile."""
+        t0 = time.perf_counter()
+        batch = sorted(batch, key=lambda r: r.caller)
+        results = self._native([(r.terrain, r.X) for r in batch])
+        dt = time.perf_counter() - t0
+        total = sum(r.X.shape[0] for r in batch)
+        for r, out in zip(batch, results):
+            r.result = out.to_numpy()
+            r.share_s = dt * r.X.shape[0] / total
+        self.batches += 1
+        self.rows += total
+        self.padded_rows += total
         self.sim_seconds += dt
 
 

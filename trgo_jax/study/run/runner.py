@@ -124,6 +124,11 @@ class Engine:
         """Batch the seeds of a cell and compile whole generations (the evaluator is pure JAX)."""
         return bool(getattr(self._own_evaluator(self.cfg.source.terrain), "jittable", False))
 
+    def poolable(self) -> bool:
+        """Whether units can run concurrently with their simulations batched (trgo_jax.sim.pool):
+        on mjx and on C MuJoCo."""
+        return self.jittable() or getattr(self._own_evaluator(self.cfg.source.terrain), "backend", "") == "native"
+
     @property
     def penalty(self) -> float:
         """The objective value of a failed gait (every evaluator is built from the same options)."""

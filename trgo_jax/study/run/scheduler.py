@@ -66,7 +66,7 @@ def run_sweep(engine: Engine, k: int, n: int, *, rerun_mode: str = "off", progre
     stop was requested, trgo_jax.study.run.stop). A full disk stops every unit at its next
     generation and raises the OSError (ENOSPC) once they have returned.
 
-    concurrent (jittable backends): run the units of a phase in threads whose simulations are
+    concurrent (mjx and native): run the units of a phase in threads whose simulations are
     batched together, at most `max_batch` gaits per program (None: sim.pool.default_max_batch of
     the physics); otherwise one unit after another."""
     cfg, run = engine.cfg, engine.run
@@ -117,10 +117,10 @@ def run_sweep(engine: Engine, k: int, n: int, *, rerun_mode: str = "off", progre
     with tqdm(total=total, unit="gen", desc=f"{cfg.name} [{k}/{n}]", disable=not progress,
               dynamic_ncols=True, file=sys.stderr) as bar:
         engine.progress = bar
-        if engine.jittable() and concurrent:
-            # mjx: every unit of a phase runs in its own thread; their simulations are batched
-            # into one program across units and terrains (trgo_jax.sim.pool). Phase 1: the
-            # source runs and the target units that do not need them (Random); phase 2: the rest.
+        if engine.poolable() and concurrent:
+            # mjx and native: every unit of a phase runs in its own thread; their simulations are
+            # batched across units and terrains (trgo_jax.sim.pool). Phase 1: the source runs and
+            # the target units that do not need them (Random); phase 2: the rest.
             for phase in ("source", "target"):
                 units = [u for u in todo if needs_source(u) == (phase == "target")]
                 if not units or stop.requested():
@@ -133,6 +133,10 @@ def run_sweep(engine: Engine, k: int, n: int, *, rerun_mode: str = "off", progre
                 rate = p.steady_steps_per_s()
                 steady = (f"steady {rate:,.0f} steps/s" if rate > 0 else
                           "no steady rate (every shape ran once)")
+                if p.native:
+                    say(f"{phase} pool: {p.batches} batches of C MuJoCo rollouts, {p.rows} gaits, "
+                        f"{p.sim_seconds:.1f} s simulating; steady {rate:,.0f} steps/s")
+                    continue
                 say(f"{phase} pool: {p.batches} batches, {p.rows} gaits ({p.padded_rows - p.rows} padding), "
                     f"{p.sim_seconds:.1f} s simulating, {len(p.programs)} program shapes "
                     f"({', '.join(f'{t}x{r}' for t, r in sorted(p.programs))}: terrains x gaits each), compiled in "

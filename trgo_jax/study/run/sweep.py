@@ -82,7 +82,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="stop gracefully after this long (every running unit checkpoints; exit status 3); "
                         "the same command resumes")
     p.add_argument("--sequential", action="store_true",
-                   help="mjx: run units one after another, each generation one compiled program "
+                   help="run units one after another (on mjx each generation one compiled program) "
                         "(default: units run concurrently and their simulations are batched)")
     p.add_argument("--max-batch", type=int, default=None,
                    help="mjx: most gaits simulated in one program (default 65536 on MJX-JAX, "
