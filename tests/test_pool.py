@@ -101,8 +101,8 @@ def test_lone_caller_and_bad_input(evaluators):
         pool.evaluator("E3")
     with pytest.raises(ValueError, match="unit box"):
         pool.evaluator("E1")(X * 2.0)
-    with pytest.raises(ValueError, match="mjx backend only"):
-        EvaluationPool({"E0": sim.make_evaluator("E0", backend="native", episode_s=EPISODE)})
+    with pytest.raises(ValueError, match=r"one backend, mjx or native; got \['mjx', 'native'\]"):
+        EvaluationPool({"E0": sim.make_evaluator("E0", backend="native", episode_s=EPISODE), "E2": evaluators["E2"]})
 
 
 def _out_of_memory_first(stacked, fails: int, message: str):

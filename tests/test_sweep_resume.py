@@ -148,11 +148,12 @@ def test_interrupted_run_stops_gracefully_and_resumes_to_the_same_numbers(runs):
     assert runs["stopped_rc"] == 130, runs["stopped_stderr"][-3000:]
     err = runs["stopped_stderr"]
     assert "SIGINT: stopping after the current generation" in err and "run the same command to resume" in err
-    # the source unit stopped in generation 1 (its step compiles after the generation-0
-    # checkpoint, when the signal is sent) and checkpointed it: with checkpoint_every=100 only the
-    # stop writes a checkpoint past generation 0; the target units did not start
-    assert runs["stopped_ckpts"] == ["source__nsga2__s0.npz"], runs["stopped_ckpts"]
-    assert "3 not started" in err
+    # units run concurrently in two phases: first the source run and Random (which needs no
+    # source), then the transfer strategies. The signal came at the source's generation-0
+    # checkpoint, so the source and Random checkpointed (with checkpoint_every=100 only the stop
+    # writes a checkpoint past generation 0) and PlatData and Tr-GO did not start
+    assert runs["stopped_ckpts"] == ["E1__nsga2__random__s0.npz", "source__nsga2__s0.npz"], runs["stopped_ckpts"]
+    assert "2 unit(s) checkpointed, 2 not started" in err
     assert re.search(r"resumed source__nsga2__s0 at generation [01]\b", runs["resumed_c_stderr"])
     assert "3 of 3 target cells finished" in (runs["C"] / "report.md").read_text()
     for name in CELLS:
@@ -179,9 +180,15 @@ def test_results_record_which_code_computed_which_generations(runs):
     assert first["from"] == -1 and first["to"] in (0, 1) and first["code"] is None and first["machine"] is None
     assert (second["from"], second["to"], second["code"]) == (first["to"], 2, RESUMED_CODE) and second["machine"]
     assert (second["backend"], second["impl"], second["solver"]) == ("native", "jax", "100:50")
-    for name in CELLS:  # its targets started after the resume; B's shards never stopped
+    # Random ran beside the source and stopped with it: one part before the stop, by this code,
+    # one after; the transfer strategies started after the resume; B's shards never stopped
+    before, after = _segments(runs["C"] / "cells" / f"{CELLS[0]}.json")
+    _check_contiguous([before, after], G)
+    assert before["code"] != RESUMED_CODE and before["code"] and after["code"] == RESUMED_CODE
+    for name in CELLS[1:]:
         assert [(s["from"], s["to"], s["code"]) for s in _segments(runs["C"] / "cells" / f"{name}.json")] == [
             (-1, G, RESUMED_CODE)]
+    for name in CELLS:
         (only,) = _segments(runs["B"] / "cells" / f"{name}.json")
         _check_contiguous([only], G)
     # A's resumed unit: one part before the kill (up to its checkpoint), one after
@@ -369,7 +376,9 @@ def test_time_limit_stops_gracefully_and_resumes_to_the_same_numbers(runs, tmp_p
     kw = dict(cwd=REPO, env=_env(), capture_output=True, text=True, timeout=240)
     bad = subprocess.run(_cmd(cfg_path, d, "--time-limit", "0"), **kw)
     assert bad.returncode == 2 and "--time-limit" in bad.stderr and not d.exists()
-    first = subprocess.run(_cmd(cfg_path, d, "--time-limit", "0.5"), **kw)
+    # one unit after another, so that the first starts within the limit (concurrent units start
+    # once every terrain's physics is built, which can take longer); the rest runs concurrently
+    first = subprocess.run(_cmd(cfg_path, d, "--time-limit", "0.5", "--sequential"), **kw)
     assert first.returncode == 3, first.stderr[-2000:]
     assert "time limit of 0.5 s reached" in first.stderr and not (d / "report.md").exists()
     assert list((d / "checkpoints").glob("*.npz")), "a stopped unit keeps its checkpoint"

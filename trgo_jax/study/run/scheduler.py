@@ -10,7 +10,7 @@ from trgo_jax.study.core import integrity, throughput
 from trgo_jax.study.core.console import say
 from trgo_jax.study.core.grid import Unit, expand, needs_source, shard
 from trgo_jax.study.core.schema import ConfigError
-from trgo_jax.study.run import stop
+from trgo_jax.study.run import stop, stream
 from trgo_jax.study.run.runner import Engine
 from trgo_jax.study.run.unit import Stopped, run_unit
 
@@ -82,6 +82,7 @@ def run_sweep(engine: Engine, k: int, n: int, *, rerun_mode: str = "off", progre
     full: list[OSError] = []  # a full disk stops the sweep: every other unit would fail the same way
     if rerun_mode != "off" and todo and not stop.requested():
         engine.sink = open_sink(rerun_mode, engine.penalty)
+        stream.log(engine, stream.log_terrains, todo)
     from tqdm import tqdm
 
     def run_one(u: Unit) -> None:

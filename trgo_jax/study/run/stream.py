@@ -26,6 +26,15 @@ def log(engine, fn, *args, **kw) -> None:
             sink.close()
 
 
+def log_terrains(engine, units: list[Unit]) -> None:
+    """Each terrain of ``units`` once, in their order (the source's first, then the config's
+    targets): the viewer's tabs follow the config, not which concurrent unit logs first."""
+    from trgo_jax import terrains
+
+    for t in dict.fromkeys(u.terrain for u in units):
+        engine.sink.log_terrain(terrain_name(t), terrains.load(t))
+
+
 def log_generation(engine, unit: Unit, *, population, progress, terrain: bool = False) -> None:
     """The generation just finished: each seed's valid objectives, their first front and the
     history's last values (and, with ``terrain``, the terrain first)."""
