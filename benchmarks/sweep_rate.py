@@ -9,7 +9,8 @@ process as ``python -m experiments.sweep`` would: first with an empty persistent
 (trgo_jax.study.run.xla_cache; a first run on a machine), then with the cache the first run
 filled (a resumed or chunked study, or the next one). Its sustained rate is what the sweep's
 throughput record says (trgo_jax.study.core.throughput: physics steps over the wall time from its
-first unit to its last, compilation, Tr-GIGP and every wait included).
+first unit to its last, compilation, Tr-GIGP and every wait included); its phases' simulating
+seconds split that wall time into physics and the rest.
 
 The saturated rate is ``native``'s steps/s on the same terrains, episode length and solver at
 batch ``--batch``, the best of ``--repeat`` calls: on random gaits (benchmarks.throughput),
@@ -108,7 +109,9 @@ def run_sweep(raw: dict, seeds: str, folder: Path, cache: Path) -> dict:
         sys.exit(f"error: expected one throughput record in {folder / 'run'}, found {len(recs)}")
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     rec = recs[0]
+    sim_s = sum(p["sim_s"] for p in rec.get("phases", []))  # inside the pool's rollouts
     return {"units": rec["units"], "gaits": rec["gaits"], "steps": rec["steps"], "wall_s": rec["wall_s"],
+            "sim_s": sim_s, "sim_steps_per_s": rec["steps"] / sim_s if sim_s > 0 else None,
             "steps_per_s": rec["steps_per_s"], "process_wall_s": wall, "process_cpu_s": cpu,
             "steps_per_cpu_s": rec["steps"] / cpu, "log_tail": out.stderr.strip().splitlines()[-4:]}
 
@@ -138,6 +141,12 @@ def markdown(r: dict) -> str:
     s = r.get("sweep_cold")
     if s:
         lines += ["", f"Each sweep: {s['units']} units, {s['gaits']:,} gaits, {s['steps']:,} physics steps."]
+    for name in ("cold", "warm"):
+        s = r.get(f"sweep_{name}")
+        if s and s.get("sim_steps_per_s"):
+            lines.append(f"The {name}-cache sweep simulated for {s['sim_s']:.0f} s of its {s['wall_s']:.0f} s "
+                         f"({s['sim_s'] / s['wall_s']:.0%}), at {s['sim_steps_per_s']:,.0f} steps/s inside its "
+                         "rollouts; the rest is compilation, the algorithms, Tr-GIGP and the files.")
     return "\n".join(lines) + "\n"
 
 

@@ -211,7 +211,7 @@ def test_sweep_grows_by_seeds_with_the_same_numbers(tmp_path):
 
 
 def test_native_calls_of_many_threads_are_one_rollout_with_the_numbers_of_each_alone():
-    """C MuJoCo in a pool: concurrent callers on two terrains are one batch, a model per row,
+    """C MuJoCo in a pool: concurrent callers on two terrains share rollouts, a model per row,
     and each caller gets exactly what its own evaluator gives it alone (rows are independent)."""
     evs = {t: sim.make_evaluator(t, backend="native", episode_s=0.2) for t in ("E1", "E2")}
     pool = EvaluationPool(evs)
@@ -231,7 +231,8 @@ def test_native_calls_of_many_threads_are_one_rollout_with_the_numbers_of_each_a
         t.start()
     for t in threads:
         t.join(timeout=300)
-    assert pool.batches == 1 and pool.rows == 11 and pool.padded_rows == 11
+    # a batch starts whenever the physics is idle: the first caller's alone, or all three
+    assert 1 <= pool.batches <= 3 and pool.rows == 11 and pool.padded_rows == 11
     for (name, x), (F, m) in zip(calls, results):
         F0, m0 = evs[name](x)
         np.testing.assert_array_equal(F, F0)
@@ -239,6 +240,31 @@ def test_native_calls_of_many_threads_are_one_rollout_with_the_numbers_of_each_a
     with pytest.raises(ValueError, match="one backend, mjx or native"):
         EvaluationPool({"E1": evs["E1"], "E2": sim.make_evaluator("E2", backend="mjx", episode_s=0.05,
                                                                   physics=FEET)})
+
+
+def test_a_busy_thread_holds_back_no_native_batch():
+    """On C MuJoCo a registered thread that is not simulating (compiling, say) does not hold back
+    another's call, as it does on mjx, where one program waits for every thread."""
+    ev = sim.make_evaluator("E1", backend="native", episode_s=0.1)
+    pool = EvaluationPool({"E1": ev})
+    X = np.asarray(hexapod.sample(jax.random.PRNGKey(6), 3))
+    busy, done = threading.Event(), threading.Event()
+
+    def other():
+        with pool.worker():
+            busy.set()
+            done.wait(timeout=30)  # were the call held back, it would return only after this
+
+    t = threading.Thread(target=other)
+    t.start()
+    busy.wait(timeout=60)
+    with pool.worker():
+        F, _ = pool.evaluator("E1")(X)
+    assert t.is_alive()  # the call returned while the other thread still worked
+    done.set()
+    t.join(timeout=60)
+    np.testing.assert_array_equal(F, ev(X)[0])
+    assert pool.batches == 1 and pool.rows == 3
 
 
 def test_sweep_on_native_runs_units_concurrently_with_the_numbers_of_one_after_another(tmp_path):

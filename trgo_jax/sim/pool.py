@@ -22,7 +22,10 @@ A batch that fails for want of device memory (:func:`out_of_memory`) is run agai
 On C MuJoCo (``native`` evaluators) a batch is one ``mujoco.rollout`` over every pending row,
 each with its own terrain's model (:func:`trgo_jax.sim.native.stack_native`): the threads of a
 rollout fill up as they do for one large call, nothing is padded or compiled, and each caller
-gets exactly the numbers it gets alone.
+gets exactly the numbers it gets alone. Since no number depends on the batching there, a batch
+starts whenever the physics is idle and a call waits, not only once every thread waits: a
+thread still computing (compiling its first generation, say, or Tr-GIGP's TCA) holds back no
+one's simulations, and the cores simulate while it works.
 
 Time accounting: each caller is charged its share of a batch's simulation time, in proportion
 to its rows, not the time it waited (``excess_s()`` per thread: waited minus charged seconds).
@@ -215,7 +218,9 @@ class EvaluationPool:
             self._pending.append(req)
             self._cond.notify_all()
             while not req.done:
-                if not self._busy and len(self._pending) >= self._active:
+                # mjx: when every registered thread waits (one program for all); C MuJoCo:
+                # whenever the physics is idle
+                if not self._busy and len(self._pending) >= (1 if self.native else self._active):
                     batch, self._pending, self._busy = self._pending, [], True
                     break
                 self._cond.wait()
