@@ -13,8 +13,10 @@ first unit to its last, compilation, Tr-GIGP and every wait included); its phase
 seconds split that wall time into physics and the rest.
 
 The saturated rate is ``native``'s steps/s on the same terrains, episode length and solver at
-batch ``--batch``, the best of ``--repeat`` calls: on random gaits (benchmarks.throughput),
-measured before and after the sweeps, and on the gaits the sweep evolved (its target cells' final
+batch ``--batch``, the median of ``--repeat`` calls (the best is recorded too): on random gaits
+(benchmarks.throughput), measured before, between and after the sweeps, since a shared machine's
+rate can drift by a fifth within minutes; each sweep is compared with the mean of the
+measurements on either side of it. And once on the gaits the sweep evolved (its target cells' final
 populations), whose walking bodies touch the terrain more than random gaits do. The shares are
 the sustained rates over these. Steps per CPU-second of the sweep's process (its rusage) are
 given too: a share per CPU-second below the wall-clock share says other work on the machine took
@@ -47,13 +49,13 @@ from trgo_jax.study.core import throughput
 
 
 def saturated(targets: list[str], episode_s: float, batch: int, repeat: int) -> dict:
-    """``native``'s best steps/s (and steps per CPU-second) on each terrain, and their mean."""
+    """``native``'s steps/s (and steps per CPU-second) on each terrain, and their mean: the best
+    and the median of ``repeat`` calls."""
     rows = {t: time_backend("native", terrains.load(t), batch, episode_s, (100, 50), repeat, jax.random.PRNGKey(0))
             for t in targets}
-    return {"per_terrain": {t: {"steps_per_s": r["steps_per_s"], "steps_per_cpu_s": r["steps_per_cpu_s"]}
-                            for t, r in rows.items()},
-            "steps_per_s": float(np.mean([r["steps_per_s"] for r in rows.values()])),
-            "steps_per_cpu_s": float(np.mean([r["steps_per_cpu_s"] for r in rows.values()]))}
+    keys = ("steps_per_s", "median_steps_per_s", "steps_per_cpu_s")
+    return {"per_terrain": {t: {k: r[k] for k in keys} for t, r in rows.items()},
+            **{k: float(np.mean([r[k] for r in rows.values()])) for k in keys}}
 
 
 def sweep_config(name: str, targets: list[str]) -> dict:
@@ -66,7 +68,7 @@ def sweep_config(name: str, targets: list[str]) -> dict:
 
 
 def evolved_saturated(run: Path, targets: list[str], episode_s: float, batch: int, repeat: int) -> dict:
-    """``native``'s best steps/s on ``batch`` of the final populations' gaits of the sweep in
+    """``native``'s median steps/s on ``batch`` of the final populations' gaits of the sweep in
     ``run`` (its target cells' ``X``), on each terrain, and their mean."""
     from trgo_jax.sim import make_evaluator
 
@@ -77,8 +79,8 @@ def evolved_saturated(run: Path, targets: list[str], episode_s: float, batch: in
         ev = make_evaluator(terrains.load(t), backend="native", episode_s=episode_s, solver_iterations=100,
                             ls_iterations=50)
         ev(X)
-        best = min(_timed(ev, X) for _ in range(repeat))
-        rates[t] = {"gaits": len(X), "steps_per_s": len(X) * ev.steps_per_episode / best}
+        median = float(np.median([_timed(ev, X) for _ in range(repeat)]))
+        rates[t] = {"gaits": len(X), "steps_per_s": len(X) * ev.steps_per_episode / median}
     return {"per_terrain": rates, "steps_per_s": float(np.mean([r["steps_per_s"] for r in rates.values()]))}
 
 
@@ -117,18 +119,19 @@ def run_sweep(raw: dict, seeds: str, folder: Path, cache: Path) -> dict:
 
 
 def markdown(r: dict) -> str:
-    sat = [r["saturated_before"], r.get("saturated_after")]
     lines = [f"# Sweep rate against native's saturated rate ({r['device']})", "",
              f"`{r['command']}` (code `{r['code']}`, {r['date']}, {r['cores']} cores, load average "
              f"{r['load_before']:.2f} before, {r.get('load_after', float('nan')):.2f} after)", "",
-             f"Sweep: {r['config']} on {', '.join(r['targets'])}, seeds {r['seeds']}.", "",
-             "| | steps/s | steps per CPU-second | share of random gaits' saturated rate | share of the evolved "
-             "gaits' saturated rate |", "| --- | ---: | ---: | ---: | ---: |",
-             f"| native saturated, random gaits, before (batch {r['batch']}) | {sat[0]['steps_per_s']:,.0f} | "
-             f"{sat[0]['steps_per_cpu_s']:,.0f} | | |"]
-    if sat[1]:
-        lines.append(f"| native saturated, random gaits, after | {sat[1]['steps_per_s']:,.0f} | "
-                     f"{sat[1]['steps_per_cpu_s']:,.0f} | | |")
+             f"Sweep: {r['config']} on {', '.join(r['targets'])}, seeds {r['seeds']}. Each sweep's share is "
+             f"its sustained rate over the mean of the median saturated rates measured right before and right "
+             f"after it (batch {r['batch']}, {r['repeat']} calls each).", "",
+             "| | steps/s (median; best) | steps per CPU-second | share of random gaits' saturated rate | share "
+             "of the evolved gaits' saturated rate |", "| --- | ---: | ---: | ---: | ---: |"]
+    for when in ("before", "between", "after"):
+        sat = r.get(f"saturated_{when}")
+        if sat:
+            lines.append(f"| native saturated, random gaits, {when} the sweeps | {sat['median_steps_per_s']:,.0f}; "
+                         f"{sat['steps_per_s']:,.0f} | {sat['steps_per_cpu_s']:,.0f} | | |")
     if "saturated_evolved" in r:
         lines.append(f"| native saturated, the sweep's evolved gaits | {r['saturated_evolved']['steps_per_s']:,.0f} "
                      "| | | |")
@@ -166,7 +169,7 @@ def main(argv: list[str] | None = None) -> dict:
         sys.exit(f"error: config field 'backend' is {raw['backend']!r}: this benchmark measures the native backend")
     from trgo_jax.study.core.provenance import code_version
 
-    record = {"device": device_name(), "cores": os.cpu_count(), "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+    record = {"device": device_name(), "cores": os.cpu_count(), "repeat": args.repeat, "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
               "code": code_version(),
               "command": "python -m benchmarks.sweep_rate " + " ".join(argv if argv is not None else sys.argv[1:]),
               "config": args.config, "targets": targets, "seeds": args.seeds, "batch": args.batch,
@@ -174,24 +177,24 @@ def main(argv: list[str] | None = None) -> dict:
     res = Results(out_path(args.out, "sweep_rate-" + record["device"].replace(" ", "_")), record, markdown)
     record["saturated_before"] = saturated(targets, episode_s, args.batch, args.repeat)
     res.save()
-    print(f"saturated before: {record['saturated_before']['steps_per_s']:,.0f} steps/s", flush=True)
+    print(f"saturated before: {record['saturated_before']['median_steps_per_s']:,.0f} steps/s", flush=True)
     with tempfile.TemporaryDirectory(prefix="sweep_rate-") as tmp:
         cache = Path(tmp) / "xla-cache"
-        for name in ("cold", "warm"):
+        for name, after in (("cold", "between"), ("warm", "after")):
             record[f"sweep_{name}"] = run_sweep(raw, args.seeds, Path(tmp) / name, cache)
+            record[f"saturated_{after}"] = saturated(targets, episode_s, args.batch, args.repeat)
             res.save()
             print(f"sweep, {name} cache: {record[f'sweep_{name}']['steps_per_s']:,.0f} steps/s over "
-                  f"{record[f'sweep_{name}']['wall_s']:.0f} s", flush=True)
+                  f"{record[f'sweep_{name}']['wall_s']:.0f} s; saturated {after}: "
+                  f"{record[f'saturated_{after}']['median_steps_per_s']:,.0f}", flush=True)
         record["saturated_evolved"] = evolved_saturated(Path(tmp) / "cold" / "run", targets, episode_s, args.batch,
                                                         args.repeat)
-    record["saturated_after"] = saturated(targets, episode_s, args.batch, args.repeat)
     record["load_after"] = os.getloadavg()[0]
-    sat = [record["saturated_before"], record["saturated_after"]]
-    random_rate = float(np.mean([s["steps_per_s"] for s in sat]))
-    random_cpu = float(np.mean([s["steps_per_cpu_s"] for s in sat]))
-    for name in ("cold", "warm"):
-        s = record[f"sweep_{name}"]
-        s.update(share=s["steps_per_s"] / random_rate, share_cpu=s["steps_per_cpu_s"] / random_cpu,
+    for name, around in (("cold", ("before", "between")), ("warm", ("between", "after"))):
+        s, sat = record[f"sweep_{name}"], [record[f"saturated_{w}"] for w in around]
+        rate = float(np.mean([x["median_steps_per_s"] for x in sat]))
+        cpu = float(np.mean([x["steps_per_cpu_s"] for x in sat]))
+        s.update(saturated_steps_per_s=rate, share=s["steps_per_s"] / rate, share_cpu=s["steps_per_cpu_s"] / cpu,
                  share_evolved=s["steps_per_s"] / record["saturated_evolved"]["steps_per_s"])
     res.done()
     return record

@@ -72,15 +72,16 @@ def test_sweep_rate_names_the_allowed_targets():
 def test_sweep_rate_splits_the_wall_time_into_physics_and_the_rest():
     from benchmarks import sweep_rate
 
-    sat = {"steps_per_s": 30_000.0, "steps_per_cpu_s": 15_000.0}
+    sat = {"steps_per_s": 31_000.0, "median_steps_per_s": 30_000.0, "steps_per_cpu_s": 15_000.0}
     sweep = {"units": 12, "gaits": 17_025, "steps": 6_810_000, "wall_s": 250.0, "steps_per_s": 27_240.0,
              "sim_s": 225.0,
              "sim_steps_per_s": 6_810_000 / 225.0, "process_cpu_s": 490.0, "steps_per_cpu_s": 13_898.0,
              "share": 0.908, "share_cpu": 0.93, "share_evolved": 0.8}
     r = {"device": "cpu", "command": "python -m benchmarks.sweep_rate", "code": "abc", "date": "d", "cores": 2,
          "load_before": 0.1, "load_after": 0.2, "config": "paper_cpu", "targets": ["E1"], "seeds": "0",
-         "batch": 256, "saturated_before": sat, "saturated_after": sat, "sweep_cold": sweep}
+         "batch": 256, "repeat": 3, "saturated_before": sat, "saturated_between": sat, "sweep_cold": sweep}
     md = sweep_rate.markdown(r)
+    assert "| native saturated, random gaits, between the sweeps | 30,000; 31,000 | 15,000 | | |" in md
     assert ("| sweep sustained, cold XLA cache (250 s, 490 CPU-s) | 27,240 | 13,898 | **0.91** (0.93 per CPU-s) "
             "| 0.80 |") in md
     assert "The cold-cache sweep simulated for 225 s of its 250 s (90%), at 30,267 steps/s inside its rollouts" in md
