@@ -78,3 +78,25 @@ def test_a_lock_file_nobody_holds_is_stale_whatever_its_pid_and_a_foreign_one_na
     with pytest.raises(RunFolderLocked, match=r"it runs on elsewhere\.example: .*if that process is gone, delete "
                                               r".*elsewhere\.example__"):
         RunLock(tmp_path).acquire()
+
+
+def test_a_process_stopped_inside_the_mutex_gets_a_refusal_not_a_hang(tmp_path, monkeypatch):
+    """A sweep stopped (Ctrl-Z, SIGSTOP) while it held locks/.mutex, which it does for
+    milliseconds: the next one is refused after MUTEX_WAIT_S, naming the mutex, and leaves no
+    lock file of its own."""
+    import fcntl
+
+    from trgo_jax.study.core import lock
+
+    monkeypatch.setattr(lock, "MUTEX_WAIT_S", 0.3)
+    folder = tmp_path / "locks"
+    folder.mkdir()
+    fd = os.open(folder / lock.MUTEX, os.O_CREAT | os.O_RDWR, 0o644)
+    fcntl.flock(fd, fcntl.LOCK_EX)  # another open file description: as another process's
+    try:
+        with pytest.raises(RunFolderLocked, match=r"has held .*\.mutex for 0\.3 s.*stopped \(Ctrl-Z, SIGSTOP\)"):
+            RunLock(tmp_path).acquire()
+        assert not list(folder.glob("*.json"))
+    finally:
+        os.close(fd)
+    RunLock(tmp_path).acquire().release()  # once it is free, the lock is taken at once

@@ -29,6 +29,7 @@ import os
 import secrets
 import socket
 import threading
+import time
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -116,6 +117,26 @@ def holders(root: Path) -> list[Holder]:
     return out
 
 
+MUTEX_WAIT_S = 10.0  # the mutex is held for milliseconds; longer, its holder is stopped or hung
+
+
+def _flock_within(fd: int, folder: Path) -> None:
+    """An exclusive flock on ``fd`` (``folder``'s mutex), waiting at most MUTEX_WAIT_S: a
+    process stopped while it held the mutex (Ctrl-Z, SIGSTOP) must not hang every later one."""
+    deadline = time.monotonic() + MUTEX_WAIT_S
+    while True:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            return
+        except BlockingIOError:
+            if time.monotonic() > deadline:
+                raise RunFolderLocked(
+                    f"run folder {str(folder.parent)!r} is in use: another process has held {folder / MUTEX} for "
+                    f"{MUTEX_WAIT_S:g} s, where it takes milliseconds, so it is stopped (Ctrl-Z, SIGSTOP) or hung; "
+                    "resume or stop it, or use another folder") from None
+            time.sleep(0.01)
+
+
 @contextmanager
 def _mutex(folder: Path):
     """Hold ``folder/.mutex`` exclusively (created with the folder where missing). The last
@@ -128,7 +149,7 @@ def _mutex(folder: Path):
             except FileNotFoundError:  # the last holder removed the folder meanwhile
                 continue
             try:
-                fcntl.flock(fd, fcntl.LOCK_EX)
+                _flock_within(fd, folder)
                 now, mine = os.stat(folder / MUTEX), os.fstat(fd)
                 if (now.st_ino, now.st_dev) == (mine.st_ino, mine.st_dev):
                     break
