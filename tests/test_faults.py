@@ -60,6 +60,28 @@ def _run(cmd, env):
     return subprocess.run(cmd, cwd=REPO, env=env, capture_output=True, text=True, timeout=TIMEOUT)
 
 
+def _holds_the_folder(run: Path) -> bool:
+    """A sweep's lock file is written and the lock files' mutex is free again (a sweep stopped
+    inside it has the others refused for that instead: tests/test_lock.py)."""
+    import fcntl
+
+    from trgo_jax.study.core.lock import MUTEX
+
+    if not [p for p in (run / "locks").glob("*.json") if p.stat().st_size > 0]:
+        return False
+    try:
+        fd = os.open(run / "locks" / MUTEX, os.O_RDWR)
+    except FileNotFoundError:
+        return False
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        return True
+    except BlockingIOError:
+        return False
+    finally:
+        os.close(fd)  # releases it
+
+
 def _wait_for(predicate, proc, what: str) -> None:
     deadline = time.monotonic() + TIMEOUT
     while not predicate():
@@ -139,7 +161,7 @@ def scenario(base, tmp_path_factory):
     random_cell.with_suffix(".json").unlink()
     cmd, env = _cmd(base["cfg"], run), base["env"]
     a = _popen(cmd, env)
-    _wait_for(lambda: any((run / "locks").glob("*.json")), a, "it locked the folder")
+    _wait_for(lambda: _holds_the_folder(run), a, "it locked the folder")
     os.kill(a.pid, signal.SIGSTOP)  # a sweep that holds the folder, frozen while the others try
     try:
         second, fresh = _run(cmd, env), _run(cmd + ["--fresh"], env)
