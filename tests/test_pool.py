@@ -38,13 +38,9 @@ def evaluators():
     return {t: sim.make_evaluator(t, backend="mjx", episode_s=EPISODE, physics=FEET) for t in ("E1", "E2")}
 
 
-def test_concurrent_calls_are_one_batch_and_match_direct_evaluation(evaluators):
-    pool = EvaluationPool(evaluators)  # 64-row programs, as the sweep test below compiles
-    # the cap of one program follows the physics: MJX-JAX's here, a smaller one on MuJoCo Warp
-    assert pool.max_batch == default_max_batch("jax") == mjx_jax.JAX_MAX_BATCH
-    assert default_max_batch("warp") == warp.WARP_MAX_BATCH < pool.max_batch
-    X = np.asarray(hexapod.sample(jax.random.PRNGKey(3), 16, mode="tripod"))
-    calls = [("E1", X[:5]), ("E2", X[5:12]), ("E1", X[12:15])]
+def call_together(pool, calls, names=None, timeout=600):
+    """``pool.evaluator(terrain)(X)`` for each (terrain, X) of ``calls``, each in a registered
+    worker thread (named ``names[i]`` where given), all released at once; their results."""
     results = [None] * len(calls)
     start = threading.Barrier(len(calls))
 
@@ -53,11 +49,23 @@ def test_concurrent_calls_are_one_batch_and_match_direct_evaluation(evaluators):
             start.wait()
             results[i] = pool.evaluator(name)(x)
 
-    threads = [threading.Thread(target=work, args=(i, *c)) for i, c in enumerate(calls)]
+    threads = [threading.Thread(target=work, args=(i, *c), name=names[i] if names else None)
+               for i, c in enumerate(calls)]
     for t in threads:
         t.start()
     for t in threads:
-        t.join(timeout=600)
+        t.join(timeout=timeout)
+    return results
+
+
+def test_concurrent_calls_are_one_batch_and_match_direct_evaluation(evaluators):
+    pool = EvaluationPool(evaluators)  # 64-row programs, as the sweep test below compiles
+    # the cap of one program follows the physics: MJX-JAX's here, a smaller one on MuJoCo Warp
+    assert pool.max_batch == default_max_batch("jax") == mjx_jax.JAX_MAX_BATCH
+    assert default_max_batch("warp") == warp.WARP_MAX_BATCH < pool.max_batch
+    X = np.asarray(hexapod.sample(jax.random.PRNGKey(3), 16, mode="tripod"))
+    calls = [("E1", X[:5]), ("E2", X[5:12]), ("E1", X[12:15])]
+    results = call_together(pool, calls)
     assert pool.batches == 1 and pool.rows == 15 and pool.padded_rows == 2 * 64
     # the same rows simulated directly, one terrain at a time (8 rows a call)
     e1 = np.concatenate([X[:5], X[12:15]])

@@ -12,7 +12,7 @@ from trgo_jax import sim
 from trgo_jax.robots import hexapod
 from trgo_jax.sim.pool import EvaluationPool
 
-from test_pool import FEET, tiny_config
+from test_pool import FEET, call_together, tiny_config
 
 
 def test_native_calls_of_many_threads_are_one_rollout_with_the_numbers_of_each_alone():
@@ -23,19 +23,7 @@ def test_native_calls_of_many_threads_are_one_rollout_with_the_numbers_of_each_a
     assert pool.native and pool.max_batch > 10_000
     X = np.asarray(hexapod.sample(jax.random.PRNGKey(5), 11))
     calls = [("E1", X[:4]), ("E2", X[4:9]), ("E1", X[9:])]
-    results = [None] * len(calls)
-    start = threading.Barrier(len(calls))
-
-    def work(i, name, x):
-        with pool.worker():
-            start.wait()
-            results[i] = pool.evaluator(name)(x)
-
-    threads = [threading.Thread(target=work, args=(i, *c), name=f"u{i}") for i, c in enumerate(calls)]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join(timeout=300)
+    results = call_together(pool, calls, names=["u0", "u1", "u2"], timeout=300)
     # a batch starts whenever the physics is idle: the first caller's alone, or all three
     assert 1 <= pool.batches <= 3 and pool.rows == 11 and pool.padded_rows == 11
     for (name, x), (F, m) in zip(calls, results):

@@ -92,7 +92,6 @@ class EvaluationPool:
     ``with pool.worker(): ... pool.evaluator(name)(X) ...``."""
 
     def __init__(self, evaluators: dict, *, max_batch: int | None = None, min_rows: int = 64):
-        self.native = False
         if not evaluators:
             raise ValueError("EvaluationPool needs at least one evaluator")
         kinds = {getattr(ev, "backend", None) for ev in evaluators.values()}
