@@ -77,7 +77,8 @@ def runs(tmp_path_factory):
     while time.time() < deadline and (victim.poll() is None or (stopped.poll() is None and not interrupted)):
         if killed_with is None and victim.poll() is None:
             done = list((a / "cells").glob("*.npz"))
-            ckpts = [p for p in (a / "checkpoints").glob("E1__*.npz")]
+            # a checkpoint of a unit still running (a finished unit's lasts until it is removed)
+            ckpts = [p for p in (a / "checkpoints").glob("E1__*.npz") if p.name not in {d.name for d in done}]
             if done and ckpts:
                 killed_with = {p.name: p.stat().st_mtime_ns for p in done}
                 victim.send_signal(signal.SIGKILL)
@@ -365,6 +366,15 @@ def test_publish_refuses_an_unfinished_study_before_writing(runs, tmp_path):
     dest = tmp_path / "dest"
     assert main([str(run), str(dest)]) == 2 and not dest.exists()
     assert main([str(tmp_path), str(dest)]) == 2 and not dest.exists()  # not a run folder
+    # a sweep killed between writing a unit's cells and removing its checkpoint left it behind:
+    # the next sweep removes it, and the study can be published
+    cfg_path = tmp_path / "tiny.yaml"
+    cfg_path.write_text(yaml.safe_dump(CFG))
+    swept = subprocess.run(_cmd(cfg_path, run), cwd=REPO, env=_env(), capture_output=True, text=True, timeout=240)
+    assert swept.returncode == 0, swept.stderr[-2000:]
+    assert "checkpoints/E1__nsga2__trgo__s0.npz removed: its unit E1__nsga2__trgo__s0 has every cell" in swept.stderr
+    assert not list((run / "checkpoints").glob("*.npz"))
+    assert main([str(run), str(dest)]) == 0
 
 
 def test_time_limit_stops_gracefully_and_resumes_to_the_same_numbers(runs, tmp_path):
