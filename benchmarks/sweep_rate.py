@@ -118,6 +118,29 @@ def run_sweep(raw: dict, seeds: str, folder: Path, cache: Path) -> dict:
             "steps_per_cpu_s": rec["steps"] / cpu, "log_tail": out.stderr.strip().splitlines()[-4:]}
 
 
+def compare_cells(run: Path, published: Path) -> dict:
+    """Whether the sweep in ``run`` computed the cells of the published folder ``published``
+    (trgo publish) with the same numbers: each of its target cells against the published cell
+    of the same name, on every history column the published cell has but the wall time, on the
+    initial population's evaluations and on the final population's objectives and outcomes,
+    exactly."""
+    from trgo_jax.study.core import integrity
+
+    same, differ, missing = [], [], []
+    for path in sorted((run / "cells").glob("*.json")):
+        theirs = published / "cells" / f"{path.name}.gz"
+        if not theirs.exists():
+            missing.append(path.stem)
+            continue
+        a, b = integrity.read_json(path), integrity.read_json(theirs)
+        cols = [k for k in b["history"] if k != "wall_s"]  # a newer sweep may record more columns
+        keep = lambda c: ([c["history"].get(k) for k in cols], c["final"], c["init_evals"])
+        (same if keep(a) == keep(b) else differ).append(path.stem)
+    return {"published": str(published), "identical": len(same), "differing": differ, "not_published": missing,
+            "published_code": sorted({integrity.read_json(published / "cells" / f"{c}.json.gz")
+                                      ["code"] for c in same + differ})}
+
+
 def markdown(r: dict) -> str:
     lines = [f"# Sweep rate against native's saturated rate ({r['device']})", "",
              f"`{r['command']}` (code `{r['code']}`, {r['date']}, {r['cores']} cores, load average "
@@ -150,6 +173,13 @@ def markdown(r: dict) -> str:
             lines.append(f"The {name}-cache sweep simulated for {s['sim_s']:.0f} s of its {s['wall_s']:.0f} s "
                          f"({s['sim_s'] / s['wall_s']:.0%}), at {s['sim_steps_per_s']:,.0f} steps/s inside its "
                          "rollouts; the rest is compilation, the algorithms, Tr-GIGP and the files.")
+    c = r.get("compared")
+    if c:
+        n = c["identical"] + len(c["differing"])
+        lines += ["", f"Against the published `{c['published']}` (code {', '.join(c['published_code'])}): "
+                      f"{c['identical']} of {n} target cells of the empty-cache sweep have the same history (every "
+                      "published column but the wall time) and final population, number for number"
+                  + (f"; differing: {', '.join(c['differing'])}" if c["differing"] else "") + "."]
     return "\n".join(lines) + "\n"
 
 
@@ -160,9 +190,14 @@ def main(argv: list[str] | None = None) -> dict:
     p.add_argument("--seeds", default="0", help="comma-separated seeds of the config (default 0)")
     p.add_argument("--batch", type=int, default=256, help="gaits per call of the saturated benchmark")
     p.add_argument("--repeat", type=int, default=3)
+    p.add_argument("--compare", default=None, metavar="FOLDER",
+                   help="a published folder of the same config (trgo publish): check that the sweep computes its "
+                        "cells with the same numbers")
     p.add_argument("--out", default=None, help="results path without suffix (default runs/benchmarks/sweep_rate-<device>)")
     args = p.parse_args(argv)
     targets = [t.strip() for t in args.targets.split(",") if t.strip()]
+    if args.compare is not None and not (Path(args.compare) / "cells").is_dir():
+        sys.exit(f"error: --compare {args.compare}: not a published folder (it has no cells/)")
     raw = sweep_config(args.config, targets)
     episode_s = float((raw.get("simulation") or {}).get("episode_s", 5.0))
     if (raw.get("backend") or "auto") not in ("native", "auto"):
@@ -187,6 +222,8 @@ def main(argv: list[str] | None = None) -> dict:
             print(f"sweep, {name} cache: {record[f'sweep_{name}']['steps_per_s']:,.0f} steps/s over "
                   f"{record[f'sweep_{name}']['wall_s']:.0f} s; saturated {after}: "
                   f"{record[f'saturated_{after}']['median_steps_per_s']:,.0f}", flush=True)
+        if args.compare is not None:
+            record["compared"] = compare_cells(Path(tmp) / "cold" / "run", Path(args.compare))
         record["saturated_evolved"] = evolved_saturated(Path(tmp) / "cold" / "run", targets, episode_s, args.batch,
                                                         args.repeat)
     record["load_after"] = os.getloadavg()[0]
