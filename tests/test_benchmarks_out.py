@@ -85,3 +85,47 @@ def test_sweep_rate_splits_the_wall_time_into_physics_and_the_rest():
     assert ("| sweep sustained, cold XLA cache (250 s, 490 CPU-s) | 27,240 | 13,898 | **0.91** (0.93 per CPU-s) "
             "| 0.80 |") in md
     assert "The cold-cache sweep simulated for 225 s of its 250 s (90%), at 30,267 steps/s inside its rollouts" in md
+
+
+def test_sweep_rate_compares_a_run_with_the_published_cells_value_for_value(tmp_path):
+    """--compare: the published demo's cells, written out as a run folder's, are the same; one
+    number changed in a history column, or in the final population, is a difference; a newer
+    column and the wall time are not compared."""
+    import gzip
+    import json
+    from pathlib import Path
+
+    from benchmarks import sweep_rate
+
+    published = Path(__file__).resolve().parents[1] / "experiments" / "results" / "demo"
+    cells = {p.name[:-len(".json.gz")]: json.loads(gzip.decompress(p.read_bytes()))
+             for p in sorted((published / "cells").glob("*.json.gz"))}
+    assert len(cells) == 3
+    run = tmp_path / "run"
+    (run / "cells").mkdir(parents=True)
+    for name, cell in cells.items():
+        cell["history"]["wall_s"] = [w + 1.0 for w in cell["history"]["wall_s"]]
+        cell["history"]["a_newer_column"] = [0.0]
+        (run / "cells" / f"{name}.json").write_text(json.dumps(cell))
+    assert sweep_rate.compare_cells(run, published) == {
+        "published": str(published), "identical": 3, "differing": [], "not_published": [],
+        "published_code": sorted({c["code"] for c in cells.values()})}
+    first, second = sorted(cells)[:2]
+    changed = dict(cells[first], history=dict(cells[first]["history"]))
+    changed["history"]["hv"] = changed["history"]["hv"][:-1] + [changed["history"]["hv"][-1] + 1e-9]
+    (run / "cells" / f"{first}.json").write_text(json.dumps(changed))
+    final = dict(cells[second]["final"], F=[[-f for f in row] for row in cells[second]["final"]["F"]])
+    (run / "cells" / f"{second}.json").write_text(json.dumps(dict(cells[second], final=final)))
+    (run / "cells" / "E9__nsga2__random__s0.json").write_text(json.dumps(cells[first]))
+    r = sweep_rate.compare_cells(run, published)
+    assert (r["identical"], r["differing"], r["not_published"]) == (1, [first, second], ["E9__nsga2__random__s0"])
+    assert "1 of 3 target cells of the empty-cache sweep" in sweep_rate.markdown(
+        {"device": "cpu", "command": "c", "code": "abc", "date": "d", "cores": 2, "load_before": 0.1,
+         "config": "demo", "targets": ["E1"], "seeds": "0", "batch": 256, "repeat": 3, "compared": r})
+
+
+def test_sweep_rate_refuses_a_compare_folder_without_cells(tmp_path):
+    from benchmarks import sweep_rate
+
+    with pytest.raises(SystemExit, match="--compare .*: not a published folder"):
+        sweep_rate.main(["--compare", str(tmp_path), "--out", "never-written"])
