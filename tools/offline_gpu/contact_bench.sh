@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Whole-body contact on an NVIDIA GPU: the Warp tests, throughput before/after (t, p, j, n; j: MJX-JAX's
 # exact geoms, its sphere proxies and feet only, and the proxies' rank fidelity against C MuJoCo), fidelity
-# of Warp against C MuJoCo (f), terrain calibration with Warp and C MuJoCo (d), contacts per world (c),
+# of Warp against C MuJoCo (f), terrain calibration with Warp (d; C MuJoCo's is committed), contacts per world (c),
 # the time of each of MuJoCo Warp's functions in a step (w).
 # Usage on the offline GPU host, after job_env.sh and warp_install.sh:
 #   bash tools/offline_gpu/contact_bench.sh "t p f d c j n"   (results under $OUT/r, default ./out/r)
@@ -27,14 +27,12 @@ for s in $steps; do
   n) timeout 300 python3 -m benchmarks.throughput --backends native --batches 1024 --terrains E1,E2 --episode 5 \
        --repeat 1 --variants "default;contact=feet" --out $R/tp_native 2>&1 | q | tail -20 ;;
   f) for t in E1 E2; do timeout 300 python3 -m benchmarks.mjx_fidelity $t 1024 --settings "100:50,impl=warp" 2>&1 | q | tee $R/fidelity_warp_$t.md | tail -8; done ;;
+  # d: the same points and gaits with C MuJoCo need no GPU (benchmarks/results/terrain_difficulty-1024gaits-cpu-2core-native)
   d) timeout 300 python3 -m benchmarks.terrain_difficulty --backend mjx --impl warp --gaits 1024 --episode 5 \
        --rock-heights 0.2,0.4,0.5,0.6,0.8,1.0,1.2 --hill-amplitudes 0.2,0.4,0.6,0.8 --octaves 3,6,11 --named \
-       --out $R/terrain_difficulty_warp 2>&1 | q | tail -5
-     timeout 400 python3 -m benchmarks.terrain_difficulty --backend native --gaits 1024 --episode 5 \
-       --rock-heights 0.2,0.4,0.5,0.6,0.8,1.0,1.2 --hill-amplitudes 0.2,0.4,0.6,0.8 --octaves 3,6,11 --named \
-       --out $R/terrain_difficulty_native 2>&1 | q | tail -5 ;;
-  c) timeout 200 python3 -m benchmarks.contacts --backend native --gaits 1024 --episode 5 --terrains E1,E2,E3,E2_h1.0,E1_oct11 --out $R/contacts_native 2>&1 | q | tail -9
-     timeout 200 python3 -m benchmarks.contacts --backend mjx --impl warp --gaits 1024 --episode 5 --terrains E1,E2,E3,E2_h1.0,E1_oct11 --out $R/contacts_warp 2>&1 | q | tail -9
+       --out $R/terrain_difficulty_warp 2>&1 | q | tail -5 ;;
+  # c: C MuJoCo's counts for the same gaits need no GPU (benchmarks/results/contacts-1024gaits-cpu-2core-native)
+  c) timeout 200 python3 -m benchmarks.contacts --backend mjx --impl warp --gaits 1024 --episode 5 --terrains E1,E2,E3,E2_h1.0,E1_oct11 --out $R/contacts_warp 2>&1 | q | tail -9
      timeout 300 python3 -m benchmarks.contacts --backend mjx --impl jax --max-contacts 244 --gaits 256 --episode 5 --terrains E2,E2_h1.0 --out $R/contacts_jax_uncapped 2>&1 | q | tail -9 ;;
   w) timeout 300 python3 -m benchmarks.warp_profile --terrains E2,E1 --contact body,feet --worlds 16384 \
        --out $R/warp_profile 2>&1 | q | tail -40 ;;
