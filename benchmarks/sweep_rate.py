@@ -126,7 +126,7 @@ def compare_cells(run: Path, published: Path) -> dict:
     exactly."""
     from trgo_jax.study.core import integrity
 
-    same, differ, missing = [], [], []
+    same, differ, missing, codes = [], [], [], set()
     for path in sorted((run / "cells").glob("*.json")):
         theirs = published / "cells" / f"{path.name}.gz"
         if not theirs.exists():
@@ -136,9 +136,9 @@ def compare_cells(run: Path, published: Path) -> dict:
         cols = [k for k in b["history"] if k != "wall_s"]  # a newer sweep may record more columns
         keep = lambda c: ([c["history"].get(k) for k in cols], c["final"], c["init_evals"])
         (same if keep(a) == keep(b) else differ).append(path.stem)
+        codes.add(b["code"])
     return {"published": str(published), "identical": len(same), "differing": differ, "not_published": missing,
-            "published_code": sorted({integrity.read_json(published / "cells" / f"{c}.json.gz")
-                                      ["code"] for c in same + differ})}
+            "published_code": sorted(codes)}
 
 
 def markdown(r: dict) -> str:

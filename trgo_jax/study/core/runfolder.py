@@ -57,6 +57,16 @@ class RunFolder:
         Returns the paths moved."""
         return integrity.repair(self.root, [self.source, self.cells, self.checkpoints], ("*.npz", "*.json"), say=say)
 
+    def drop_finished_checkpoints(self, finished: list[Unit]) -> None:
+        """Remove the checkpoints of units whose cells are all written: a sweep killed between
+        writing a unit's cells and removing its checkpoint leaves one behind, which no resume
+        reads and which would mark the folder unfinished (trgo publish)."""
+        for u in finished:
+            path = self.checkpoint_path(u)
+            if path.exists():
+                path.unlink(missing_ok=True)
+                say(f"{path.relative_to(self.root)} removed: its unit {u.uid} has every cell written")
+
     def compact(self) -> None:
         for folder in (self.root, self.source, self.cells, self.checkpoints):
             integrity.compact(folder)

@@ -59,17 +59,6 @@ def open_sink(mode: str, penalty: float):
     return sink
 
 
-def drop_finished_checkpoints(run, finished: list[Unit]) -> None:
-    """Remove the checkpoints of units whose cells are all written: a sweep killed between
-    writing a unit's cells and removing its checkpoint leaves one behind, which no resume would
-    read and which would mark the folder unfinished (trgo publish)."""
-    for u in finished:
-        path = run.checkpoint_path(u)
-        if path.exists():
-            path.unlink(missing_ok=True)
-            say(f"{path.relative_to(run.root)} removed: its unit {u.uid} has every cell written")
-
-
 def run_sweep(engine: Engine, k: int, n: int, *, rerun_mode: str = "off", progress: bool = True,
               concurrent: bool = True, max_batch: int | None = None) -> dict[str, str]:
     """Run shard k of n of the engine's config into its run folder (checked and prepared:
@@ -87,7 +76,7 @@ def run_sweep(engine: Engine, k: int, n: int, *, rerun_mode: str = "off", progre
               if any(needs_source(t) and cfg.source_algorithm(t.algorithm) == s.algorithm and t.seeds == s.seeds
                      for t in mine)]
     todo = [u for u in needed + mine if not run.done(u)]
-    drop_finished_checkpoints(run, [u for u in needed + mine if u not in todo])
+    run.drop_finished_checkpoints([u for u in needed + mine if run.done(u)])
     total = sum(cfg.source.generations if u.phase == "source" else cfg.generations for u in todo)
     failed: dict[str, str] = {}
     stopped: list[str] = []
