@@ -412,7 +412,8 @@ def test_a_sweep_in_another_pid_namespace_holds_the_folder(base, tmp_path, capsy
     a = subprocess.Popen(["unshare", "--pid", "--fork", "--mount-proc", "--kill-child", *_cmd(base["cfg"], run)],
                          cwd=REPO, env=base["env"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
-        _wait_for(lambda: any((run / "locks").glob(f"{socket.gethostname()}__1__*.json")), a, "A locked the folder")
+        _wait_for(lambda: any((run / "locks").glob(f"{socket.gethostname()}__1__*.json")) and _holds_the_folder(run),
+                  a, "A locked the folder")
         (inner,) = map(int, Path(f"/proc/{a.pid}/task/{a.pid}/children").read_text().split())
         os.kill(inner, signal.SIGSTOP)
         before = _files(run)
